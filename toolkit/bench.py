@@ -1,0 +1,47 @@
+"""Frame-time benchmark: the render path exactly, GPU-synchronised, no readback in the loop."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from toolkit.camera import Camera, Light
+from toolkit.catalog import get_mesh
+from toolkit.gl import create_context, renderer_info
+from toolkit.render import GpuMesh, Renderer
+from toolkit.style import Style, style_from_pairs
+
+
+def time_frames(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, light: Light,
+                *, frames: int, warmup: int) -> list[float]:
+    """Per-frame wall times in ms of draw + glFinish, after `warmup` untimed frames."""
+    for _ in range(warmup):
+        renderer.draw(gpu, style, camera, light)
+    renderer.finish()
+    times = []
+    for _ in range(frames):
+        start = time.perf_counter()
+        renderer.draw(gpu, style, camera, light)
+        renderer.finish()
+        times.append((time.perf_counter() - start) * 1e3)
+    return times
+
+
+def bench_meshes(names: list[str], style_pairs: list[str], camera: Camera, light: Light,
+                 width: int, height: int, *, frames: int = 60, warmup: int = 5) -> list[dict]:
+    """One row per mesh: vertex count and median frame time over `frames` frames."""
+    style = style_from_pairs(style_pairs)
+    ctx = create_context()
+    renderer = Renderer(ctx, width, height)
+    info = renderer_info(ctx)
+    rows = []
+    for name in names:
+        mesh = get_mesh(name)
+        gpu = renderer.upload(mesh)
+        times = time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=warmup)
+        median = statistics.median(times)
+        rows.append({"mesh": mesh.name, "vertices": mesh.position_count, "faces": mesh.face_count,
+                     "median_ms": median, "fps": 1e3 / median, "frames": frames,
+                     "renderer": info["GL_RENDERER"]})
+        gpu.release()
+    return rows

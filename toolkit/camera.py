@@ -1,0 +1,63 @@
+"""Orbit camera and point light for a mesh normalised to the unit box at the origin."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Orbit camera: yaw/pitch in degrees around the origin, distance in unit-box sizes, vertical fov."""
+
+    yaw: float = 30.0
+    pitch: float = 15.0
+    distance: float = 1.5
+    fov: float = 45.0
+    near: float = 0.05
+    far: float = 50.0
+
+    def eye(self) -> np.ndarray:
+        y, p = math.radians(self.yaw), math.radians(self.pitch)
+        return self.distance * np.array([math.cos(p) * math.sin(y), math.sin(p), math.cos(p) * math.cos(y)])
+
+    def view(self) -> np.ndarray:
+        """World-to-view matrix (right-handed, looking at the origin)."""
+        eye = self.eye()
+        forward = -eye / np.linalg.norm(eye)
+        up = np.array([0.0, 1.0, 0.0])
+        if abs(forward @ up) > 0.999:
+            up = np.array([0.0, 0.0, -1.0])
+        side = np.cross(forward, up)
+        side /= np.linalg.norm(side)
+        true_up = np.cross(side, forward)
+        m = np.eye(4)
+        m[0, :3], m[1, :3], m[2, :3] = side, true_up, -forward
+        m[:3, 3] = -m[:3, :3] @ eye
+        return m
+
+    def projection(self, aspect: float) -> np.ndarray:
+        f = 1.0 / math.tan(math.radians(self.fov) / 2)
+        n, fa = self.near, self.far
+        m = np.zeros((4, 4))
+        m[0, 0], m[1, 1] = f / aspect, f
+        m[2, 2], m[2, 3] = (fa + n) / (n - fa), 2 * fa * n / (n - fa)
+        m[3, 2] = -1.0
+        return m
+
+
+@dataclass(frozen=True)
+class Light:
+    """Point light position in world space (listing 8 uses lightPos - position)."""
+
+    position: tuple[float, float, float] = (-1.0, 1.5, 2.0)
+
+
+def rotation_y(degrees: float) -> np.ndarray:
+    """Model matrix turning the mesh about the vertical axis (the dissertation's 'r' key)."""
+    a = math.radians(degrees)
+    m = np.eye(4)
+    m[0, 0], m[0, 2], m[2, 0], m[2, 2] = math.cos(a), math.sin(a), -math.sin(a), math.cos(a)
+    return m

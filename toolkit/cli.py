@@ -1,0 +1,136 @@
+"""The `sumie` command: one subcommand per stage; user errors print one line and exit 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+from toolkit.errors import ToolkitError
+
+
+def _vec3(text: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected x,y,z, got {text!r}") from None
+    return x, y, z
+
+
+def _add_view_args(p: argparse.ArgumentParser) -> None:
+    from toolkit.camera import Camera, Light
+
+    cam, light = Camera(), Light()
+    p.add_argument("--width", type=int, default=1024)
+    p.add_argument("--height", type=int, default=768)
+    p.add_argument("--yaw", type=float, default=cam.yaw, help="degrees about the vertical axis")
+    p.add_argument("--pitch", type=float, default=cam.pitch, help="degrees above the horizon")
+    p.add_argument("--distance", type=float, default=cam.distance, help="in unit-box sizes")
+    p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
+    p.add_argument("--light", type=_vec3, default=light.position, help="world position x,y,z")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter")
+
+
+def _camera(args: argparse.Namespace):
+    from toolkit.camera import Camera, Light
+
+    if not (16 <= args.width <= 8192 and 16 <= args.height <= 8192):
+        raise ToolkitError("--width/--height", "must be within 16..8192")
+    if not 1.0 <= args.fov <= 170.0 or args.distance <= 0:
+        raise ToolkitError("--fov/--distance", "fov must be in 1..170 degrees and distance > 0")
+    return Camera(yaw=args.yaw, pitch=args.pitch, distance=args.distance, fov=args.fov), Light(args.light)
+
+
+def cmd_meshes(args: argparse.Namespace) -> None:
+    from toolkit.catalog import ENTRIES, get_mesh
+
+    print(f"{'name':24} {'vertices':>9} {'gpu verts':>9} {'faces':>9}  uv  source")
+    for name in ENTRIES:
+        m = get_mesh(name)
+        print(f"{name:24} {m.position_count:9d} {m.vertex_count:9d} {m.face_count:9d}  "
+              f"{'yes' if m.uvs is not None else 'no ':3} {m.source}")
+
+
+def cmd_textures(args: argparse.Namespace) -> None:
+    from toolkit import textures
+
+    for name, build in textures.catalogue().items():
+        path = Path(args.output) / f"{name}.png"
+        textures.write_png(path, build())
+        print(path)
+
+
+def cmd_render(args: argparse.Namespace) -> None:
+    from toolkit.catalog import get_mesh
+    from toolkit.gl import create_context
+    from toolkit.render import Renderer
+    from toolkit.style import style_from_pairs
+    from toolkit.textures import write_png
+
+    style = style_from_pairs(args.set)
+    camera, light = _camera(args)
+    mesh = get_mesh(args.mesh)
+    renderer = Renderer(create_context(), args.width, args.height)
+    write_png(args.output, renderer.render(renderer.upload(mesh), style, camera, light))
+    print(f"{args.output}: {mesh.name}, {mesh.position_count} vertices, {args.width}x{args.height}")
+
+
+def cmd_bench(args: argparse.Namespace) -> None:
+    from toolkit.bench import bench_meshes
+
+    style_pairs = args.set
+    camera, light = _camera(args)
+    for row in bench_meshes(args.meshes, style_pairs, camera, light, args.width, args.height,
+                            frames=args.frames, warmup=args.warmup):
+        print(f"{row['mesh']:24} {row['vertices']:9d} vertices  median {row['median_ms']:9.2f} ms/frame  "
+              f"({row['fps']:.1f} fps, {row['frames']} frames, {row['renderer']})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sumie", description="Real-time sumi-e rendering toolkit")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sub.add_parser("meshes", help="list the mesh catalogue").set_defaults(func=cmd_meshes)
+
+    p = sub.add_parser("textures", help="write the procedural textures as PNG")
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(func=cmd_textures)
+
+    p = sub.add_parser("render", help="render a catalogue mesh or a mesh file")
+    p.add_argument("mesh")
+    p.add_argument("-o", "--output", required=True)
+    _add_view_args(p)
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("bench", help="median GPU-synchronised frame time per mesh")
+    p.add_argument("meshes", nargs="+")
+    p.add_argument("--frames", type=int, default=60)
+    p.add_argument("--warmup", type=int, default=5)
+    _add_view_args(p)
+    p.set_defaults(func=cmd_bench)
+
+    for register in _EXTRA_COMMANDS:
+        register(sub)
+    return parser
+
+
+# Later stages add their subcommands here (each a function taking the subparsers object).
+_EXTRA_COMMANDS: list[Callable] = []
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run a subcommand; a ToolkitError is one line on stderr and exit status 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    warnings.formatwarning = lambda msg, *a, **k: f"warning: {msg}\n"
+    try:
+        args.func(args)
+    except ToolkitError as exc:
+        print(f"sumie: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sumie: interrupted", file=sys.stderr)
+        return 130
+    return 0

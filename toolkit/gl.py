@@ -1,0 +1,22 @@
+"""The one way to get an OpenGL context: headless EGL, on llvmpipe or a GPU alike."""
+
+from __future__ import annotations
+
+import moderngl
+
+from toolkit.errors import ToolkitError
+
+
+def create_context() -> moderngl.Context:
+    """A standalone GL 3.3+ context through EGL; a ToolkitError if the driver is missing."""
+    try:
+        ctx = moderngl.create_context(standalone=True, backend="egl", require=330)
+    except Exception as exc:  # moderngl/glcontext raise plain Exceptions for missing EGL
+        raise ToolkitError("OpenGL", f"cannot create a headless EGL context ({exc}); "
+                           "install libegl1 and libgl1-mesa-dri") from None
+    return ctx
+
+
+def renderer_info(ctx: moderngl.Context) -> dict[str, str]:
+    """GL vendor, renderer and version strings, for manifests and reports."""
+    return {k: str(ctx.info.get(k, "")) for k in ("GL_VENDOR", "GL_RENDERER", "GL_VERSION")}

@@ -1,0 +1,250 @@
+"""The renderer: the dissertation's pipeline on moderngl, offscreen, one readback point.
+
+Usage: ``r = Renderer(ctx, 1024, 768); gpu = r.upload(mesh); image = r.render(gpu, style, cam)``.
+Mesh data and textures go to the GPU once (`upload`, constructor); `draw` only sets uniforms
+and state; `read` is the only place pixels come back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from toolkit import textures
+from toolkit.camera import Camera, Light
+from toolkit.mesh import Mesh
+from toolkit.shaders import ProgramCache
+from toolkit.style import Style
+
+WHITE = np.full((1, 1, 3), 255, np.uint8)
+
+
+@dataclass
+class GpuMesh:
+    """A mesh's buffers and texture on the GPU, with one vertex array per program."""
+
+    mesh: Mesh
+    vbo: moderngl.Buffer
+    ibo: moderngl.Buffer
+    texture: moderngl.Texture
+    vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
+
+    def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
+        key = id(program)
+        if key not in self.vaos:
+            names = [n for n in ("in_position", "in_normal", "in_uv") if n in program]
+            layout = " ".join({"in_position": "3f", "in_normal": "3f", "in_uv": "2f"}[n] if n in names
+                              else {"in_position": "12x", "in_normal": "12x", "in_uv": "8x"}[n]
+                              for n in ("in_position", "in_normal", "in_uv"))
+            self.vaos[key] = ctx.vertex_array(program, [(self.vbo, layout, *names)], self.ibo)
+        return self.vaos[key]
+
+    def release(self) -> None:
+        for vao in self.vaos.values():
+            vao.release()
+        for obj in (self.vbo, self.ibo, self.texture):
+            obj.release()
+
+
+@dataclass(frozen=True)
+class GBuffer:
+    """Reference buffers of the front-most surface, for evaluation (arrays are top row first).
+
+    normal (H, W, 3) float32 view-space unit normals; depth (H, W) float32 linear view depth,
+    inf off the object; face_id (H, W) int64, -1 off the object; mask (H, W) bool.
+    """
+
+    normal: np.ndarray
+    depth: np.ndarray
+    face_id: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.face_id >= 0
+
+
+def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
+    """The compile-time switches of sumie.frag for a style."""
+    return {
+        "OUTLINE_TEXTURE": int(style.outline_texture),
+        "CEL_SHADER": int(style.cel_shader),
+        "TONE_MIN": int(style.tone_form == "min"),
+        "MODEL_TEXTURE": int(style.model_texture and has_texture),
+        "NONGDAM": int(style.nongdam),
+        "LISTING8": int(style.listing8),
+    }
+
+
+def _f4(matrix: np.ndarray) -> bytes:
+    """A numpy 4x4 matrix as GLSL's column-major float bytes."""
+    return np.asarray(matrix, np.float32).T.tobytes()
+
+
+class Renderer:
+    """Offscreen sumi-e renderer for one framebuffer size."""
+
+    def __init__(self, ctx: moderngl.Context, width: int = 1024, height: int = 768,
+                 texture_set: dict[str, np.ndarray] | None = None) -> None:
+        self.ctx, self.width, self.height = ctx, width, height
+        self.programs = ProgramCache(ctx)
+        tex = {name: build() for name, build in textures.catalogue().items()}
+        tex.update(texture_set or {})
+        self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
+        self.tone = self._texture(tex["tone"])
+        self.paper = self._cube(tex["paper"])
+        self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)],
+                                   depth_attachment=ctx.depth_texture((width, height)))
+        self._gbuffer_fbo: moderngl.Framebuffer | None = None
+        self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
+
+    def _texture(self, image: np.ndarray) -> moderngl.Texture:
+        """Upload an RGB uint8 image (top row first) as a repeating, mipmapped texture."""
+        image = np.ascontiguousarray(image[::-1])
+        t = self.ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
+        t.repeat_x = t.repeat_y = True
+        t.build_mipmaps()
+        t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        return t
+
+    def _cube(self, image: np.ndarray) -> moderngl.TextureCube:
+        """The paper tile on all six faces of a cube map (the dissertation's skybox)."""
+        side = min(image.shape[:2])
+        face = np.ascontiguousarray(image[:side, :side])
+        cube = self.ctx.texture_cube((side, side), 3, face.tobytes() * 6)
+        cube.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        return cube
+
+    def upload(self, mesh: Mesh) -> GpuMesh:
+        """Send a mesh's vertices, indices and texture to the GPU once."""
+        uvs = mesh.uvs if mesh.uvs is not None else np.zeros((mesh.vertex_count, 2), np.float32)
+        data = np.hstack([mesh.vertices, mesh.normals, uvs]).astype(np.float32)
+        vbo = self.ctx.buffer(data.tobytes())
+        ibo = self.ctx.buffer(mesh.faces.astype(np.int32).tobytes())
+        texture = self._texture(mesh.texture if mesh.texture is not None else WHITE)
+        return GpuMesh(mesh, vbo, ibo, texture)
+
+    def _draw_paper(self, camera: Camera) -> None:
+        rotation = camera.view().copy()
+        rotation[:3, 3] = 0.0
+        inv = np.linalg.inv(camera.projection(self.width / self.height) @ rotation)
+        program = self.programs.get("skybox.vert", "skybox.frag")
+        program["inv_view_proj"].write(_f4(inv))
+        self.paper.use(0)
+        program["paper"].value = 0
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        self._sky_vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _set_uniforms(self, program: moderngl.Program, style: Style, camera: Camera, light: Light,
+                      model: np.ndarray) -> None:
+        view = camera.view()
+        values = {
+            "model": _f4(model), "view": _f4(view), "proj": _f4(camera.projection(self.width / self.height)),
+        }
+        for name, raw in values.items():
+            program[name].write(raw)
+        scalars = {
+            "light_pos": tuple(map(float, light.position)), "view_pos": tuple(map(float, camera.eye())),
+            "nongdam_center": tuple(map(float, (view @ model @ [0, 0, 0, 1.0])[:3])),
+            "unlit_outline": style.unlit_outline, "lit_outline": style.lit_outline,
+            "solid_outline_color": style.solid_outline_color, "wobble": style.wobble,
+            "texture_luminance": style.texture_luminance, "alpha_threshold": style.alpha_threshold,
+            "alpha_skip": style.alpha_skip, "tone_size": float(self.tone.width), "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2,
+        }
+        for name, value in scalars.items():
+            if name in program:  # the GLSL compiler drops uniforms a switch leaves unused
+                program[name].value = value
+
+    def _depth_prepass(self, gpu: GpuMesh, camera: Camera, model: np.ndarray, culling: bool) -> None:
+        """Write the front-most depth only; the colour pass then passes with depth func <=."""
+        program = self.programs.get("sumie.vert", "depth.frag")
+        for name, m in (("model", model), ("view", camera.view()),
+                        ("proj", camera.projection(self.width / self.height))):
+            program[name].write(_f4(m))
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.BLEND)
+        (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
+        self.fbo.color_mask = False, False, False, False
+        self.ctx.depth_func = "<"
+        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+        self.fbo.color_mask = True, True, True, True
+        self.ctx.depth_func = "<="
+
+    def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
+             model: np.ndarray | None = None, *, clear: bool = True, front_only: bool = False) -> None:
+        """Render one frame into the offscreen framebuffer (no readback).
+
+        front_only: a depth pre-pass first, so only the front-most surface is shaded and the
+        paper, not a back face, shows where it is transparent or discarded.
+        """
+        model = np.eye(4) if model is None else model
+        self.fbo.use()
+        if clear:
+            self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
+            self._draw_paper(camera)
+        self.ctx.depth_func = "<"
+        if front_only:
+            self._depth_prepass(gpu, camera, model, style.culling)
+        program = self.programs.get("sumie.vert", "sumie.frag",
+                                    style_defines(style, gpu.mesh.texture is not None))
+        self._set_uniforms(program, style, camera, light, model)
+        self.brushes[style.brush].use(0)
+        gpu.texture.use(1)
+        self.tone.use(2)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        if style.alpha:
+            self.ctx.enable(moderngl.BLEND)
+            self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        else:
+            self.ctx.disable(moderngl.BLEND)
+        if style.culling:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.cull_face = "back"
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
+        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+
+    def read(self) -> np.ndarray:
+        """The one readback: the framebuffer as (H, W, 3) uint8, top row first."""
+        raw = self.fbo.read(components=3, alignment=1)
+        return np.frombuffer(raw, np.uint8).reshape(self.height, self.width, 3)[::-1].copy()
+
+    def render(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
+               model: np.ndarray | None = None, *, front_only: bool = False) -> np.ndarray:
+        """Draw one frame and read it back."""
+        self.draw(gpu, style, camera, light, model, front_only=front_only)
+        return self.read()
+
+    def gbuffer(self, gpu: GpuMesh, camera: Camera, model: np.ndarray | None = None) -> GBuffer:
+        """Render the reference buffers of the front-most surface (culling off, no blending)."""
+        if self._gbuffer_fbo is None:
+            size = (self.width, self.height)
+            self._gbuffer_fbo = self.ctx.framebuffer(
+                color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
+                depth_attachment=self.ctx.depth_texture(size))
+        fbo = self._gbuffer_fbo
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        program = self.programs.get("sumie.vert", "gbuffer.frag")
+        model = np.eye(4) if model is None else model
+        for name, m in (("model", model), ("view", camera.view()),
+                        ("proj", camera.projection(self.width / self.height))):
+            program[name].write(_f4(m))
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = "<"
+        self.ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+
+        def grab(i: int) -> np.ndarray:
+            raw = fbo.read(components=4, attachment=i, dtype="f4")
+            return np.frombuffer(raw, np.float32).reshape(self.height, self.width, 4)[::-1]
+
+        normal, depth = grab(0), grab(1)
+        on = normal[..., 3] > 0.5
+        face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
+        return GBuffer(normal[..., :3].copy(), np.where(on, depth[..., 0], np.inf).astype(np.float32), face_id)
+
+    def finish(self) -> None:
+        """Wait for the GPU (frame timing synchronises here)."""
+        self.ctx.finish()

@@ -1,0 +1,119 @@
+"""The style object: every parameter of the dissertation's pipeline, with defaults and ranges.
+
+Defaults and ranges follow the AntTweakBar list of section 3.3; the dissertation gives no
+numeric defaults, so ours are chosen to reproduce figure 4.1's look and are documented here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, dataclass, field, fields, replace
+from typing import Any
+
+from toolkit.errors import ToolkitError
+
+
+def _num(default: float, lo: float, hi: float, doc: str) -> Any:
+    return field(default=default, metadata={"range": (lo, hi), "doc": doc})
+
+
+def _flag(default: bool, doc: str) -> Any:
+    return field(default=default, metadata={"doc": doc})
+
+
+def _choice(default: str, options: tuple[str, ...], doc: str) -> Any:
+    return field(default=default, metadata={"choices": options, "doc": doc})
+
+
+@dataclass(frozen=True)
+class Style:
+    """Parameters of the faithful pipeline (section 3.3 and listing 8)."""
+
+    unlit_outline: float = _num(0.45, 0.0, 1.0, "Unlit Outline Thickness: eq. 3.1's u (edge threshold where unlit)")
+    lit_outline: float = _num(0.3, 0.0, 1.0, "Lit Outline Thickness: eq. 3.1's l (edge threshold where lit)")
+    outline_texture: bool = _flag(True, "Outline Selection: brush-stroke texture (true) or solid colour (false)")
+    brush: int = _num(0, 0, 2, "which procedural brush texture draws edges (0 wet .. 2 dry)")
+    solid_outline_color: float = _num(0.0, 0.0, 1.0, "Solid Outline Color (grey level) when outline_texture is off")
+    wobble: float = _num(0.0, 0.0, 1.0, "Wobble Distortion: eq. 3.2 offset of the sphere-map UVs")
+    cel_shader: bool = _flag(True, "Cel Shader Selection: table 3.1 cel shader (true) or tone texture (false)")
+    tone_form: str = _choice("clamp", ("clamp", "min"), "eq. 2.9 tone lookup: listing 4's clamp fix or Kang's min (listing 3)")
+    model_texture: bool = _flag(False, "Texture Selection: multiply by the model texture's luminance (listing 5)")
+    texture_luminance: float = _num(1.0, 0.0, 4.0, "Texture Luminance: factor on the model texture's luminance")
+    alpha: bool = _flag(False, "blending on (listing 6): alpha from average colour shows the paper through")
+    alpha_threshold: float = _num(0.0, 0.0, 1.0, "Avg Color Alpha Threshold: colours with average <= it get alpha 1-avg (eq. 3.4)")
+    alpha_skip: float = _num(0.0, 0.0, 1.0, "Alpha Threshold Skip: fragments with alpha below it are discarded (listing 7)")
+    culling: bool = _flag(True, "back-face culling (listing 6)")
+    nongdam: bool = _flag(False, "Park et al.'s Nong-Dam alpha term, eq. 2.10, multiplies alpha")
+    listing8: bool = _flag(False, "reproduce listing 8 literally: r = 2(n.v)(n-v) with w=1 normals, tu = r.x/m + 0")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            check_value(f.name, getattr(self, f.name))
+
+    def updated(self, **changes: Any) -> Style:
+        """A copy with some values changed, each validated."""
+        return replace(self, **changes)
+
+
+STYLE_FIELDS = {f.name: f for f in fields(Style)}
+
+
+def check_value(key: str, value: Any) -> None:
+    """Raise a ToolkitError naming `key` if the value has the wrong type or is out of range."""
+    f = STYLE_FIELDS[key]
+    expected = f.type if isinstance(f.type, type) else {"float": float, "int": int, "bool": bool, "str": str}[f.type]
+    if expected is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, expected) or (expected is not bool and isinstance(value, bool)):
+        raise ToolkitError(f"style.{key}", f"expected {expected.__name__}, got {value!r}")
+    if "range" in f.metadata:
+        lo, hi = f.metadata["range"]
+        if not lo <= value <= hi:
+            raise ToolkitError(f"style.{key}", f"value {value} out of range [{lo}, {hi}]")
+    if "choices" in f.metadata and value not in f.metadata["choices"]:
+        raise ToolkitError(f"style.{key}", f"value {value!r} not one of {', '.join(f.metadata['choices'])}")
+
+
+def parse_value(key: str, text: str) -> Any:
+    """Parse a `--set key=value` string into the field's type."""
+    if key not in STYLE_FIELDS:
+        raise ToolkitError(f"style.{key}", f"unknown style key (known: {', '.join(STYLE_FIELDS)})")
+    kind = STYLE_FIELDS[key].type
+    kind = kind.__name__ if isinstance(kind, type) else kind
+    try:
+        if kind == "bool":
+            lowered = text.strip().lower()
+            if lowered not in {"true", "false", "1", "0", "on", "off"}:
+                raise ValueError
+            return lowered in {"true", "1", "on"}
+        return {"float": float, "int": int, "str": str}[kind](text)
+    except ValueError:
+        raise ToolkitError(f"style.{key}", f"cannot parse {text!r} as {kind}") from None
+
+
+def style_from_pairs(pairs: list[str], base: Style | None = None) -> Style:
+    """Apply `key=value` strings to a style (the CLI's --set)."""
+    changes: dict[str, Any] = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise ToolkitError(f"--set {pair}", "expected key=value")
+        key, text = pair.split("=", 1)
+        changes[key.strip()] = parse_value(key.strip(), text)
+    return replace(base or Style(), **changes)
+
+
+def style_from_dict(values: dict[str, Any], where: str = "style") -> Style:
+    """Build a style from a mapping (a TOML table); unknown keys are errors naming `where`."""
+    unknown = [k for k in values if k not in STYLE_FIELDS]
+    if unknown:
+        raise ToolkitError(f"{where}.{unknown[0]}", f"unknown style key (known: {', '.join(STYLE_FIELDS)})")
+    return Style(**values)
+
+
+def defaults_table() -> list[tuple[str, str, str, str]]:
+    """(key, default, range or choices, doc) for every field, for the README and viewer."""
+    rows = []
+    for f in fields(Style):
+        span = f.metadata.get("range") or f.metadata.get("choices") or ("true", "false")
+        rows.append((f.name, str(f.default if f.default is not MISSING else ""), " .. ".join(map(str, span)),
+                     f.metadata["doc"]))
+    return rows
