@@ -102,23 +102,24 @@ def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.n
 
 def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.ndarray | None = None,
               texture: np.ndarray | None = None, source: str = "",
-              normals: np.ndarray | None = None) -> Mesh:
-    """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `name`."""
+              normals: np.ndarray | None = None, where: str | None = None) -> Mesh:
+    """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
+    label = where or name
     vertices = np.asarray(vertices, dtype=np.float32)
     faces = np.asarray(faces)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) == 0:
-        raise ToolkitError(name, "mesh has no vertices")
+        raise ToolkitError(label, "mesh has no vertices")
     if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
-        raise ToolkitError(name, "mesh has no triangle faces")
+        raise ToolkitError(label, "mesh has no triangle faces")
     if not np.isfinite(vertices).all():
-        raise ToolkitError(name, f"{int((~np.isfinite(vertices)).any(axis=1).sum())} vertex position(s) are NaN or infinite")
+        raise ToolkitError(label, f"{int((~np.isfinite(vertices)).any(axis=1).sum())} vertex position(s) are NaN or infinite")
     if faces.min() < 0 or faces.max() >= len(vertices):
-        raise ToolkitError(name, f"face index out of range (0..{len(vertices) - 1}): found {int(faces.min())}..{int(faces.max())}")
-    faces = _drop_degenerate(name, vertices, faces.astype(np.int32))
+        raise ToolkitError(label, f"face index out of range (0..{len(vertices) - 1}): found {int(faces.min())}..{int(faces.max())}")
+    faces = _drop_degenerate(label, vertices, faces.astype(np.int32))
     if uvs is not None:
         uvs = np.asarray(uvs, dtype=np.float32)
         if uvs.shape != (len(vertices), 2) or not np.isfinite(uvs).all():
-            raise ToolkitError(name, "texture coordinates do not match the vertices or are NaN")
+            raise ToolkitError(label, "texture coordinates do not match the vertices or are NaN")
     if normals is None:
         normals = angle_weighted_normals(vertices, faces)
     return Mesh(name, vertices, faces, np.asarray(normals, dtype=np.float32), uvs, texture, source)
@@ -164,6 +165,32 @@ def _read_texture(path: Path) -> np.ndarray:
     return np.ascontiguousarray(image[:, :, ::-1])
 
 
+def _why_empty(path: Path) -> str:
+    """Explain an OBJ that pymeshlab read as empty: it silently drops NaN vertices and bad indices."""
+    if path.suffix.lower() != ".obj":
+        return "mesh is empty (no faces)"
+    vertex_count = 0
+    for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+        parts = line.split()
+        if parts[:1] == ["v"]:
+            vertex_count += 1
+            if not all(np.isfinite(float(x)) for x in parts[1:4] if _is_float(x)):
+                return f"line {number}: vertex position is NaN or infinite"
+        elif parts[:1] == ["f"]:
+            indices = [int(p.split("/")[0]) for p in parts[1:] if p.split("/")[0].lstrip("-").isdigit()]
+            if any(i == 0 or abs(i) > vertex_count for i in indices):
+                return f"line {number}: face index out of range (1..{vertex_count})"
+    return "mesh is empty (no faces)"
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _load_pymeshlab(path: Path) -> Mesh:
     import pymeshlab
 
@@ -174,7 +201,7 @@ def _load_pymeshlab(path: Path) -> Mesh:
         raise ToolkitError(str(path), f"cannot be read as a mesh ({str(exc).strip().splitlines()[0]})") from None
     m = ms.current_mesh()
     if m.vertex_number() == 0 or m.face_number() == 0:
-        raise ToolkitError(str(path), "mesh is empty (no faces)")
+        raise ToolkitError(str(path), _why_empty(path))
     vertices, faces = m.vertex_matrix(), m.face_matrix()
     uvs = texture = None
     textures = m.textures() if hasattr(m, "textures") else {}
@@ -184,7 +211,7 @@ def _load_pymeshlab(path: Path) -> Mesh:
     elif m.has_vertex_tex_coord() and textures:
         uvs = m.vertex_tex_coord_matrix()
         texture = _read_texture(_texture_path(path, next(iter(textures))))
-    return make_mesh(path.stem, vertices, faces, uvs=uvs, texture=texture, source=str(path))
+    return make_mesh(path.stem, vertices, faces, uvs=uvs, texture=texture, source=str(path), where=str(path))
 
 
 def _load_open3d(path: Path) -> Mesh:
@@ -193,7 +220,7 @@ def _load_open3d(path: Path) -> Mesh:
     tm = o3d.io.read_triangle_mesh(str(path))
     if len(tm.vertices) == 0 or len(tm.triangles) == 0:
         raise ToolkitError(str(path), "mesh is empty or cannot be read")
-    return make_mesh(path.stem, np.asarray(tm.vertices), np.asarray(tm.triangles), source=str(path))
+    return make_mesh(path.stem, np.asarray(tm.vertices), np.asarray(tm.triangles), source=str(path), where=str(path))
 
 
 def _check_texture_refs(path: Path) -> None:

@@ -136,24 +136,28 @@ class Renderer:
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self._sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _set_uniforms(self, program: moderngl.Program, style: Style, camera: Camera, light: Light,
-                      model: np.ndarray) -> None:
+    def frame_uniforms(self, style: Style, camera: Camera, light: Light, model: np.ndarray) -> dict:
+        """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
         view = camera.view()
-        values = {
+        return {
             "model": _f4(model), "view": _f4(view), "proj": _f4(camera.projection(self.width / self.height)),
-        }
-        for name, raw in values.items():
-            program[name].write(raw)
-        scalars = {
             "light_pos": tuple(map(float, light.position)), "view_pos": tuple(map(float, camera.eye())),
             "nongdam_center": tuple(map(float, (view @ model @ [0, 0, 0, 1.0])[:3])),
             "unlit_outline": style.unlit_outline, "lit_outline": style.lit_outline,
             "solid_outline_color": style.solid_outline_color, "wobble": style.wobble,
             "texture_luminance": style.texture_luminance, "alpha_threshold": style.alpha_threshold,
-            "alpha_skip": style.alpha_skip, "tone_size": float(self.tone.width), "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2,
+            "alpha_skip": style.alpha_skip, "tone_size": float(self.tone.width),
+            "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2,
         }
-        for name, value in scalars.items():
-            if name in program:  # the GLSL compiler drops uniforms a switch leaves unused
+
+    def _set_uniforms(self, program: moderngl.Program, style: Style, camera: Camera, light: Light,
+                      model: np.ndarray) -> None:
+        for name, value in self.frame_uniforms(style, camera, light, model).items():
+            if name not in program:  # the GLSL compiler drops uniforms a switch leaves unused
+                continue
+            if isinstance(value, bytes):
+                program[name].write(value)
+            else:
                 program[name].value = value
 
     def _depth_prepass(self, gpu: GpuMesh, camera: Camera, model: np.ndarray, culling: bool) -> None:
@@ -166,9 +170,11 @@ class Renderer:
         self.ctx.disable(moderngl.BLEND)
         (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
         self.fbo.color_mask = False, False, False, False
+        self.fbo.use()  # moderngl applies a framebuffer's colour mask on use()
         self.ctx.depth_func = "<"
         gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
         self.fbo.color_mask = True, True, True, True
+        self.fbo.use()
         self.ctx.depth_func = "<="
 
     def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),

@@ -1,0 +1,82 @@
+"""The CLI: each bad input gives exit status 2 and one error line naming the file or key."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    err = capsys.readouterr().err.strip().splitlines()
+    return code, err
+
+
+@pytest.fixture()
+def bad_files(tmp_path):
+    files = {
+        "empty.obj": "",
+        "garbage.ply": "this is not a mesh \x00\x01\x02",
+        "nan.obj": "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n",
+        "index.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+        "degenerate.obj": "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\n",
+        "escape.obj": "mtllib ../outside.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    }
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "notex.mtl").write_text("newmtl m\nmap_Kd missing.png\n")
+    (tmp_path / "notex.obj").write_text("mtllib notex.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                        "usemtl m\nf 1/1 2/2 3/3\n")
+    return tmp_path
+
+
+@pytest.mark.parametrize("filename, message", [
+    ("missing.obj", "file not found"),
+    ("empty.obj", "file is empty"),
+    ("garbage.ply", "cannot be read"),
+    ("nan.obj", "NaN"),
+    ("index.obj", "out of range"),
+    ("degenerate.obj", "all faces are degenerate"),
+    ("escape.obj", "leaves the mesh's folder"),
+    ("notex.obj", "texture 'missing.png' is missing"),
+])
+def test_bad_mesh_files(capsys, bad_files, filename, message):
+    path = bad_files / filename
+    code, err = _run(capsys, "render", str(path), "-o", str(bad_files / "out.png"))
+    assert code == 2
+    assert len(err) == 1 and str(path) in err[0] and message in err[0]
+    assert not (bad_files / "out.png").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["render", "no-such-mesh", "-o", "x.png"], "no-such-mesh: unknown catalogue mesh"),
+    (["render", "sphere-482", "-o", "x.png", "--set", "nope=1"], "style.nope: unknown style key"),
+    (["render", "sphere-482", "-o", "x.png", "--set", "wobble=1.5"], "style.wobble: value 1.5 out of range"),
+    (["render", "sphere-482", "-o", "x.png", "--set", "tone_form=max"], "style.tone_form: value 'max' not one of"),
+    (["render", "sphere-482", "-o", "x.png", "--set", "culling=maybe"], "style.culling: cannot parse"),
+])
+def test_bad_names_and_values(capsys, tmp_path, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
+    code, err = _run(capsys, *argv)
+    assert code == 2 and len(err) == 1 and message in err[0]
+
+
+def test_render_writes_requested_size(capsys, tmp_path):
+    import cv2
+
+    out = tmp_path / "s.png"
+    assert main(["render", "sphere-482", "-o", str(out), "--width", "96", "--height", "64",
+                 "--set", "cel_shader=false"]) == 0
+    image = cv2.imread(str(out))
+    assert image.shape == (64, 96, 3)
+    assert 40 < image.mean() < 250  # paper and ink, neither blank nor black
+
+
+def test_bench_prints_median_per_mesh(capsys):
+    assert main(["bench", "sphere-482", "--frames", "3", "--warmup", "1", "--width", "64", "--height", "48"]) == 0
+    out = capsys.readouterr().out
+    assert "sphere-482" in out and "482 vertices" in out
+    median = float(out.split("median")[1].split("ms")[0])
+    assert median > 0

@@ -1,0 +1,53 @@
+"""Mesh loading, validation, normals and normalisation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit.errors import ToolkitError
+from toolkit.mesh import angle_weighted_normals, load_mesh, make_mesh
+
+
+def test_quads_are_triangulated(tmp_path):
+    p = tmp_path / "quad.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    mesh = load_mesh(p)
+    assert mesh.face_count == 2
+    assert mesh.vertex_count == 4
+
+
+def test_normalised_to_unit_box(tmp_path):
+    p = tmp_path / "tri.obj"
+    p.write_text("v 10 10 10\nv 14 10 10\nv 10 12 10\nf 1 2 3\n")
+    mesh = load_mesh(p)
+    np.testing.assert_allclose(mesh.vertices.max(0) - mesh.vertices.min(0), [1.0, 0.5, 0.0], atol=1e-6)
+    np.testing.assert_allclose((mesh.vertices.max(0) + mesh.vertices.min(0)) / 2, 0.0, atol=1e-6)
+
+
+def test_angle_weighted_normal_of_cube_corner_is_diagonal():
+    # A cube corner (0,0,0) shared by 3 faces, 2 triangles each: angle weighting gives each face
+    # equal weight (pi/2 split over its triangles), so the normal is -(1,1,1)/sqrt(3).
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1]], float)
+    f = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 5], [0, 5, 4], [0, 4, 6], [0, 6, 3]])
+    n = angle_weighted_normals(v, f)[0]
+    np.testing.assert_allclose(n, -np.ones(3) / np.sqrt(3), atol=1e-6)
+
+
+def test_a_few_degenerate_faces_are_dropped_with_warning():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 2, 2]], float)
+    f = np.array([[0, 1, 2], [3, 3, 1]])
+    with pytest.warns(UserWarning, match="dropped 1 degenerate"):
+        mesh = make_mesh("m", v, f)
+    assert mesh.face_count == 1
+
+
+@pytest.mark.parametrize("vertices, faces, message", [
+    (np.zeros((0, 3)), np.zeros((0, 3), int), "no vertices"),
+    (np.array([[0, 0, 0], [1, 0, 0], [np.nan, 1, 0]]), np.array([[0, 1, 2]]), "NaN"),
+    (np.eye(3), np.array([[0, 1, 7]]), "out of range"),
+    (np.array([[0, 0, 0], [1, 1, 1], [2, 2, 2]]), np.array([[0, 1, 2]]), "all faces are degenerate"),
+])
+def test_bad_arrays_raise_one_clear_error(vertices, faces, message):
+    with pytest.raises(ToolkitError, match=message):
+        make_mesh("bad", vertices, faces)

@@ -1,0 +1,30 @@
+"""Procedural textures: deterministic, tileable where they tile, the tone ramp as Kang's."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit import textures
+
+
+def test_all_textures_deterministic():
+    for name, build in textures.catalogue().items():
+        np.testing.assert_array_equal(build(), build(), err_msg=name)
+
+
+def test_paper_tiles_seamlessly():
+    img = textures.paper().astype(float).mean(axis=2)
+    seam = np.abs(img[:, 0] - img[:, -1]).mean()
+    inner = np.abs(np.diff(img, axis=1)).mean()
+    assert seam < 2.0 * inner  # the wrap-around step is like any neighbouring step
+
+
+def test_tone_ramp_runs_black_to_white_monotonically():
+    row = textures.tone()[8, :, 0].astype(int)
+    assert row[0] <= 2 and row[-1] >= 253
+    assert (np.diff(row) >= 0).all()
+
+
+def test_brushes_differ_in_dryness():
+    means = [textures.brush(**p).mean() for p in textures.BRUSH_PRESETS]
+    assert means[0] < means[1] < means[2]  # drier brushes leave more paper
