@@ -116,8 +116,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _register_compare(sub) -> None:
+    from toolkit.compare import register
+
+    register(sub)
+
+
 # Later stages add their subcommands here (each a function taking the subparsers object).
-_EXTRA_COMMANDS: list[Callable] = []
+_EXTRA_COMMANDS: list[Callable] = [_register_compare]
 
 
 def main(argv: list[str] | None = None) -> int:

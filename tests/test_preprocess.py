@@ -1,0 +1,105 @@
+"""Preprocessing: each operation against a stated tolerance, recipes, budget, cache, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit import quality
+from toolkit.catalog import get_mesh
+from toolkit.errors import ToolkitError
+from toolkit.mesh import Mesh, make_mesh
+from toolkit.preprocess import Step, op_decimate, op_remesh, op_repair
+from toolkit.recipes import budget_faces, parse_step, recipe_steps, run_steps
+
+
+def test_remesh_reaches_target_edge_length_within_15_percent():
+    out = op_remesh(get_mesh("bunny-2503"), {"edge": 0.02})
+    assert abs(quality.mean_edge_length(out) - 0.02) / 0.02 < 0.15
+
+
+@pytest.mark.parametrize("name, target", [("bunny", 5000), ("bunny10k", 3000), ("cow", 1500)])
+def test_decimation_hits_face_count_within_2_percent(name, target):
+    out = op_decimate(get_mesh(name), {"faces": target})
+    assert abs(out.face_count - target) / target <= 0.02
+
+
+def test_uvs_survive_decimation_of_textured_bunny():
+    mesh = get_mesh("bunny10k")
+    out = op_decimate(mesh, {"faces": 3000})
+    assert out.uvs is not None and out.texture is not None
+    assert 0.0 <= out.uvs.min() and out.uvs.max() <= 1.0
+    # The texture still covers most of the same UV box (decimation did not collapse the atlas).
+    assert np.ptp(out.uvs, axis=0).min() > 0.8 * np.ptp(mesh.uvs, axis=0).min()
+
+
+@pytest.mark.parametrize("name, recipe, bound", [
+    ("sphere-482", "lowpoly-fix", 2.0), ("cartoon-airplane", "lowpoly-fix", 2.0),
+    ("bunny", "lod", 1.0), ("cow", "lod", 1.0),
+])
+def test_recipes_keep_shape_within_hausdorff_bound(name, recipe, bound):
+    _, reports = run_steps(get_mesh(name), recipe_steps(recipe), use_cache=False)
+    assert max(r.hausdorff_max_pct for r in reports) <= bound  # % of bounding-box diagonal
+
+
+def test_lowpoly_fix_picks_the_right_strategy():
+    _, sphere = run_steps(get_mesh("sphere-482"), recipe_steps("lowpoly-fix"), use_cache=False)
+    _, plane = run_steps(get_mesh("cartoon-airplane"), recipe_steps("lowpoly-fix"), use_cache=False)
+    assert "Loop subdivision x2" in sphere[-1].note
+    assert "crease-split normals, positions kept" in plane[-1].note
+    # Fewer faces than the dissertation's smooth variants (58,082 / 855,275 vertices).
+    assert sphere[-1].vertices_after < 58082 and plane[-1].vertices_after < 855275
+
+
+def test_repair_cleans_a_constructed_broken_mesh():
+    # A unit tetrahedron with a duplicated vertex, a zero-area face and one flipped face.
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 0, 0]], float)
+    f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [4, 2, 3], [0, 1, 4]])  # last: zero area
+    f[1] = f[1][::-1]  # flipped
+    with pytest.warns(UserWarning):
+        broken = make_mesh("broken", v, f)
+    out = op_repair(broken, {})
+    manifold, watertight = quality.topology(out)
+    assert out.position_count == 4 and out.face_count == 4
+    assert manifold and watertight
+    # Coherent orientation: every edge is used once in each direction.
+    edges = np.concatenate([out.faces[:, [0, 1]], out.faces[:, [1, 2]], out.faces[:, [2, 0]]])
+    assert len({tuple(e) for e in edges}) == 12
+
+
+def test_budget_picks_fewer_faces_for_a_smaller_object():
+    mesh = get_mesh("bunny")
+    near, _ = budget_faces(mesh, edge_px=4.0, distance=1.5)
+    far, _ = budget_faces(mesh, edge_px=4.0, distance=6.0)
+    assert far < near
+    assert near / far == pytest.approx(16.0, rel=1e-3)  # faces scale with projected area
+
+
+def test_same_input_and_steps_give_identical_output():
+    steps = [Step("repair"), Step("decimate", {"ratio": 0.3})]
+    a, _ = run_steps(get_mesh("cow"), steps, use_cache=False)
+    b, _ = run_steps(get_mesh("cow"), steps, use_cache=False)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    np.testing.assert_array_equal(a.faces, b.faces)
+
+
+def test_cached_result_is_reused():
+    steps = [Step("decimate", {"ratio": 0.5})]
+    first, _ = run_steps(get_mesh("bone"), steps)
+    second, reports = run_steps(get_mesh("bone"), steps)
+    np.testing.assert_array_equal(first.faces, second.faces)
+    assert reports[0].faces_after == first.face_count
+
+
+@pytest.mark.parametrize("step, message", [
+    ("nosuch", "unknown operation"), ("decimate:face=10", "unknown parameter 'face'"),
+    ("decimate:faces=10", "cannot keep a shape"), ("remesh:edge=2", "outside"),
+])
+def test_bad_steps_name_the_problem(step, message):
+    with pytest.raises(ToolkitError, match=message):
+        run_steps(get_mesh("cow"), [parse_step(step)], use_cache=False)
+
+
+def test_steps_that_cannot_keep_uvs_refuse():
+    with pytest.raises(ToolkitError, match="cannot keep texture coordinates"):
+        run_steps(get_mesh("bunny10k"), [Step("subdivide", {"scheme": "loop"})], use_cache=False)

@@ -1,0 +1,161 @@
+"""`sumie preprocess` and `sumie compare`: run a recipe, report it, render before and after."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import statistics
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.catalog import get_mesh
+from toolkit.errors import ToolkitError
+from toolkit.preprocess import Step, StepReport
+from toolkit.recipes import parse_step, recipe_steps, run_steps
+
+REPORT_COLUMNS = ["op", "seconds", "vertices_before", "vertices_after", "faces_before", "faces_after",
+                  "hausdorff_mean_pct", "hausdorff_max_pct", "min_angle_deg", "p5_angle_deg", "mean_aspect",
+                  "manifold", "watertight", "note"]
+
+
+def steps_from_args(args: argparse.Namespace) -> list[Step]:
+    if args.recipe and args.step:
+        raise ToolkitError("--recipe/--step", "give a recipe or steps, not both")
+    if args.recipe:
+        return recipe_steps(args.recipe)
+    if not args.step:
+        raise ToolkitError("--recipe/--step", "give --recipe NAME or at least one --step op:key=value")
+    return [parse_step(s) for s in args.step]
+
+
+def format_report(reports: list[StepReport]) -> str:
+    """The per-step report as a Markdown table."""
+    lines = ["| " + " | ".join(REPORT_COLUMNS) + " |", "|" + "---|" * len(REPORT_COLUMNS)]
+    for r in reports:
+        row = asdict(r)
+        cells = [f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in REPORT_COLUMNS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_mesh(path: Path, mesh) -> None:
+    """Write a mesh atomically with pymeshlab (the extension picks the format)."""
+    from toolkit.preprocess import to_meshset
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    ms = to_meshset(mesh)
+    try:
+        ms.save_current_mesh(str(tmp), save_wedge_texcoord=False) if mesh.uvs is None else ms.save_current_mesh(str(tmp))
+    except Exception as exc:  # pymeshlab raises its own exception type per format
+        raise ToolkitError(str(path), f"cannot write mesh ({exc})") from None
+    tmp.replace(path)
+
+
+def cmd_preprocess(args: argparse.Namespace) -> None:
+    mesh = get_mesh(args.input)
+    result, reports = run_steps(mesh, steps_from_args(args), use_cache=not args.no_cache)
+    write_mesh(Path(args.output), result)
+    print(format_report(reports))
+    print(f"{args.output}: {result.position_count} vertices, {result.face_count} faces")
+
+
+def _frame_ms(renderer, gpu, style, camera, light, frames: int) -> float:
+    from toolkit.bench import time_frames
+
+    return statistics.median(time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=3))
+
+
+def cmd_compare(args: argparse.Namespace) -> None:
+    from toolkit.camera import Camera, Light
+    from toolkit.gl import create_context
+    from toolkit.render import Renderer
+    from toolkit.style import style_from_pairs
+    from toolkit.textures import write_png
+
+    style = style_from_pairs(args.set)
+    mesh = get_mesh(args.mesh)
+    result, reports = run_steps(mesh, steps_from_args(args))
+    camera, light = Camera(), Light()
+    renderer = Renderer(create_context(), args.width, args.height)
+    out = Path(args.output)
+    images, rows = [], []
+    for label, m in (("before", mesh), ("after", result)):
+        gpu = renderer.upload(m)
+        images.append(renderer.render(gpu, style, camera, light))
+        rows.append({"mesh": label, "vertices": m.position_count, "faces": m.face_count,
+                     "median_ms": round(_frame_ms(renderer, gpu, style, camera, light, args.frames), 3)})
+        gpu.release()
+    write_png(out / "sheet.png", np.hstack(images))
+    table = "| mesh | vertices | faces | median ms/frame |\n|---|---:|---:|---:|\n" + "\n".join(
+        f"| {r['mesh']} | {r['vertices']} | {r['faces']} | {r['median_ms']:.3f} |" for r in rows)
+    text = (f"# {mesh.name}: {args.recipe or 'custom steps'}\n\n## Steps\n\n{format_report(reports)}\n\n"
+            f"## Render ({args.width}x{args.height}, {renderer.ctx.info['GL_RENDERER']}, "
+            f"median of {args.frames} frames)\n\n{table}\n")
+    _atomic_text(out / "compare.md", text)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    _atomic_text(out / "frames.csv", buf.getvalue())
+    print(text)
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def register(sub) -> None:
+    """Add `preprocess` and `compare` to the sumie command."""
+    p = sub.add_parser("preprocess", help="run preprocessing steps on a mesh and write it")
+    p.add_argument("input")
+    p.add_argument("output")
+    p.add_argument("--recipe")
+    p.add_argument("--step", action="append", default=[], metavar="OP:KEY=VALUE,...")
+    p.add_argument("--no-cache", action="store_true")
+    p.set_defaults(func=cmd_preprocess)
+
+    p = sub.add_parser("compare", help="render a mesh before and after a recipe, with its report")
+    p.add_argument("mesh")
+    p.add_argument("--recipe")
+    p.add_argument("--step", action="append", default=[], metavar="OP:KEY=VALUE,...")
+    p.add_argument("-o", "--output", required=True)
+    p.add_argument("--width", type=int, default=1024)
+    p.add_argument("--height", type=int, default=768)
+    p.add_argument("--frames", type=int, default=30)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.set_defaults(func=cmd_compare)
+    register_bench_ops(sub)
+
+
+def cmd_bench_ops(args: argparse.Namespace) -> None:
+    """Seconds per preprocessing operation on UV spheres of about 10k, 100k and 1M faces."""
+    import time
+
+    from toolkit.mesh import make_mesh
+    from toolkit.procedural import uv_sphere
+    from toolkit.preprocess import OPS
+
+    plan = {"repair": {}, "decimate": {"ratio": 0.5}, "smooth": {"method": "taubin", "steps": 5},
+            "smooth_normals": {"steps": 5}, "normals": {"crease": 35.0}, "subdivide": {"scheme": "midpoint"}}
+    print("| faces | " + " | ".join(plan) + " |\n|---:|" + "---:|" * len(plan))
+    for segments in (72, 224, 708):  # 2*s*(s/2-1) faces: ~10k, ~100k, ~1M
+        v, f, _ = uv_sphere(segments, segments // 2)
+        mesh = make_mesh(f"sphere-{len(f)}", v, f)
+        cells = []
+        for op, params in plan.items():
+            start = time.perf_counter()
+            OPS[op](mesh, params)
+            cells.append(f"{time.perf_counter() - start:.3f}")
+        print(f"| {mesh.face_count} | " + " | ".join(cells) + " |", flush=True)
+
+
+def register_bench_ops(sub) -> None:
+    sub.add_parser("bench-ops", help="seconds per preprocessing operation at 10k/100k/1M faces"
+                   ).set_defaults(func=cmd_bench_ops)

@@ -1,0 +1,290 @@
+"""Preprocessing: repair, remesh, smooth, subdivide, decimate and re-normal a mesh, step by step.
+
+Each operation is one library call (pymeshlab, fast-simplification) wrapped to keep UVs where the
+library can and to refuse where it cannot. `run_steps` reports, per step, time, counts,
+Hausdorff distance to the recipe's input, triangle quality and topology flags.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from toolkit.errors import ToolkitError
+from toolkit.mesh import Mesh, angle_weighted_normals, make_mesh, split_wedge_uvs
+
+
+@dataclass(frozen=True)
+class Step:
+    """One operation with its parameters, e.g. Step("decimate", {"faces": 5000})."""
+
+    op: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+    def key(self) -> str:
+        return json.dumps([self.op, self.params], sort_keys=True)
+
+
+@dataclass
+class StepReport:
+    """What one step did and what it cost."""
+
+    op: str
+    params: dict[str, Any]
+    seconds: float
+    vertices_before: int
+    faces_before: int
+    vertices_after: int
+    faces_after: int
+    hausdorff_mean_pct: float
+    hausdorff_max_pct: float
+    min_angle_deg: float
+    p5_angle_deg: float
+    mean_aspect: float
+    manifold: bool
+    watertight: bool
+    note: str = ""
+
+
+# ---- pymeshlab bridge -------------------------------------------------------------------
+
+def to_meshset(mesh: Mesh, *, wedge_uvs: bool = False):
+    """A pymeshlab MeshSet holding the mesh (per-vertex UVs, or per-wedge for texture decimation)."""
+    import pymeshlab
+
+    kwargs: dict[str, Any] = {}
+    if mesh.uvs is not None:
+        kwargs["v_tex_coords_matrix"] = mesh.uvs.astype(np.float64)
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(mesh.vertices.astype(np.float64), mesh.faces.astype(np.int32), **kwargs))
+    if wedge_uvs and mesh.uvs is not None:
+        ms.compute_texcoord_transfer_vertex_to_wedge()  # also sets each face's texture index
+    return ms
+
+
+def from_meshset(ms, like: Mesh, *, keep_uvs: bool) -> Mesh:
+    """Back to a Mesh; UVs from wedge or vertex coordinates when `keep_uvs`."""
+    m = ms.current_mesh()
+    v, f = m.vertex_matrix(), m.face_matrix()
+    uvs = None
+    if keep_uvs and like.uvs is not None:
+        if m.has_wedge_tex_coord():
+            v, f, uvs = split_wedge_uvs(v, f, m.wedge_tex_coord_matrix())
+        elif m.has_vertex_tex_coord():
+            uvs = m.vertex_tex_coord_matrix()
+    return make_mesh(like.name, v, f, uvs=uvs, texture=like.texture if uvs is not None else None,
+                     source=like.source)
+
+
+def _refuse_uvs(mesh: Mesh, op: str, params: dict) -> None:
+    if mesh.uvs is not None and not params.get("drop_uvs", False):
+        raise ToolkitError(f"step {op}", "cannot keep texture coordinates; pass drop_uvs=true to drop them")
+
+
+# ---- operations -------------------------------------------------------------------------
+
+def op_repair(mesh: Mesh, params: dict) -> Mesh:
+    """Merge duplicate vertices, drop null/duplicate faces and unreferenced vertices, fix
+    non-manifold edges and vertices, orient faces coherently."""
+    ms = to_meshset(mesh)
+    ms.meshing_remove_duplicate_vertices()
+    ms.meshing_remove_duplicate_faces()
+    ms.meshing_remove_null_faces()
+    ms.meshing_repair_non_manifold_edges()
+    ms.meshing_repair_non_manifold_vertices()
+    ms.meshing_remove_unreferenced_vertices()
+    ms.meshing_re_orient_faces_coherently()
+    return from_meshset(ms, mesh, keep_uvs=True)
+
+
+def op_remesh(mesh: Mesh, params: dict) -> Mesh:
+    """Isotropic explicit remeshing to `edge` (absolute, in unit-box units)."""
+    import pymeshlab
+
+    _refuse_uvs(mesh, "remesh", params)
+    edge = float(params["edge"])
+    if not 1e-4 <= edge <= 0.5:
+        raise ToolkitError("step remesh", f"edge={edge} outside 0.0001..0.5 (unit-box units)")
+    ms = to_meshset(mesh)
+    ms.meshing_isotropic_explicit_remeshing(targetlen=pymeshlab.PureValue(edge),
+                                            iterations=int(params.get("iterations", 10)),
+                                            featuredeg=float(params.get("featuredeg", 30.0)))
+    return from_meshset(ms, mesh, keep_uvs=False)
+
+
+def op_smooth(mesh: Mesh, params: dict) -> Mesh:
+    """Positional smoothing: method=taubin (lambda, mu, steps) or hc (steps); UVs are kept."""
+    method = params.get("method", "taubin")
+    ms = to_meshset(mesh)
+    steps = int(params.get("steps", 10))
+    if method == "taubin":
+        ms.apply_coord_taubin_smoothing(lambda_=float(params.get("lambda", 0.5)),
+                                        mu=float(params.get("mu", -0.53)), stepsmoothnum=steps)
+    elif method == "hc":
+        for _ in range(steps):
+            ms.apply_coord_hc_laplacian_smoothing()
+    else:
+        raise ToolkitError("step smooth", f"method={method!r} not one of taubin, hc")
+    return from_meshset(ms, mesh, keep_uvs=True)
+
+
+def op_smooth_normals(mesh: Mesh, params: dict) -> Mesh:
+    """Normal-only smoothing: normals of a Taubin-smoothed copy on the unchanged positions."""
+    smoothed = op_smooth(mesh, {"method": "taubin", "steps": params.get("steps", 10)})
+    if smoothed.vertex_count != mesh.vertex_count:
+        raise ToolkitError("step smooth_normals", "smoothing changed the vertex count")
+    return Mesh(mesh.name, mesh.vertices, mesh.faces, smoothed.normals, mesh.uvs, mesh.texture, mesh.source)
+
+
+def op_subdivide(mesh: Mesh, params: dict) -> Mesh:
+    """Subdivision: scheme=loop|midpoint|butterfly, `iterations` times (UVs cannot be kept)."""
+    _refuse_uvs(mesh, "subdivide", params)
+    scheme = params.get("scheme", "loop")
+    filters = {"loop": "meshing_surface_subdivision_loop", "midpoint": "meshing_surface_subdivision_midpoint",
+               "butterfly": "meshing_surface_subdivision_butterfly"}
+    if scheme not in filters:
+        raise ToolkitError("step subdivide", f"scheme={scheme!r} not one of {', '.join(filters)}")
+    import pymeshlab
+
+    ms = to_meshset(mesh)
+    getattr(ms, filters[scheme])(iterations=int(params.get("iterations", 1)),
+                                 threshold=pymeshlab.PercentageValue(0.0))
+    return from_meshset(ms, mesh, keep_uvs=False)
+
+
+def _target_faces(mesh: Mesh, params: dict) -> int:
+    if "faces" in params:
+        target = int(params["faces"])
+    elif "ratio" in params:
+        target = int(round(mesh.face_count * float(params["ratio"])))
+    else:
+        raise ToolkitError("step decimate", "needs faces=N or ratio=R")
+    if target < 20:
+        raise ToolkitError("step decimate", f"target of {target} faces cannot keep a shape (minimum 20)")
+    if target >= mesh.face_count:
+        raise ToolkitError("step decimate", f"target {target} faces is not below the mesh's {mesh.face_count}")
+    return target
+
+
+def op_decimate(mesh: Mesh, params: dict) -> Mesh:
+    """Quadric decimation to `faces` or `ratio`: fast-simplification, or pymeshlab's texture-aware
+    edge collapse when the mesh has UVs."""
+    target = _target_faces(mesh, params)
+    if mesh.uvs is not None:
+        ms = to_meshset(mesh, wedge_uvs=True)
+        ms.meshing_decimation_quadric_edge_collapse_with_texture(targetfacenum=target, preserveboundary=True)
+        return from_meshset(ms, mesh, keep_uvs=True)
+    import fast_simplification
+
+    v, f = fast_simplification.simplify(mesh.vertices, mesh.faces, target_count=target)
+    used = np.unique(f)
+    remap = np.zeros(len(v), np.int64)
+    remap[used] = np.arange(len(used))
+    return make_mesh(mesh.name, v[used], remap[f], source=mesh.source)
+
+
+def crease_normals(vertices: np.ndarray, faces: np.ndarray, crease_deg: float
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Split vertices where the dihedral angle exceeds `crease_deg` (Blender's auto-smooth).
+
+    Written by hand: none of pymeshlab, open3d or trimesh splits normals by a crease angle.
+    Each corner averages the angle-weighted normals of the faces around its vertex that lie
+    within the crease angle of its own face. Returns (vertices, faces, normals), welded again.
+    """
+    tri = vertices[faces].astype(np.float64)
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-30)
+    angles = np.zeros(faces.shape)
+    for k in range(3):
+        a, b = tri[:, (k + 1) % 3] - tri[:, k], tri[:, (k + 2) % 3] - tri[:, k]
+        cos = (a * b).sum(1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        angles[:, k] = np.arccos(np.clip(cos, -1, 1))
+    corner_v = faces.reshape(-1)
+    corner_f = np.repeat(np.arange(len(faces)), 3)
+    order = np.argsort(corner_v, kind="stable")
+    sv, sf, sa = corner_v[order], corner_f[order], angles.reshape(-1)[order]
+    starts = np.searchsorted(sv, np.arange(len(vertices)))
+    ends = np.searchsorted(sv, np.arange(len(vertices)), side="right")
+    cos_limit = math.cos(math.radians(crease_deg))
+    normals = np.zeros((len(corner_v), 3))
+    for i, (v, f) in enumerate(zip(corner_v, corner_f)):
+        ring_f, ring_a = sf[starts[v]:ends[v]], sa[starts[v]:ends[v]]
+        near = fn[ring_f] @ fn[f] >= cos_limit
+        n = (fn[ring_f[near]] * ring_a[near, None]).sum(0)
+        normals[i] = n / max(np.linalg.norm(n), 1e-30)
+    key = np.hstack([corner_v[:, None].astype(np.float64), np.round(normals, 5)])
+    unique, inverse = np.unique(key, axis=0, return_inverse=True)
+    return (vertices[unique[:, 0].astype(np.int64)], inverse.reshape(-1, 3).astype(np.int32),
+            unique[:, 1:].astype(np.float32))
+
+
+def op_normals(mesh: Mesh, params: dict) -> Mesh:
+    """Angle-weighted normals; with `crease` (degrees) split at sharper edges (UVs kept when unsplit)."""
+    if "crease" not in params:
+        return Mesh(mesh.name, mesh.vertices, mesh.faces, angle_weighted_normals(mesh.vertices, mesh.faces),
+                    mesh.uvs, mesh.texture, mesh.source)
+    _refuse_uvs(mesh, "normals", params)
+    v, f, n = crease_normals(mesh.vertices, mesh.faces, float(params["crease"]))
+    return make_mesh(mesh.name, v, f, normals=n, source=mesh.source)
+
+
+def sharp_edge_fraction(mesh: Mesh, crease_deg: float) -> float:
+    """Fraction of interior edges whose dihedral angle exceeds `crease_deg`."""
+    tri = mesh.vertices[mesh.faces].astype(np.float64)
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-30)
+    pos = np.unique(mesh.vertices, axis=0, return_inverse=True)[1].reshape(-1)
+    welded = pos[mesh.faces]
+    edges = np.sort(np.concatenate([welded[:, [0, 1]], welded[:, [1, 2]], welded[:, [2, 0]]]), axis=1)
+    face_of = np.tile(np.arange(len(mesh.faces)), 3)
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    e, fo = edges[order], face_of[order]
+    same = (e[1:] == e[:-1]).all(1)
+    cos = (fn[fo[1:][same]] * fn[fo[:-1][same]]).sum(1)
+    return float((cos < math.cos(math.radians(crease_deg))).mean()) if same.any() else 0.0
+
+
+def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
+    """Give a low-poly mesh a normal field the shaders can use, keeping its shape.
+
+    Curved surfaces (few edges sharper than `crease`) get Loop subdivision, gentle positional
+    smoothing towards the limit surface, only as many times (at most `iterations`) as it takes
+    to bring the mean edge under `edge_px` pixels at the default 1024x768 view (a mesh already
+    that fine is kept). Faceted shapes with real creases (boxes, wings) keep their positions
+    and get crease-split normals instead.
+    """
+    from toolkit.quality import mean_edge_length
+
+    crease = float(params.get("crease", 35.0))
+    sharp = sharp_edge_fraction(mesh, crease)
+    if sharp < float(params.get("sharp_fraction", 0.02)):
+        edge_px = mean_edge_length(mesh) * 768 / (2 * 1.5 * math.tan(math.radians(22.5)))
+        wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
+        k = min(int(params.get("iterations", 2)), wanted)
+        out = op_subdivide(mesh, {"scheme": "loop", "iterations": k, "drop_uvs": True}) if k else mesh
+        note = (f"curved ({sharp:.1%} edges > {crease:g} deg, mean edge {edge_px:.1f} px): "
+                f"Loop subdivision x{k}" + (" (UVs dropped)" if k and mesh.uvs is not None else ""))
+    else:
+        out = op_normals(mesh, {"crease": crease, "drop_uvs": True})
+        note = f"creased ({sharp:.1%} edges > {crease:g} deg): crease-split normals, positions kept"
+    return out, note
+
+
+# Operations return a Mesh, or (Mesh, note) when they choose between strategies.
+OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
+    "repair": op_repair, "remesh": op_remesh, "smooth": op_smooth, "smooth_normals": op_smooth_normals,
+    "subdivide": op_subdivide, "decimate": op_decimate, "normals": op_normals,
+    "lowpoly_shading": op_lowpoly_shading,
+}
+PARAMS: dict[str, set[str]] = {
+    "repair": set(), "remesh": {"edge", "iterations", "featuredeg", "drop_uvs"},
+    "smooth": {"method", "lambda", "mu", "steps"}, "smooth_normals": {"steps"},
+    "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio"},
+    "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "sharp_fraction", "edge_px"},
+    "budget": {"edge_px", "width", "height", "distance", "fov"},
+}

@@ -1,0 +1,145 @@
+"""Named preprocessing recipes, the screen-space budget step, and running steps with a cache."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from toolkit import quality
+from toolkit.catalog import cache_dir
+from toolkit.errors import ToolkitError
+from toolkit.mesh import Mesh
+from toolkit.preprocess import OPS, PARAMS, Step, StepReport
+
+log = logging.getLogger("sumie.preprocess")
+
+RECIPES: dict[str, list[Step]] = {
+    # The dissertation's low-poly failures (sphere-482, cartoon-airplane): repair, then a
+    # normal field the N.V edge test and cel bands can use, without changing the shape.
+    "lowpoly-fix": [Step("repair"), Step("lowpoly_shading", {"crease": 35.0, "iterations": 2, "edge_px": 8.0})],
+    # Level of detail: no more triangles than 8-px edges at 1024x768 from the default camera
+    # (finer than the brush-texture detail and the cel bands resolve).
+    "lod": [Step("repair"), Step("budget", {"edge_px": 8.0})],
+}
+
+
+def surface_area(mesh: Mesh) -> float:
+    tri = mesh.vertices[mesh.faces].astype(np.float64)
+    return float(0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
+
+
+def budget_faces(mesh: Mesh, *, edge_px: float, height: int = 768, distance: float = 1.5,
+                 fov: float = 45.0) -> tuple[int, str]:
+    """Face count whose equilateral triangles have `edge_px`-pixel edges on screen.
+
+    Pixels per unit at the object's centre: height / (2 d tan(fov/2)). The visible half of a
+    closed surface faces the camera, so A/2 of area is tessellated at that density; faces =
+    A / (sqrt(3)/4 e^2) for edge e in world units.
+    """
+    px_per_unit = height / (2 * distance * math.tan(math.radians(fov) / 2))
+    edge_world = edge_px / px_per_unit
+    area = surface_area(mesh)
+    faces = int(round(area / (math.sqrt(3) / 4 * edge_world ** 2)))
+    why = (f"{px_per_unit:.0f} px/unit at distance {distance:g}, fov {fov:g}, {height} px high; "
+           f"{edge_px:g}-px edges = {edge_world:.4f} units; area {area:.3f} -> {faces} faces")
+    return faces, why
+
+
+def op_budget(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
+    """Decimate to the screen-space budget; a mesh already within it is left alone (this
+    step never adds triangles: the budget is a ceiling, lowpoly_shading adds where needed)."""
+    from toolkit.preprocess import op_decimate
+
+    keys = {k: params[k] for k in ("height", "distance", "fov") if k in params}
+    faces, why = budget_faces(mesh, edge_px=float(params.get("edge_px", 2.0)), **keys)
+    if faces < mesh.face_count * 0.98:
+        return op_decimate(mesh, {"faces": max(faces, 20)}), f"decimate to {faces}: {why}"
+    return mesh, f"kept {mesh.face_count} faces (budget {faces}): {why}"
+
+
+def validate_steps(steps: list[Step]) -> None:
+    """Every op known and every parameter one it takes; fails naming the step."""
+    for step in steps:
+        if step.op not in OPS and step.op != "budget":
+            raise ToolkitError(f"step {step.op}", f"unknown operation (known: {', '.join([*OPS, 'budget'])})")
+        unknown = set(step.params) - PARAMS[step.op]
+        if unknown:
+            raise ToolkitError(f"step {step.op}", f"unknown parameter {sorted(unknown)[0]!r} "
+                               f"(takes: {', '.join(sorted(PARAMS[step.op])) or 'none'})")
+
+
+def parse_step(text: str) -> Step:
+    """`op:key=value,key=value` -> Step, values parsed as JSON where possible."""
+    op, _, rest = text.partition(":")
+    params: dict[str, Any] = {}
+    for pair in filter(None, rest.split(",")):
+        if "=" not in pair:
+            raise ToolkitError(f"--step {text}", f"expected key=value, got {pair!r}")
+        key, value = pair.split("=", 1)
+        try:
+            params[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            params[key.strip()] = value
+    return Step(op.strip(), params)
+
+
+def recipe_steps(name: str) -> list[Step]:
+    if name not in RECIPES:
+        raise ToolkitError(f"recipe {name}", f"unknown recipe (known: {', '.join(RECIPES)})")
+    return RECIPES[name]
+
+
+def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: float, note: str) -> StepReport:
+    mean, worst = quality.hausdorff_pct(original, after)
+    angles = quality.triangle_angles(after)
+    manifold, watertight = quality.topology(after)
+    return StepReport(step.op, step.params, seconds, before.position_count, before.face_count,
+                      after.position_count, after.face_count, mean, worst, float(angles.min()),
+                      float(np.percentile(angles.min(1), 5)), float(quality.aspect_ratios(after).mean()),
+                      manifold, watertight, note)
+
+
+def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple[Mesh, list[StepReport]]:
+    """Apply steps in order, reporting each; results are cached by input content and steps."""
+    validate_steps(steps)
+    key = hashlib.sha256((mesh.content_hash() + "".join(s.key() for s in steps)).encode()).hexdigest()[:20]
+    path = cache_dir() / "preprocessed" / f"{key}.npz"
+    if use_cache and path.is_file():
+        return _load_cached(path, mesh)
+    current, reports = mesh, []
+    for step in steps:
+        start = time.perf_counter()
+        result = op_budget(current, step.params) if step.op == "budget" else OPS[step.op](current, step.params)
+        result, note = result if isinstance(result, tuple) else (result, "")
+        seconds = time.perf_counter() - start
+        reports.append(_report(step, current, result, mesh, seconds, note))
+        log.info("%s: %d -> %d faces in %.3fs %s", step.op, current.face_count, result.face_count, seconds, note)
+        current = result
+    if use_cache:
+        _save_cached(path, current, reports)
+    return current, reports
+
+
+def _save_cached(path: Path, mesh: Mesh, reports: list[StepReport]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    arrays = {k: getattr(mesh, k) for k in ("vertices", "faces", "normals", "uvs") if getattr(mesh, k) is not None}
+    np.savez(tmp, reports=np.array(json.dumps([asdict(r) for r in reports])), source=np.array(mesh.source), **arrays)
+    tmp.replace(path)
+
+
+def _load_cached(path: Path, original: Mesh) -> tuple[Mesh, list[StepReport]]:
+    with np.load(path) as data:
+        uvs = data["uvs"] if "uvs" in data else None
+        mesh = Mesh(original.name, data["vertices"], data["faces"], data["normals"], uvs,
+                    original.texture if uvs is not None else None, str(data["source"]))
+        reports = [StepReport(**r) for r in json.loads(str(data["reports"]))]
+    return mesh, reports
