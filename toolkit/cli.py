@@ -123,7 +123,13 @@ def _register_compare(sub) -> None:
 
 
 # Later stages add their subcommands here (each a function taking the subparsers object).
-_EXTRA_COMMANDS: list[Callable] = [_register_compare]
+def _register_evaluate(sub) -> None:
+    from toolkit.references import register
+
+    register(sub)
+
+
+_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -145,7 +145,7 @@ def cmd_bench_ops(args: argparse.Namespace) -> None:
     plan = {"repair": {}, "decimate": {"ratio": 0.5}, "smooth": {"method": "taubin", "steps": 5},
             "smooth_normals": {"steps": 5}, "normals": {"crease": 35.0}, "subdivide": {"scheme": "midpoint"}}
     print("| faces | " + " | ".join(plan) + " |\n|---:|" + "---:|" * len(plan))
-    for segments in (72, 224, 708):  # 2*s*(s/2-1) faces: ~10k, ~100k, ~1M
+    for segments in (100, 316, 1000):  # about s^2 faces: ~10k, ~100k, ~1M
         v, f, _ = uv_sphere(segments, segments // 2)
         mesh = make_mesh(f"sphere-{len(f)}", v, f)
         cells = []

@@ -1,0 +1,106 @@
+"""Evaluation metrics against known answers (each expected value derived in its comment)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit import evaluate as ev
+from toolkit.references import read_image
+
+
+def test_identical_images_have_zero_distance_and_perfect_f1():
+    rng = np.random.default_rng(0)
+    d = rng.uniform(0, 1, (64, 64))
+    h = ev.tone_histogram(d)
+    assert ev.tone_emd(h, h) == 0.0 and ev.tone_chi2(h, h) == 0.0
+    assert ev.tone_intersection(h, h) == pytest.approx(1.0)
+    lines = np.zeros((50, 50), bool)
+    lines[25, 5:45] = True
+    assert ev.edge_accuracy(lines, lines)["f1"] == 1.0
+
+
+@pytest.mark.parametrize("k", [1, 3, 7])
+def test_histogram_shifted_by_k_bins_has_emd_k_over_bins(k):
+    # All mass moves k bins of width 1/32: the EMD is k/32 by definition.
+    h1 = np.zeros(32)
+    h1[4] = 1.0
+    h2 = np.roll(h1, k)
+    assert ev.tone_emd(h1, h2) == pytest.approx(k / 32)
+
+
+@pytest.mark.parametrize("k", [1, 3, 5])
+def test_straight_line_cut_into_k_pieces(k):
+    density = np.zeros((40, 200))
+    edges = np.linspace(10, 190, k + 1).astype(int)
+    for a, b in zip(edges[:-1], edges[1:]):
+        density[19:22, a:b - 6] = 1.0  # 3-px thick pieces with 6-px gaps
+    s = ev.strokes(density)
+    assert s["stroke_count"] == k
+    skeleton_px = s["skeleton_px"]
+    assert s["endpoints_per_100px"] == pytest.approx(100 * 2 * k / skeleton_px)
+
+
+def test_line_displaced_by_one_pixel_matches_at_2px_not_half_px():
+    truth = np.zeros((50, 50), bool)
+    truth[25, 5:45] = True
+    drawn = np.roll(truth, 1, axis=0)
+    assert ev.edge_accuracy(drawn, truth, tolerance=2.0)["f1"] == 1.0
+    assert ev.edge_accuracy(drawn, truth, tolerance=0.5)["f1"] == 0.0
+
+
+def test_synthetic_seal_is_masked_and_silk_is_not():
+    silk = np.full((80, 80, 3), [0.80, 0.70, 0.52])  # yellowed silk: orange, unsaturated
+    silk[20:40, 20:40] = [0.75, 0.12, 0.10]           # a vermilion seal
+    mask = ev.seal_mask(silk)
+    assert mask[25:35, 25:35].all()
+    assert not mask[60:, 60:].any()
+    density, valid = ev.ink_density(silk)
+    assert not valid[30, 30] and density[valid].max() < 0.05  # the seal is not read as ink
+
+
+@pytest.mark.parametrize("paper", [[0.97, 0.97, 0.96], [0.78, 0.68, 0.50]])
+def test_paper_estimate_gives_paper_zero_ink_on_white_and_yellowed_grounds(paper):
+    img = np.tile(np.asarray(paper), (100, 100, 1))
+    img[40:60, 10:90] = [0.05, 0.05, 0.05]  # a black stroke, 16% of the image
+    density, valid = ev.ink_density(img)
+    assert density[0, 0] == pytest.approx(0.0, abs=1e-6)
+    assert density[50, 50] > 0.85
+
+
+def test_known_back_face_layout_gives_expected_leak():
+    front = np.full((10, 10, 3), 0.5)
+    shown = front.copy()
+    shown[:2] = 0.9  # 2 of 10 object rows show a surface behind
+    mask = np.ones((10, 10), bool)
+    assert ev.back_face_leak(shown, front, mask=mask) == pytest.approx(0.2)
+
+
+def test_contour_continuity_counts_breaks():
+    contour = np.zeros((60, 60), bool)
+    contour[30, 5:55] = True
+    lines = contour.copy()
+    lines[:, 20:24] = False
+    lines[:, 40:46] = False  # two gaps, 4 and 6 px: wider than twice the 1-px tolerance
+    result = ev.contour_continuity(lines, contour, tolerance=1.0)
+    assert result["contour_breaks_per_100px"] == pytest.approx(100 * 2 / 50)
+    assert result["contour_covered_by_one"] < 0.5
+
+
+def test_shading_fidelity_identity_and_faceting():
+    rng = np.random.default_rng(1)
+    img = rng.uniform(0, 1, (40, 40))
+    mask = np.ones((40, 40), bool)
+    assert ev.shading_fidelity(img, img, mask=mask) == {"ssim": pytest.approx(1.0), "psnr_db": 100.0}
+    faces = np.repeat(np.arange(4), 10)[None, :].repeat(40, 0)
+    flat = np.repeat(np.array([0.2, 0.4, 0.6, 0.8]), 10)[None, :].repeat(40, 0)  # a step per face
+    smooth = np.linspace(0.2, 0.8, 40)[None, :].repeat(40, 0)
+    assert ev.faceting_index(flat, faces) > 3 * ev.faceting_index(smooth, faces)
+
+
+def test_paintings_read_through_the_same_transform(references_dir):
+    files = sorted(references_dir.glob("*.jpg"))
+    if not files:
+        pytest.skip("reference paintings not present")
+    coverage = [float((ev.ink_density(read_image(f), border=0.03)[0] > 0.1).mean()) for f in files]
+    assert 0.1 < np.median(coverage) < 0.9  # paper is found on silk and paper alike

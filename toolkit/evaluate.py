@@ -1,0 +1,262 @@
+"""Evaluation metrics: numbers instead of eyes. No GL, no mesh library: images and buffers only.
+
+Conventions (scikit-image's): image first, tunables keyword-only, float images in [0, 1],
+(H, W) grey or (H, W, 3) RGB. Every metric's formula is in its docstring and the README.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from skimage import color, measure, metrics, morphology
+
+TONE_BINS = 32  # ink-density histogram: 32 equal bins on [0, 1]
+
+
+def as_float(image: np.ndarray) -> np.ndarray:
+    """uint8 or float image -> float64 in [0, 1]."""
+    image = np.asarray(image)
+    return image.astype(np.float64) / 255.0 if image.dtype == np.uint8 else image.astype(np.float64)
+
+
+def seal_mask(image: np.ndarray, *, min_saturation: float = 0.35) -> np.ndarray:
+    """Red seals and red inscriptions: saturated pixels with a red hue (HSV h < 0.05 or > 0.92).
+
+    Yellowed silk is orange and unsaturated (s < 0.35), so it is not masked. The mask is
+    dilated by 2 px to cover anti-aliased seal borders.
+    """
+    rgb = as_float(image)
+    if rgb.ndim == 2:
+        return np.zeros(rgb.shape, bool)
+    hsv = color.rgb2hsv(rgb)
+    red = ((hsv[..., 0] < 0.05) | (hsv[..., 0] > 0.92)) & (hsv[..., 1] > min_saturation) & (hsv[..., 2] > 0.2)
+    return ndimage.binary_dilation(red, iterations=2)
+
+
+def ink_density(image: np.ndarray, *, paper: float | None = None, border: float = 0.0,
+                mask_seals: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Ink density in [0, 1] (paper = 0) and the mask of pixels that count.
+
+    density = clip((P - L) / P, 0, 1), L the CIE L* lightness / 100 and P the paper tone:
+    the 90th percentile of L when not given (most of a sumi-e image is paper, and the
+    percentile ignores highlights and mounting). Seals are masked; `border` trims that
+    fraction of each side (mounting, scroll edges).
+    """
+    rgb = as_float(image)
+    lightness = color.rgb2lab(np.repeat(rgb[..., None], 3, -1) if rgb.ndim == 2 else rgb)[..., 0] / 100.0
+    valid = ~seal_mask(rgb) if mask_seals else np.ones(lightness.shape, bool)
+    if border > 0:
+        h, w = lightness.shape
+        bh, bw = int(h * border), int(w * border)
+        trim = np.zeros_like(valid)
+        trim[bh:h - bh, bw:w - bw] = True
+        valid &= trim
+    p = float(np.percentile(lightness[valid], 90)) if paper is None else paper
+    density = np.clip((p - lightness) / max(p, 1e-6), 0.0, 1.0)
+    return density, valid
+
+
+def tone_histogram(density: np.ndarray, *, mask: np.ndarray | None = None, bins: int = TONE_BINS) -> np.ndarray:
+    """Normalised histogram of ink density over `bins` equal bins on [0, 1] (sums to 1)."""
+    values = density[mask] if mask is not None else density.ravel()
+    hist, _ = np.histogram(values, bins=bins, range=(0.0, 1.0))
+    return hist / max(hist.sum(), 1)
+
+
+def tone_emd(h1: np.ndarray, h2: np.ndarray) -> float:
+    """Earth mover's distance (Wasserstein-1) between two histograms on [0, 1].
+
+    For 1-D histograms with equal bins of width 1/B: EMD = (1/B) * sum |CDF1 - CDF2|.
+    Reference: Rubner, Tomasi, Guibas (2000), The Earth Mover's Distance as a Metric for
+    Image Retrieval, IJCV 40(2).
+    """
+    return float(np.abs(np.cumsum(h1) - np.cumsum(h2)).sum() / len(h1))
+
+
+def tone_chi2(h1: np.ndarray, h2: np.ndarray) -> float:
+    """Symmetric chi-square distance: 0.5 * sum (h1 - h2)^2 / (h1 + h2), in [0, 1]."""
+    s = h1 + h2
+    return float(0.5 * np.sum(np.where(s > 0, (h1 - h2) ** 2 / np.where(s > 0, s, 1), 0)))
+
+
+def tone_intersection(h1: np.ndarray, h2: np.ndarray) -> float:
+    """Histogram intersection sum min(h1, h2): 1 for identical histograms (Swain, Ballard 1991)."""
+    return float(np.minimum(h1, h2).sum())
+
+
+def _neighbours(skeleton: np.ndarray) -> np.ndarray:
+    kernel = np.ones((3, 3), int)
+    kernel[1, 1] = 0
+    return ndimage.convolve(skeleton.astype(int), kernel, mode="constant") * skeleton
+
+
+def strokes(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | None = None) -> dict[str, float]:
+    """Stroke statistics of the thinned ink (skimage skeletonize, 8-connected components).
+
+    count: strokes (skeleton components of >= 3 px); length_median/mean: skeleton pixels per
+    stroke divided by the image diagonal; endpoints_per_100px and junctions_per_100px:
+    skeleton pixels with 1 and >= 3 neighbours per 100 skeleton pixels (fragmentation).
+    """
+    ink = density >= threshold
+    if mask is not None:
+        ink &= mask
+    skeleton = morphology.skeletonize(ink)
+    labels = measure.label(skeleton, connectivity=2)
+    sizes = np.bincount(labels.ravel())[1:]
+    sizes = sizes[sizes >= 3]
+    keep = np.isin(labels, np.flatnonzero(np.bincount(labels.ravel()) >= 3)) & (labels > 0)
+    nb = _neighbours(keep)
+    total = max(int(keep.sum()), 1)
+    diag = float(np.hypot(*density.shape))
+    return {
+        "stroke_count": float(len(sizes)),
+        "stroke_length_median": float(np.median(sizes) / diag) if len(sizes) else 0.0,
+        "stroke_length_mean": float(sizes.mean() / diag) if len(sizes) else 0.0,
+        "endpoints_per_100px": 100.0 * float(((nb == 1) & keep).sum()) / total,
+        "junctions_per_100px": 100.0 * float(((nb >= 3) & keep).sum()) / total,
+        "skeleton_px": float(keep.sum()),
+    }
+
+
+def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: float = 2.0) -> dict[str, float]:
+    """How well one stroke follows the true contour.
+
+    lines, contour: (H, W) bool. A contour pixel is covered when a line pixel lies within
+    `tolerance` px. covered_by_one: fraction of contour pixels covered by the single line
+    component covering most of them; breaks_per_100px: connected runs of uncovered contour
+    pixels per 100 contour pixels.
+    """
+    n = max(int(contour.sum()), 1)
+    labels = measure.label(lines, connectivity=2)
+    if labels.max() == 0:
+        return {"contour_covered_by_one": 0.0, "contour_breaks_per_100px": 100.0 * measure.label(contour, connectivity=2).max() / n}
+    dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+    nearest = labels[iy, ix]
+    covered = contour & (dist <= tolerance)
+    counts = np.bincount(nearest[covered], minlength=labels.max() + 1)
+    gaps = measure.label(contour & ~covered, connectivity=2).max()
+    return {"contour_covered_by_one": float(counts.max() / n), "contour_breaks_per_100px": 100.0 * gaps / n}
+
+
+def ground_truth_lines(depth: np.ndarray, normal: np.ndarray, mask: np.ndarray, *,
+                       depth_jump: float = 0.02, crease_deg: float = 60.0) -> np.ndarray:
+    """Reference line pixels from render buffers (1-px wide, on the nearer side).
+
+    Occluding contours: object pixels with a 4-neighbour off the object or more than
+    `depth_jump` (relative) farther away. Creases: neighbouring normals more than
+    `crease_deg` apart.
+    """
+    lines = np.zeros(mask.shape, bool)
+    cos_limit = np.cos(np.radians(crease_deg))
+    d = np.where(mask, depth, 1e30)  # finite, so differences off the object stay defined
+    for axis in (0, 1):
+        for shift in (1, -1):
+            nd = np.roll(d, shift, axis)
+            nn = np.roll(normal, shift, axis)
+            nm = np.roll(mask, shift, axis)
+            off = ~nm | (nd > d * (1 + depth_jump))
+            crease = nm & ((normal * nn).sum(-1) < cos_limit) & (np.abs(nd - d) <= d * depth_jump)
+            lines |= mask & (off | crease)
+    lines[0, :] &= False
+    return lines
+
+
+def edge_accuracy(lines: np.ndarray, truth: np.ndarray, *, tolerance: float = 2.0) -> dict[str, float]:
+    """Precision, recall and F1 of drawn line pixels against true line pixels.
+
+    Distance-transform approximation of the BSDS boundary benchmark (Martin, Fowlkes, Malik
+    2004): a drawn pixel is correct when a true pixel lies within `tolerance` px, and vice
+    versa for recall (no one-to-one matching, so dense strokes are not penalised twice).
+    """
+    if not lines.any() or not truth.any():
+        both_empty = not lines.any() and not truth.any()
+        return {"precision": float(both_empty), "recall": float(both_empty), "f1": float(both_empty)}
+    to_truth = ndimage.distance_transform_edt(~truth)
+    to_lines = ndimage.distance_transform_edt(~lines)
+    precision = float((to_truth[lines] <= tolerance).mean())
+    recall = float((to_lines[truth] <= tolerance).mean())
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
+    return {"precision": precision, "recall": recall, "f1": f1}
+
+
+def drawn_lines(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | None = None) -> np.ndarray:
+    """Thin drawn line pixels: the skeleton of ink at or above `threshold`."""
+    ink = density >= threshold
+    if mask is not None:
+        ink &= ndimage.binary_dilation(mask, iterations=3)
+    return morphology.skeletonize(ink)
+
+
+def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarray) -> dict[str, float]:
+    """SSIM (Wang et al. 2004, 7x7 window) and PSNR of the object interior against a reference.
+
+    Both images grey in [0, 1]; the SSIM map and squared error are averaged over `mask`
+    eroded by 3 px (so outlines do not count). PSNR = 10 log10(1 / MSE), capped at 100 dB.
+    """
+    a, b = _grey(image), _grey(reference)
+    inner = ndimage.binary_erosion(mask, iterations=3)
+    _, ssim_map = metrics.structural_similarity(a, b, data_range=1.0, full=True)
+    mse = float(((a - b) ** 2)[inner].mean()) if inner.any() else 0.0
+    return {"ssim": float(ssim_map[inner].mean()) if inner.any() else 1.0,
+            "psnr_db": 100.0 if mse == 0 else float(min(100.0, 10 * np.log10(1.0 / mse)))}
+
+
+def faceting_index(image: np.ndarray, face_id: np.ndarray) -> float:
+    """Shading-gradient energy on projected mesh edges over that inside faces.
+
+    Sobel gradient magnitude of the grey image, averaged over pixels whose 4-neighbour has a
+    different face id (both on the object), divided by its mean over the other object pixels.
+    About 1 for shading that ignores the tessellation; well above 1 when facets show.
+    """
+    g = _grey(image)
+    grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
+    on = face_id >= 0
+    edge = np.zeros(on.shape, bool)
+    for axis in (0, 1):
+        nb = np.roll(face_id, 1, axis)
+        edge |= on & (nb >= 0) & (nb != face_id)
+    inner = on & ~edge
+    if not edge.any() or not inner.any():
+        return 1.0
+    return float(grad[edge].mean() / max(grad[inner].mean(), 1e-9))
+
+
+def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarray, tolerance: float = 8 / 255) -> float:
+    """Fraction of object pixels whose colour differs (any channel > tolerance) from a render
+    that shades only the front-most surface: colour that came from a surface behind it."""
+    if not mask.any():
+        return 0.0
+    diff = np.abs(as_float(image) - as_float(front_only))
+    diff = diff.max(-1) if diff.ndim == 3 else diff
+    return float((diff > tolerance)[mask].mean())
+
+
+def flicker(frames: list[np.ndarray]) -> float:
+    """Mean absolute grey difference between consecutive frames."""
+    greys = [_grey(f) for f in frames]
+    return float(np.mean([np.abs(a - b).mean() for a, b in zip(greys, greys[1:])])) if len(greys) > 1 else 0.0
+
+
+def flicker_ratio(stylised: list[np.ndarray], plain: list[np.ndarray]) -> float:
+    """Flicker of the stylised sequence over that of the plain shaded one (1 = no extra flicker)."""
+    return flicker(stylised) / max(flicker(plain), 1e-9)
+
+
+def warping_error(frames: list[np.ndarray], flows: list[np.ndarray], valid: list[np.ndarray]) -> float:
+    """Mean |frame[t+1](x + flow) - frame[t](x)| over valid pixels, with exact renderer motion.
+
+    flows[t] (H, W, 2) maps pixel (row, col) of frame t to its sub-pixel (row, col) offset
+    in frame t+1; valid[t] marks pixels visible in both.
+    """
+    errors = []
+    for a, b, flow, ok in zip(frames, frames[1:], flows, valid):
+        ga, gb = _grey(a), _grey(b)
+        rows, cols = np.mgrid[0:ga.shape[0], 0:ga.shape[1]].astype(float)
+        warped = ndimage.map_coordinates(gb, [rows + flow[..., 0], cols + flow[..., 1]], order=1, mode="nearest")
+        errors.append(np.abs(warped - ga)[ok].mean() if ok.any() else 0.0)
+    return float(np.mean(errors)) if errors else 0.0
+
+
+def _grey(image: np.ndarray) -> np.ndarray:
+    f = as_float(image)
+    return color.rgb2gray(f) if f.ndim == 3 else f

@@ -1,0 +1,125 @@
+"""Reference paintings: a derived profile (histograms and stroke statistics, never the images),
+leave-one-out spread, and tone scores of an image against the set. `sumie evaluate` lives here."""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+
+from toolkit import evaluate as ev
+from toolkit.errors import ToolkitError
+
+SHIPPED_PROFILE = Path(__file__).parent / "data" / "reference_profile.json"
+IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
+MAX_SIDE = 512  # images are scaled to this longest side so stroke statistics compare across sizes
+BORDER = 0.03   # trimmed from each side of a painting photograph (mounting, scroll edges)
+
+
+def read_image(path: Path) -> np.ndarray:
+    import cv2
+
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise ToolkitError(str(path), "not a readable image")
+    scale = MAX_SIDE / max(image.shape[:2])
+    if scale < 1:
+        image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+    return image[:, :, ::-1].copy()
+
+
+def describe(image: np.ndarray, *, border: float = 0.0) -> dict:
+    """Tone histogram, ink coverage and stroke statistics of one image."""
+    density, valid = ev.ink_density(image, border=border)
+    return {"hist": ev.tone_histogram(density, mask=valid).round(6).tolist(),
+            "coverage": float((density[valid] > 0.1).mean()),
+            **ev.strokes(density, mask=valid)}
+
+
+def build_profile(folder: Path) -> dict:
+    """The profile of every image in `folder`, with the MANIFEST's hash for provenance."""
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    if not files:
+        raise ToolkitError(str(folder), "no reference images (.jpg/.png) found")
+    manifest = folder / "MANIFEST.tsv"
+    return {"bins": ev.TONE_BINS, "max_side": MAX_SIDE, "border": BORDER,
+            "manifest_sha256": hashlib.sha256(manifest.read_bytes()).hexdigest() if manifest.is_file() else None,
+            "command": f"sumie profile-references {folder} -o toolkit/data/reference_profile.json",
+            "images": {p.name: describe(read_image(p), border=BORDER) for p in files}}
+
+
+def load_profile(folder: str | None) -> dict:
+    """A folder's profile when given, else the shipped one (so a fresh machine can score)."""
+    if folder:
+        path = Path(folder)
+        if not path.is_dir():
+            raise ToolkitError(str(path), "references folder not found")
+        return build_profile(path)
+    return json.loads(SHIPPED_PROFILE.read_text())
+
+
+def leave_one_out(profile: dict) -> np.ndarray:
+    """Each reference's median EMD to all the others."""
+    hists = [np.array(v["hist"]) for v in profile["images"].values()]
+    return np.array([np.median([ev.tone_emd(h, o) for j, o in enumerate(hists) if j != i])
+                     for i, h in enumerate(hists)])
+
+
+def tone_scores(hist: np.ndarray, profile: dict, *, exclude: str | None = None) -> dict[str, float]:
+    """EMD, chi-square and intersection against each reference: medians, EMD quartiles, and
+    whether the median EMD lies inside the references' own leave-one-out range (<= its max)."""
+    refs = {k: np.array(v["hist"]) for k, v in profile["images"].items() if k != exclude}
+    emd = np.array([ev.tone_emd(hist, h) for h in refs.values()])
+    loo = leave_one_out(profile)
+    return {"tone_emd_median": float(np.median(emd)), "tone_emd_p25": float(np.percentile(emd, 25)),
+            "tone_emd_p75": float(np.percentile(emd, 75)),
+            "tone_chi2_median": float(np.median([ev.tone_chi2(hist, h) for h in refs.values()])),
+            "tone_intersection_median": float(np.median([ev.tone_intersection(hist, h) for h in refs.values()])),
+            "tone_inside_references": float(np.median(emd) <= loo.max())}
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    profile = load_profile(args.references)
+    rows = {}
+    for name in args.images:
+        path = Path(name)
+        if not path.is_file():
+            raise ToolkitError(name, "image not found")
+        desc = describe(read_image(path), border=args.border)
+        hist = np.array(desc.pop("hist"))
+        rows[name] = {**desc, **tone_scores(hist, profile, exclude=path.name if args.references else None)}
+    if args.json:
+        print(json.dumps(rows, indent=2, sort_keys=True))
+        return
+    keys = ["coverage", "tone_emd_median", "tone_emd_p25", "tone_emd_p75", "tone_inside_references",
+            "stroke_count", "stroke_length_median", "endpoints_per_100px"]
+    print("| image | " + " | ".join(keys) + " |\n|---|" + "---:|" * len(keys))
+    for name, row in rows.items():
+        print(f"| {Path(name).name} | " + " | ".join(f"{row[k]:.4f}" for k in keys) + " |")
+
+
+def cmd_profile(args: argparse.Namespace) -> None:
+    profile = build_profile(Path(args.folder))
+    out = Path(args.output)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(profile, indent=1, sort_keys=True))
+    tmp.replace(out)
+    loo = leave_one_out(profile)
+    print(f"{out}: {len(profile['images'])} references; leave-one-out EMD median {np.median(loo):.4f}, "
+          f"range {loo.min():.4f}..{loo.max():.4f}")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("evaluate", help="tone and stroke metrics of images against reference paintings")
+    p.add_argument("images", nargs="+")
+    p.add_argument("--references", help="folder of reference paintings (default: the shipped profile)")
+    p.add_argument("--border", type=float, default=0.0, help="fraction trimmed from each side")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_evaluate)
+    p = sub.add_parser("profile-references", help="write the derived profile of a reference folder")
+    p.add_argument("folder")
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(func=cmd_profile)
