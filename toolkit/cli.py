@@ -129,7 +129,13 @@ def _register_evaluate(sub) -> None:
     register(sub)
 
 
-_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate]
+def _register_run(sub) -> None:
+    from toolkit.runcli import register
+
+    register(sub)
+
+
+_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate, _register_run]
 
 
 def main(argv: list[str] | None = None) -> int:

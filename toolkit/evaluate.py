@@ -201,16 +201,18 @@ def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarr
             "psnr_db": 100.0 if mse == 0 else float(min(100.0, 10 * np.log10(1.0 / mse)))}
 
 
-def faceting_index(image: np.ndarray, face_id: np.ndarray) -> float:
+def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray | None = None) -> float:
     """Shading-gradient energy on projected mesh edges over that inside faces.
 
     Sobel gradient magnitude of the grey image, averaged over pixels whose 4-neighbour has a
     different face id (both on the object), divided by its mean over the other object pixels.
     About 1 for shading that ignores the tessellation; well above 1 when facets show.
+    `region` restricts it (e.g. to surfaces facing the camera, n.v > 0.7, so outline strokes
+    where projected triangles crowd at the silhouette do not count).
     """
     g = _grey(image)
     grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
-    on = face_id >= 0
+    on = (face_id >= 0) if region is None else (face_id >= 0) & region
     edge = np.zeros(on.shape, bool)
     for axis in (0, 1):
         nb = np.roll(face_id, 1, axis)

@@ -99,7 +99,17 @@ def op_repair(mesh: Mesh, params: dict) -> Mesh:
     ms.meshing_repair_non_manifold_vertices()
     ms.meshing_remove_unreferenced_vertices()
     ms.meshing_re_orient_faces_coherently()
-    return from_meshset(ms, mesh, keep_uvs=True)
+    out = from_meshset(ms, mesh, keep_uvs=True)
+    if signed_volume(out) * signed_volume(mesh) < 0:  # coherent, but the whole orientation flipped
+        out = make_mesh(out.name, out.vertices, out.faces[:, ::-1], uvs=out.uvs, texture=out.texture,
+                        source=out.source)
+    return out
+
+
+def signed_volume(mesh: Mesh) -> float:
+    """Sum of signed tetrahedron volumes: positive for an outward-oriented closed mesh."""
+    tri = mesh.vertices[mesh.faces].astype(np.float64)
+    return float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6)
 
 
 def op_remesh(mesh: Mesh, params: dict) -> Mesh:
@@ -275,16 +285,29 @@ def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
     return out, note
 
 
+def op_resample(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
+    """Reach `faces` triangles: Loop-subdivide until there are enough, then decimate to the count
+    (the speed-vs-accuracy sweep's knob; UVs are dropped when subdivision is needed)."""
+    target = int(params["faces"])
+    current, k = mesh, 0
+    while current.face_count < target:
+        current = op_subdivide(current, {"scheme": "loop", "iterations": 1, "drop_uvs": True})
+        k += 1
+    if current.face_count > target * 1.02:
+        current = op_decimate(current, {"faces": target})
+    return current, f"Loop x{k}, then quadric decimation to {target} faces"
+
+
 # Operations return a Mesh, or (Mesh, note) when they choose between strategies.
 OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
     "repair": op_repair, "remesh": op_remesh, "smooth": op_smooth, "smooth_normals": op_smooth_normals,
     "subdivide": op_subdivide, "decimate": op_decimate, "normals": op_normals,
-    "lowpoly_shading": op_lowpoly_shading,
+    "lowpoly_shading": op_lowpoly_shading, "resample": op_resample,
 }
 PARAMS: dict[str, set[str]] = {
     "repair": set(), "remesh": {"edge", "iterations", "featuredeg", "drop_uvs"},
     "smooth": {"method", "lambda", "mu", "steps"}, "smooth_normals": {"steps"},
     "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio"},
     "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "sharp_fraction", "edge_px"},
-    "budget": {"edge_px", "width", "height", "distance", "fov"},
+    "budget": {"edge_px", "width", "height", "distance", "fov"}, "resample": {"faces"},
 }

@@ -1,0 +1,123 @@
+"""Configs and the runner: validation, an end-to-end tiny run, resume, workers, report."""
+
+from __future__ import annotations
+
+import csv
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from toolkit.config import expand, load_experiment
+from toolkit.errors import ToolkitError
+from toolkit.experiment import run_experiment
+from toolkit.report import build_report
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+TINY = """
+name = "tiny"
+meshes = ["sphere-482", "cartoon-airplane"]
+recipes = ["none", "lowpoly-fix"]
+[render]
+width = 96
+height = 72
+frames = 2
+warmup = 1
+[sweep]
+"style.wobble" = [0.0, 1.0]
+[report]
+thumbnail = 48
+"""
+TIMING = {"frame_ms", "eval_s", "preprocess_s"}
+
+
+@pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.toml")), ids=lambda p: p.stem)
+def test_every_shipped_config_validates(path):
+    experiment = load_experiment(path)
+    assert expand(experiment), "a config must have at least one cell"
+
+
+@pytest.fixture()
+def tiny(tmp_path) -> Path:
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+def _rows(out: Path) -> list[dict]:
+    with (out / "metrics.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def _stable(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
+
+
+def test_tiny_config_runs_end_to_end(tiny, tmp_path):
+    out = tmp_path / "out"
+    run_experiment(load_experiment(tiny), out, quiet=True)
+    for name in ("config.toml", "manifest.json", "metrics.csv", "summary.md", "README.md", "sheets/main.png",
+                 "charts/frame_ms-vs-edge_f1.png"):
+        assert (out / name).is_file(), name
+    rows = _rows(out)
+    assert len(rows) == 8  # 2 meshes x 2 recipes x 2 wobble values x 1 view
+    for column in ("mesh", "recipe", "sweep:style.wobble", "faces", "frame_ms", "edge_f1", "ssim",
+                   "back_face_leak", "tone_emd_median", "contour_breaks_per_100px"):
+        assert column in rows[0]
+    assert all(0.0 <= float(r["edge_f1"]) <= 1.0 for r in rows)
+
+
+def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
+    experiment = load_experiment(tiny)
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    run_experiment(experiment, whole, quiet=True)
+    run_experiment(experiment, parts, quiet=True, limit=3)  # "killed" after 3 cells
+    assert len(_rows(parts)) == 3
+    run_experiment(experiment, parts, quiet=True)
+    assert _stable(_rows(parts)) == _stable(_rows(whole))
+
+
+def test_two_workers_equal_one(tiny, tmp_path):
+    experiment = load_experiment(tiny)
+    run_experiment(experiment, tmp_path / "w1", quiet=True)
+    run_experiment(experiment, tmp_path / "w2", quiet=True, workers=2)
+    assert _stable(_rows(tmp_path / "w2")) == _stable(_rows(tmp_path / "w1"))
+
+
+def test_report_rebuilds_from_metrics_csv_alone(tiny, tmp_path):
+    out = tmp_path / "out"
+    run_experiment(load_experiment(tiny), out, quiet=True)
+    shutil.rmtree(out / "cells")
+    (out / "summary.md").unlink()
+    build_report(out)
+    assert "| sphere-482 | lowpoly-fix |" in (out / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("text, message", [
+    ('meshes = ["bunny"]\nbogus = 1', "bogus: unknown key"),
+    ('meshes = ["no-such"]', "unknown catalogue mesh 'no-such'"),
+    ('meshes = ["bunny"]\nrecipes = ["nope"]', "unknown recipe 'nope'"),
+    ('meshes = ["bunny"]\n[style]\nwobble = 2.0', "config.style.wobble: value 2.0 out of range"),
+    ('meshes = ["bunny"]\n[render]\nwidth = "big"', "render.width: expected int"),
+    ('meshes = ["bunny"]\n[sweep]\n"style.nope" = [1]', "unknown style key"),
+    ('meshes = ["bunny"]\n[[views]]\nroll = 3', "views[0].roll: unknown view key"),
+    ('meshes = ["bunny"]\n[evaluation]\nmetrics = ["magic"]', "unknown metric group 'magic'"),
+    ('meshes = [', "invalid TOML"),
+])
+def test_bad_configs_fail_naming_file_and_key(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ToolkitError, match=re.escape(message)) as info:
+        load_experiment(path)
+    assert str(path) in str(info.value)
+
+
+def test_cli_run_reports_bad_config_in_one_line(tmp_path, capsys):
+    from toolkit.cli import main
+
+    path = tmp_path / "bad.toml"
+    path.write_text('meshes = ["bunny"]\nbogus = 1')
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bogus" in err[0]

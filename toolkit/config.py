@@ -1,0 +1,274 @@
+"""Experiment configs: TOML (tomllib) into typed, frozen dataclasses; defaults live only here.
+
+A config names meshes x recipes x sweep points x views; `[[part]]` tables repeat that with
+their own overrides (a figure sheet each). Every key is checked before anything runs, and a
+bad one fails naming the file and the key path.
+"""
+
+from __future__ import annotations
+
+import itertools
+import tomllib
+from dataclasses import MISSING, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from toolkit.errors import ToolkitError
+from toolkit.recipes import RECIPES
+from toolkit.style import STYLE_FIELDS, Style, check_value
+
+METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
+SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
+VIEW_KEYS = {"yaw", "pitch", "distance", "fov"}
+LIGHT_KEYS = {"position", "azimuth"}
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """Render size and timing: `frames` GPU-synchronised frames after `warmup`, median reported."""
+
+    width: int = 1024
+    height: int = 768
+    frames: int = 20
+    warmup: int = 3
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """Which metric groups to compute, against which references and ground truth."""
+
+    metrics: tuple[str, ...] = METRIC_GROUPS
+    references: str = ""               # folder of paintings; "" = the shipped profile
+    ground_truth: dict[str, str] = field(default_factory=dict)  # mesh -> mesh rendered as truth
+    tolerance_px: float = 2.0
+    line_threshold: float = 0.5        # ink density that counts as a drawn line
+
+
+@dataclass(frozen=True)
+class ReportConfig:
+    """Outputs: thumbnails width (0 = none), contact sheets, charts (x:y column pairs)."""
+
+    thumbnail: int = 192
+    sheets: bool = True
+    charts: tuple[str, ...] = ("frame_ms:edge_f1",)
+    turntable: bool = False            # temporal metrics over consecutive view.yaw points
+
+
+@dataclass(frozen=True)
+class Part:
+    """One block of cells: meshes x recipes x sweep x views with a base style."""
+
+    name: str
+    meshes: tuple[str, ...]
+    recipes: tuple[str, ...]
+    style: dict[str, Any]
+    sweep: dict[str, tuple[Any, ...]]
+    views: tuple[dict[str, float], ...]
+    light: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A whole config: its parts and the shared render, evaluation and report settings."""
+
+    name: str
+    seed: int
+    parts: tuple[Part, ...]
+    render: RenderConfig
+    evaluation: EvaluationConfig
+    report: ReportConfig
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One unit of work: a mesh, a recipe, resolved style, view and light, and its sweep values."""
+
+    part: str
+    mesh: str
+    recipe: str
+    style: Style
+    view: dict[str, float]
+    light: dict[str, Any]
+    point: dict[str, Any]
+    preprocess: dict[str, Any]
+
+    def key(self) -> str:
+        import hashlib
+        import json
+
+        payload = json.dumps([self.part, self.mesh, self.recipe, sorted(vars(self.style).items()),
+                              sorted(self.view.items()), sorted(self.light.items()),
+                              sorted(self.point.items()), sorted(self.preprocess.items())], default=str)
+        return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def _fail(where: str, problem: str) -> ToolkitError:
+    return ToolkitError(where, problem)
+
+
+def _dataclass_from(cls, table: dict, where: str):
+    """Build a settings dataclass from a TOML table, checking keys and types against defaults."""
+    known = {f.name: (f.default if f.default is not MISSING else f.default_factory()) for f in fields(cls)}
+    values = {}
+    for key, value in table.items():
+        if key not in known:
+            raise _fail(f"{where}.{key}", f"unknown key (known: {', '.join(known)})")
+        default = known[key]
+        if isinstance(default, tuple):
+            if not isinstance(value, list):
+                raise _fail(f"{where}.{key}", f"expected a list, got {value!r}")
+            value = tuple(value)
+        elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        elif type(value) is not type(default):
+            raise _fail(f"{where}.{key}", f"expected {type(default).__name__}, got {value!r}")
+        values[key] = value
+    return cls(**values)
+
+
+def _check_style(style: dict, where: str) -> None:
+    for key, value in style.items():
+        if key not in STYLE_FIELDS:
+            raise _fail(f"{where}.{key}", "unknown style key")
+        try:
+            check_value(key, value)
+        except ToolkitError as exc:
+            raise _fail(f"{where}.{key}", exc.problem) from None
+
+
+def _check_sweep(sweep: dict, where: str) -> dict[str, tuple]:
+    out = {}
+    for key, values in sweep.items():
+        if not key.startswith(SWEEP_PREFIXES):
+            raise _fail(f"{where}.{key}", f"sweep keys start with one of {', '.join(SWEEP_PREFIXES)}")
+        if not isinstance(values, list) or not values:
+            raise _fail(f"{where}.{key}", "expected a non-empty list of values")
+        group, name = key.split(".", 1)
+        for v in values:
+            if group == "style":
+                _check_style({name: v}, f"{where}.{key}")
+            elif group == "view" and (name not in VIEW_KEYS or not isinstance(v, (int, float))):
+                raise _fail(f"{where}.{key}", f"view keys are {', '.join(sorted(VIEW_KEYS))}, numeric")
+            elif group == "light" and name not in LIGHT_KEYS:
+                raise _fail(f"{where}.{key}", f"light keys are {', '.join(sorted(LIGHT_KEYS))}")
+            elif group == "preprocess" and (name != "faces" or not isinstance(v, int) or v < 20):
+                raise _fail(f"{where}.{key}", "preprocess sweeps take faces = [int >= 20, ...]")
+        out[key] = tuple(values)
+    return out
+
+
+def _part(table: dict, defaults: dict, where: str) -> Part:
+    from toolkit.catalog import ENTRIES
+
+    allowed = {"name", "meshes", "recipes", "style", "sweep", "views", "light"}
+    for key in table:
+        if key not in allowed:
+            raise _fail(f"{where}.{key}", f"unknown key (known: {', '.join(sorted(allowed))})")
+    merged = {**defaults, **table}
+    meshes = merged.get("meshes")
+    if not meshes or not isinstance(meshes, list):
+        raise _fail(f"{where}.meshes", "expected a non-empty list of catalogue names or paths")
+    for m in meshes:
+        if m not in ENTRIES and not Path(m).suffix:
+            raise _fail(f"{where}.meshes", f"unknown catalogue mesh {m!r}")
+    recipes = merged.get("recipes", ["none"])
+    for r in recipes:
+        if r != "none" and r not in RECIPES:
+            raise _fail(f"{where}.recipes", f"unknown recipe {r!r} (known: none, {', '.join(RECIPES)})")
+    style = {**defaults.get("style", {}), **table.get("style", {})}
+    _check_style(style, f"{where}.style")
+    views = merged.get("views", [{}])
+    for i, view in enumerate(views):
+        bad = set(view) - VIEW_KEYS
+        if bad:
+            raise _fail(f"{where}.views[{i}].{sorted(bad)[0]}", f"unknown view key (known: {', '.join(sorted(VIEW_KEYS))})")
+    light = merged.get("light", {})
+    if set(light) - LIGHT_KEYS:
+        raise _fail(f"{where}.light.{sorted(set(light) - LIGHT_KEYS)[0]}", "unknown light key")
+    sweep = _check_sweep(merged.get("sweep", {}), f"{where}.sweep")
+    return Part(str(merged.get("name", "main")), tuple(meshes), tuple(recipes), style, sweep,
+                tuple(views), light)
+
+
+def load_experiment(path: str | Path, overrides: list[str] | None = None) -> Experiment:
+    """Parse and validate a config; `overrides` are `dotted.key=value` (TOML values)."""
+    path = Path(path)
+    if not path.is_file():
+        raise _fail(str(path), "config file not found")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise _fail(str(path), f"invalid TOML ({exc})") from None
+    for text in overrides or []:
+        _apply_override(data, text, str(path))
+    try:
+        return _experiment(data, path)
+    except ToolkitError as exc:
+        raise _fail(f"{path}: {exc.where}", exc.problem) from None
+
+
+def _apply_override(data: dict, text: str, where: str) -> None:
+    if "=" not in text:
+        raise _fail(f"{where}: --set {text}", "expected dotted.key=value")
+    key, value = text.split("=", 1)
+    try:
+        parsed = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value
+    node = data
+    parts = key.strip().split(".")
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+    node[parts[-1]] = parsed
+
+
+def _experiment(data: dict, path: Path) -> Experiment:
+    allowed = {"name", "seed", "meshes", "recipes", "style", "sweep", "views", "light", "part",
+               "render", "evaluation", "report"}
+    for key in data:
+        if key not in allowed:
+            raise _fail(key, f"unknown key (known: {', '.join(sorted(allowed))})")
+    defaults = {k: data[k] for k in ("meshes", "recipes", "style", "sweep", "views", "light") if k in data}
+    tables = data.get("part") or [{}]
+    parts = tuple(_part(t, defaults, f"part[{i}]" if "part" in data else "config") for i, t in enumerate(tables))
+    names = [p.name for p in parts]
+    if len(set(names)) != len(names):
+        raise _fail("part", "part names must be unique")
+    render = _dataclass_from(RenderConfig, data.get("render", {}), "render")
+    if not (16 <= render.width <= 8192 and 16 <= render.height <= 8192 and render.frames >= 1):
+        raise _fail("render", "width/height must be in 16..8192 and frames >= 1")
+    evaluation = _dataclass_from(EvaluationConfig, data.get("evaluation", {}), "evaluation")
+    for m in evaluation.metrics:
+        if m not in METRIC_GROUPS:
+            raise _fail("evaluation.metrics", f"unknown metric group {m!r} (known: {', '.join(METRIC_GROUPS)})")
+    report = _dataclass_from(ReportConfig, data.get("report", {}), "report")
+    seed = data.get("seed", 0)
+    if not isinstance(seed, int):
+        raise _fail("seed", f"expected int, got {seed!r}")
+    return Experiment(str(data.get("name", path.stem)), seed, parts, render, evaluation, report, path.read_text())
+
+
+def expand(experiment: Experiment) -> list[Cell]:
+    """Every cell, in a fixed order: parts, meshes, recipes, sweep points (cartesian), views."""
+    cells = []
+    for part in experiment.parts:
+        keys = list(part.sweep)
+        for mesh in part.meshes:
+            for recipe in part.recipes:
+                for values in itertools.product(*(part.sweep[k] for k in keys)):
+                    point = dict(zip(keys, values))
+                    for view in part.views:
+                        cells.append(_cell(part, mesh, recipe, point, view))
+    return cells
+
+
+def _cell(part: Part, mesh: str, recipe: str, point: dict, view: dict) -> Cell:
+    style = dict(part.style)
+    view = dict(view)
+    light = dict(part.light)
+    pre = {}
+    for key, value in point.items():
+        group, name = key.split(".", 1)
+        {"style": style, "view": view, "light": light, "preprocess": pre}[group][name] = value
+    return Cell(part.name, mesh, recipe, replace(Style(), **style), view, light, point, pre)

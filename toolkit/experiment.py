@@ -1,0 +1,261 @@
+"""The experiment runner: cells -> preprocess (cached) -> render and time -> evaluate -> one row.
+
+Each finished cell is written atomically to cells/<key>.json, so an interrupted run resumes
+without redoing or losing a cell; metrics.csv is rebuilt from them. `--workers N` runs cells
+in N processes, each with its own EGL context.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from toolkit import evaluate as ev
+from toolkit.camera import Camera, Light, rotation_y
+from toolkit.config import Cell, Experiment, expand
+from toolkit.errors import ToolkitError
+from toolkit.preprocess import Step
+
+_WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes and reference profile
+
+
+def cell_steps(cell: Cell) -> list[Step]:
+    from toolkit.recipes import recipe_steps
+
+    steps = [] if cell.recipe == "none" else list(recipe_steps(cell.recipe))
+    if "faces" in cell.preprocess:
+        steps.append(Step("resample", {"faces": int(cell.preprocess["faces"])}))
+    return steps
+
+
+def cell_camera(cell: Cell) -> Camera:
+    return Camera(**{k: float(v) for k, v in cell.view.items()})
+
+
+def cell_light(cell: Cell) -> Light:
+    position = np.asarray(cell.light.get("position", Light().position), float)
+    if "azimuth" in cell.light:
+        position = (rotation_y(float(cell.light["azimuth"])) @ [*position, 1.0])[:3]
+    return Light(tuple(float(x) for x in position))
+
+
+def _renderer(experiment: Experiment):
+    from toolkit.gl import create_context, renderer_info
+    from toolkit.render import Renderer
+
+    size = (experiment.render.width, experiment.render.height)
+    if _WORKER.get("size") != size:
+        ctx = _WORKER.get("ctx") or create_context()
+        _WORKER.update(ctx=ctx, size=size, renderer=Renderer(ctx, *size), gpus={}, info=renderer_info(ctx))
+    return _WORKER["renderer"]
+
+
+def _gpu(renderer, key: str, mesh):
+    gpus = _WORKER["gpus"]
+    if key not in gpus:
+        if len(gpus) >= 4:  # keep at most a few meshes resident
+            gpus.pop(next(iter(gpus))).release()
+        gpus[key] = renderer.upload(mesh)
+    return gpus[key]
+
+
+def _profile(experiment: Experiment) -> dict:
+    from toolkit.references import load_profile
+
+    if "profile" not in _WORKER:
+        _WORKER["profile"] = load_profile(experiment.evaluation.references or None)
+    return _WORKER["profile"]
+
+
+def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
+    """Preprocess, render, time and evaluate one cell; returns its row."""
+    from toolkit.bench import time_frames
+    from toolkit.catalog import get_mesh
+    from toolkit.recipes import run_steps
+    from toolkit.textures import write_png
+
+    original = get_mesh(cell.mesh)
+    mesh, reports = run_steps(original, cell_steps(cell))
+    renderer = _renderer(experiment)
+    camera, light = cell_camera(cell), cell_light(cell)
+    mesh_key = f"{cell.mesh}/{cell.recipe}/{cell.preprocess}"
+    gpu = _gpu(renderer, mesh_key, mesh)
+    times = time_frames(renderer, gpu, cell.style, camera, light,
+                        frames=experiment.render.frames, warmup=experiment.render.warmup)
+    image = renderer.render(gpu, cell.style, camera, light)
+    start = time.perf_counter()
+    metrics = evaluate_cell(experiment, cell, renderer, gpu, image, camera, light)
+    eval_s = time.perf_counter() - start
+    if experiment.report.thumbnail:
+        import cv2
+
+        scale = experiment.report.thumbnail / image.shape[1]
+        write_png(out / "renders" / f"{cell.key()}.png",
+                  cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
+    return {"key": cell.key(), "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe,
+            **{f"sweep:{k}": v for k, v in cell.point.items()},
+            "vertices": mesh.position_count, "faces": mesh.face_count,
+            "preprocess_s": sum(r.seconds for r in reports),
+            "hausdorff_max_pct": max((r.hausdorff_max_pct for r in reports), default=0.0),
+            "frame_ms": statistics.median(times), "eval_s": eval_s, **metrics}
+
+
+def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, camera, light) -> dict:
+    """The configured metric groups for one render (ground truth from the reference pass)."""
+    from toolkit.catalog import get_mesh
+    from toolkit.references import describe, tone_scores
+
+    cfg = experiment.evaluation
+    row: dict[str, float] = {}
+    density, _ = ev.ink_density(image)
+    truth_name = cfg.ground_truth.get(cell.mesh, cell.mesh)
+    truth_gpu = _gpu(renderer, f"{truth_name}/none/{{}}", get_mesh(truth_name))
+    truth = renderer.gbuffer(truth_gpu, camera)
+    if "tone" in cfg.metrics:
+        desc = describe(image)
+        row.update(coverage=desc["coverage"], **tone_scores(np.array(desc["hist"]), _profile(experiment)))
+    if "strokes" in cfg.metrics:
+        row.update(ev.strokes(density, threshold=cfg.line_threshold))
+    if "edges" in cfg.metrics:
+        lines = ev.drawn_lines(density, threshold=cfg.line_threshold, mask=truth.mask)
+        gt = ev.ground_truth_lines(truth.depth, truth.normal, truth.mask)
+        acc = ev.edge_accuracy(lines, gt, tolerance=cfg.tolerance_px)
+        row.update({f"edge_{k}": v for k, v in acc.items()})
+        row.update(ev.contour_continuity(lines, gt, tolerance=cfg.tolerance_px))
+    if "shading" in cfg.metrics:
+        reference = renderer.render(truth_gpu, cell.style, camera, light)
+        row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
+        own = renderer.gbuffer(gpu, camera)
+        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
+    if "leak" in cfg.metrics:
+        front = renderer.render(gpu, cell.style, camera, light, front_only=True)
+        row["back_face_leak"] = ev.back_face_leak(image, front, mask=renderer.gbuffer(gpu, camera).mask)
+    return {k: float(v) for k, v in row.items()}
+
+
+def _worker_run(args: tuple[Experiment, Cell, str]) -> dict:
+    experiment, cell, out = args
+    try:
+        return run_cell(experiment, cell, Path(out))
+    except ToolkitError as exc:
+        return {"key": cell.key(), "error": str(exc)}
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=1, sort_keys=True, default=str))
+    tmp.replace(path)
+
+
+def _progress(done: int, total: int, start: float, quiet: bool) -> None:
+    if quiet:
+        return
+    elapsed = time.perf_counter() - start
+    eta = elapsed / max(done, 1) * (total - done)
+    bar = "#" * int(30 * done / max(total, 1))
+    print(f"\r[{bar:<30}] {done}/{total} cells  {elapsed:6.1f}s elapsed  ETA {eta:6.1f}s", end="",
+          file=sys.stderr, flush=True)
+
+
+def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet: bool = False,
+                   limit: int | None = None) -> list[dict]:
+    """Run every unfinished cell (at most `limit` this call), then rebuild the tables and charts."""
+    from toolkit.report import build_report
+
+    cells = expand(experiment)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.toml").write_text(experiment.source)
+    todo = [c for c in cells if not (out / "cells" / f"{c.key()}.json").is_file()]
+    if limit is not None:
+        todo = todo[:limit]
+    start, stage = time.perf_counter(), {"cells_run": len(todo), "cells_total": len(cells)}
+    done = len(cells) - len([c for c in cells if not (out / "cells" / f"{c.key()}.json").is_file()])
+    _progress(done, len(cells), start, quiet)
+    jobs = [(experiment, c, str(out)) for c in todo]
+    if workers > 1 and len(jobs) > 1:
+        with mp.get_context("spawn").Pool(workers) as pool:
+            results = pool.imap(_worker_run, jobs)
+            done = _collect(results, out, done, len(cells), start, quiet)
+    else:
+        done = _collect(map(_worker_run, jobs), out, done, len(cells), start, quiet)
+    if not quiet:
+        print(file=sys.stderr)
+    stage["run_s"] = time.perf_counter() - start
+    rows = [json.loads((out / "cells" / f"{c.key()}.json").read_text()) for c in cells
+            if (out / "cells" / f"{c.key()}.json").is_file()]
+    if experiment.report.turntable and len(rows) == len(cells):
+        from toolkit.temporal import turntable_metrics
+
+        _write_json(out / "temporal.json", turntable_metrics(experiment))
+    write_metrics_csv(out / "metrics.csv", rows)
+    write_manifest(experiment, out, stage, workers)
+    build_report(out)
+    return rows
+
+
+def write_metrics_csv(path: Path, rows: list[dict]) -> None:
+    """The raw tidy table, one row per cell in cell order, floats as %.6g, written atomically."""
+    import csv
+    import io
+
+    lead = ["key", "part", "mesh", "recipe"]
+    tail = ["vertices", "faces", "preprocess_s", "hausdorff_max_pct", "frame_ms", "eval_s"]
+    seen = sorted({k for row in rows for k in row})
+    sweeps = [k for k in seen if k.startswith("sweep:")]
+    columns = lead + sweeps + tail + [k for k in seen if k not in lead + sweeps + tail]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(buf.getvalue())
+    tmp.replace(path)
+
+
+def _collect(results, out: Path, done: int, total: int, start: float, quiet: bool) -> int:
+    for row in results:
+        if "error" in row:
+            raise ToolkitError(row["key"], row["error"])
+        _write_json(out / "cells" / f"{row['key']}.json", row)
+        done += 1
+        _progress(done, total, start, quiet)
+    return done
+
+
+def write_manifest(experiment: Experiment, out: Path, stage: dict, workers: int) -> None:
+    """Versions, commit, GL renderer, seed, machine and wall times, for reproducibility."""
+    from importlib import metadata
+
+    from toolkit.gl import create_context, renderer_info
+
+    def commit() -> str:
+        try:
+            return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                  cwd=Path(__file__).parent, check=True).stdout.strip()
+        except (OSError, subprocess.CalledProcessError):
+            return "unknown"
+
+    info = _WORKER.get("info") or renderer_info(create_context())
+    packages = {p: metadata.version(p) for p in ("numpy", "moderngl", "open3d", "pymeshlab", "fast-simplification",
+                                                 "scikit-image", "opencv-contrib-python-headless", "matplotlib")}
+    _write_json(out / "manifest.json", {
+        "experiment": experiment.name, "seed": experiment.seed, "commit": commit(), "gl": info,
+        "packages": packages, "python": platform.python_version(),
+        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+                    "cpus": os.cpu_count()},
+        "workers": workers, "wall": stage,
+        "timing_note": "frame_ms: median of render.frames draw+glFinish after render.warmup; "
+                       "with workers > 1 cells share the CPU, so compare timings only within a serial run"})

@@ -1,0 +1,46 @@
+"""Turntable temporal stability: flicker of the stylised sequence relative to plain shading, and
+warping error with the renderer's exact motion (toolkit.motion)."""
+
+from __future__ import annotations
+
+import itertools
+
+from toolkit import evaluate as ev
+from toolkit.config import Experiment, expand
+from toolkit.motion import pixel_flow
+from toolkit.style import Style
+
+PLAIN = Style(unlit_outline=0.0, lit_outline=0.0, cel_shader=False)  # tone shading, no edges
+
+
+def turntable_metrics(experiment: Experiment) -> list[dict]:
+    """One row per (part, mesh, recipe, non-yaw sweep point) whose part sweeps view.yaw."""
+    from toolkit.catalog import get_mesh
+    from toolkit.experiment import _renderer, cell_camera, cell_light, cell_steps
+    from toolkit.recipes import run_steps
+
+    renderer = _renderer(experiment)
+    cells = [c for c in expand(experiment) if "view.yaw" in c.point]
+    group_key = lambda c: (c.part, c.mesh, c.recipe, tuple(sorted((k, str(v)) for k, v in c.point.items()  # noqa: E731
+                                                                 if k != "view.yaw")))
+    rows = []
+    for key, group in itertools.groupby(sorted(cells, key=lambda c: (group_key(c), c.view["yaw"])), key=group_key):
+        group = list(group)
+        mesh, _ = run_steps(get_mesh(group[0].mesh), cell_steps(group[0]))
+        gpu = renderer.upload(mesh)
+        stylised, plain, flows, valid, depths = [], [], [], [], []
+        for cell in group:
+            cam, light = cell_camera(cell), cell_light(cell)
+            stylised.append(renderer.render(gpu, cell.style, cam, light))
+            plain.append(renderer.render(gpu, PLAIN, cam, light))
+            depths.append((renderer.gbuffer(gpu, cam).depth, cam))
+        for (d0, c0), (d1, c1) in zip(depths, depths[1:]):
+            flow, ok = pixel_flow(d0, d1, c0, c1)
+            flows.append(flow)
+            valid.append(ok)
+        gpu.release()
+        rows.append({"part": key[0], "mesh": key[1], "recipe": key[2], "point": dict(key[3]),
+                     "frames": len(group), "flicker_ratio": ev.flicker_ratio(stylised, plain),
+                     "warping_error": ev.warping_error(stylised, flows, valid),
+                     "warping_error_plain": ev.warping_error(plain, flows, valid)})
+    return rows
