@@ -46,11 +46,18 @@ def test_style_keys_and_shader_uniforms_stay_in_sync(small_renderer):
     declared = set(re.findall(r"^uniform\s+\w+\s+(\w+);", src, re.MULTILINE))
     provided = set(small_renderer.frame_uniforms(Style(), Camera(), Light(), np.eye(4)))
     assert declared == provided
-    numeric_styles = {k for k, f in STYLE_FIELDS.items() if f.type == "float"}
+    post_src = "".join((SHADER_DIR / f).read_text() for f in ("edges.frag", "strokes.frag", "ink.frag"))
+    post_declared = set(re.findall(r"^uniform\s+\w+\s+(\w+);", post_src, re.MULTILINE))
+    post_styles = {"line_width": "line_width", "crease_angle": "crease_cos", "taper": "taper",
+                   "pressure": "pressure", "bleed": "bleed", "granulation": "granulation",
+                   "atmosphere": "atmosphere", "paper_space": "paper_screen", "stroke_brush": "stroke_brush",
+                   "screen_edges": "screen_edges"}
+    assert set(post_styles.values()) <= post_declared
+    numeric_styles = {k for k, f in STYLE_FIELDS.items() if f.type == "float"} - set(post_styles)
     assert numeric_styles <= declared
     switch_styles = {"outline_texture", "cel_shader", "tone_form", "model_texture", "nongdam", "listing8"}
-    gl_state_styles = {"alpha", "culling", "brush"}
-    assert set(STYLE_FIELDS) == numeric_styles | switch_styles | gl_state_styles
+    gl_state_styles = {"alpha", "culling", "brush", "depth_prepass"}
+    assert set(STYLE_FIELDS) == numeric_styles | switch_styles | gl_state_styles | set(post_styles)
 
 
 def _sphere_intensity(camera: Camera, light: Light, w: int, h: int, radius: float = 0.5):

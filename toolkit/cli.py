@@ -65,14 +65,22 @@ def cmd_textures(args: argparse.Namespace) -> None:
 def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.catalog import get_mesh
     from toolkit.gl import create_context
-    from toolkit.render import Renderer
+    from toolkit.render import Renderer, SceneObject
+    from toolkit.scene import load_scene
     from toolkit.style import style_from_pairs
     from toolkit.textures import write_png
 
     style = style_from_pairs(args.set)
     camera, light = _camera(args)
-    mesh = get_mesh(args.mesh)
     renderer = Renderer(create_context(), args.width, args.height)
+    if args.mesh.endswith(".toml"):
+        placements, effects = load_scene(args.mesh, style)
+        objects = [SceneObject(renderer.upload(get_mesh(p.mesh)), p.style, p.model) for p in placements]
+        renderer.draw_scene(objects, camera, light, effects)
+        write_png(args.output, renderer.read())
+        print(f"{args.output}: scene of {len(objects)} objects, {args.width}x{args.height}")
+        return
+    mesh = get_mesh(args.mesh)
     write_png(args.output, renderer.render(renderer.upload(mesh), style, camera, light))
     print(f"{args.output}: {mesh.name}, {mesh.position_count} vertices, {args.width}x{args.height}")
 
@@ -135,7 +143,13 @@ def _register_run(sub) -> None:
     register(sub)
 
 
-_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate, _register_run]
+def _register_animate(sub) -> None:
+    from toolkit.animate import register
+
+    register(sub)
+
+
+_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate, _register_run, _register_animate]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -65,6 +65,14 @@ class Part:
     sweep: dict[str, tuple[Any, ...]]
     views: tuple[dict[str, float], ...]
     light: dict[str, Any]
+    zipped: dict[str, tuple[Any, ...]] = field(default_factory=dict)  # lists stepped together
+
+    def points(self) -> list[dict[str, Any]]:
+        """Sweep points: the cartesian product of `sweep`, times the rows of `zip`."""
+        keys = list(self.sweep)
+        rows = [dict(zip(self.zipped, values)) for values in zip(*self.zipped.values())] or [{}]
+        return [{**dict(zip(keys, values)), **row}
+                for values in itertools.product(*(self.sweep[k] for k in keys)) for row in rows]
 
 
 @dataclass(frozen=True)
@@ -161,7 +169,7 @@ def _check_sweep(sweep: dict, where: str) -> dict[str, tuple]:
 def _part(table: dict, defaults: dict, where: str) -> Part:
     from toolkit.catalog import ENTRIES
 
-    allowed = {"name", "meshes", "recipes", "style", "sweep", "views", "light"}
+    allowed = {"name", "meshes", "recipes", "style", "sweep", "zip", "views", "light"}
     for key in table:
         if key not in allowed:
             raise _fail(f"{where}.{key}", f"unknown key (known: {', '.join(sorted(allowed))})")
@@ -187,8 +195,13 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
     if set(light) - LIGHT_KEYS:
         raise _fail(f"{where}.light.{sorted(set(light) - LIGHT_KEYS)[0]}", "unknown light key")
     sweep = _check_sweep(merged.get("sweep", {}), f"{where}.sweep")
+    zipped = _check_sweep(merged.get("zip", {}), f"{where}.zip")
+    if len({len(v) for v in zipped.values()}) > 1:
+        raise _fail(f"{where}.zip", "zipped lists must all have the same length")
+    if set(zipped) & set(sweep):
+        raise _fail(f"{where}.zip", "a key cannot be both swept and zipped")
     return Part(str(merged.get("name", "main")), tuple(meshes), tuple(recipes), style, sweep,
-                tuple(views), light)
+                tuple(views), light, zipped)
 
 
 def load_experiment(path: str | Path, overrides: list[str] | None = None) -> Experiment:
@@ -224,12 +237,12 @@ def _apply_override(data: dict, text: str, where: str) -> None:
 
 
 def _experiment(data: dict, path: Path) -> Experiment:
-    allowed = {"name", "seed", "meshes", "recipes", "style", "sweep", "views", "light", "part",
+    allowed = {"name", "seed", "meshes", "recipes", "style", "sweep", "zip", "views", "light", "part",
                "render", "evaluation", "report"}
     for key in data:
         if key not in allowed:
             raise _fail(key, f"unknown key (known: {', '.join(sorted(allowed))})")
-    defaults = {k: data[k] for k in ("meshes", "recipes", "style", "sweep", "views", "light") if k in data}
+    defaults = {k: data[k] for k in ("meshes", "recipes", "style", "sweep", "zip", "views", "light") if k in data}
     tables = data.get("part") or [{}]
     parts = tuple(_part(t, defaults, f"part[{i}]" if "part" in data else "config") for i, t in enumerate(tables))
     names = [p.name for p in parts]
@@ -250,14 +263,12 @@ def _experiment(data: dict, path: Path) -> Experiment:
 
 
 def expand(experiment: Experiment) -> list[Cell]:
-    """Every cell, in a fixed order: parts, meshes, recipes, sweep points (cartesian), views."""
+    """Every cell, in a fixed order: parts, meshes, recipes, sweep points, views."""
     cells = []
     for part in experiment.parts:
-        keys = list(part.sweep)
         for mesh in part.meshes:
             for recipe in part.recipes:
-                for values in itertools.product(*(part.sweep[k] for k in keys)):
-                    point = dict(zip(keys, values))
+                for point in part.points():
                     for view in part.views:
                         cells.append(_cell(part, mesh, recipe, point, view))
     return cells

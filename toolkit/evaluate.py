@@ -139,23 +139,28 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
 
 
 def ground_truth_lines(depth: np.ndarray, normal: np.ndarray, mask: np.ndarray, *,
-                       depth_jump: float = 0.02, crease_deg: float = 60.0) -> np.ndarray:
+                       pixel_angle: float = 0.0, depth_jump: float = 0.02, crease_deg: float = 60.0) -> np.ndarray:
     """Reference line pixels from render buffers (1-px wide, on the nearer side).
 
-    Occluding contours: object pixels with a 4-neighbour off the object or more than
-    `depth_jump` (relative) farther away. Creases: neighbouring normals more than
-    `crease_deg` apart.
+    Occluding contour: an object pixel whose 4-neighbour is off the object, or farther than the
+    surface's own slope explains: d_q > d (1 + depth_jump) + 2 d a tan(theta), with a the angle
+    one pixel subtends (`pixel_angle`, 2 tan(fov/2) / height) and cos(theta) = |n_z| (>= 0.1).
+    Crease: a 4-neighbour on the same surface whose normal is more than `crease_deg` away.
+    shaders/edges.frag applies the same rule, so the lines it draws are comparable.
     """
     lines = np.zeros(mask.shape, bool)
     cos_limit = np.cos(np.radians(crease_deg))
     d = np.where(mask, depth, 1e30)  # finite, so differences off the object stay defined
+    nz = np.clip(np.abs(normal[..., 2]), 0.1, 1.0)
+    slope = 2.0 * d * pixel_angle * np.sqrt(1.0 - nz * nz) / nz
     for axis in (0, 1):
         for shift in (1, -1):
             nd = np.roll(d, shift, axis)
             nn = np.roll(normal, shift, axis)
             nm = np.roll(mask, shift, axis)
-            off = ~nm | (nd > d * (1 + depth_jump))
-            crease = nm & ((normal * nn).sum(-1) < cos_limit) & (np.abs(nd - d) <= d * depth_jump)
+            far = nd > d * (1 + depth_jump) + slope
+            off = ~nm | far
+            crease = nm & ~far & (np.abs(nd - d) <= d * depth_jump + slope) & ((normal * nn).sum(-1) < cos_limit)
             lines |= mask & (off | crease)
     lines[0, :] &= False
     return lines

@@ -103,12 +103,23 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
         scale = experiment.report.thumbnail / image.shape[1]
         write_png(out / "renders" / f"{cell.key()}.png",
                   cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
-    return {"key": cell.key(), "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe,
+    from toolkit.catalog import TABLE_4_1
+
+    as_thesis = cell.mesh in TABLE_4_1 and cell.recipe == "none" and not cell.preprocess
+    thesis = {"thesis_vertices": TABLE_4_1[cell.mesh], "thesis_fps": 144} if as_thesis else {}
+    return {"key": cell.key(), "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe, **thesis,
             **{f"sweep:{k}": v for k, v in cell.point.items()},
             "vertices": mesh.position_count, "faces": mesh.face_count,
             "preprocess_s": sum(r.seconds for r in reports),
             "hausdorff_max_pct": max((r.hausdorff_max_pct for r in reports), default=0.0),
             "frame_ms": statistics.median(times), "eval_s": eval_s, **metrics}
+
+
+def pixel_angle(camera: Camera, height: int) -> float:
+    """The angle one pixel subtends: 2 tan(fov/2) / height."""
+    import math
+
+    return 2 * math.tan(math.radians(camera.fov) / 2) / height
 
 
 def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, camera, light) -> dict:
@@ -129,7 +140,7 @@ def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, came
         row.update(ev.strokes(density, threshold=cfg.line_threshold))
     if "edges" in cfg.metrics:
         lines = ev.drawn_lines(density, threshold=cfg.line_threshold, mask=truth.mask)
-        gt = ev.ground_truth_lines(truth.depth, truth.normal, truth.mask)
+        gt = ev.ground_truth_lines(truth.depth, truth.normal, truth.mask, pixel_angle=pixel_angle(camera, renderer.height))
         acc = ev.edge_accuracy(lines, gt, tolerance=cfg.tolerance_px)
         row.update({f"edge_{k}": v for k, v in acc.items()})
         row.update(ev.contour_continuity(lines, gt, tolerance=cfg.tolerance_px))

@@ -31,6 +31,13 @@ class GpuMesh:
     texture: moderngl.Texture
     vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
 
+    @property
+    def radius(self) -> float:
+        """Bounding-sphere radius about the model origin (the mesh is normalised around it)."""
+        if not hasattr(self, "_radius"):
+            object.__setattr__(self, "_radius", float(np.linalg.norm(self.mesh.vertices, axis=1).max()))
+        return self._radius
+
     def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
         key = id(program)
         if key not in self.vaos:
@@ -65,6 +72,15 @@ class GBuffer:
         return self.face_id >= 0
 
 
+@dataclass(frozen=True)
+class SceneObject:
+    """One mesh in a scene: its GPU data, its own style and its model matrix (rotation/translation)."""
+
+    gpu: GpuMesh
+    style: Style
+    model: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+
 def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
     """The compile-time switches of sumie.frag for a style."""
     return {
@@ -94,9 +110,15 @@ class Renderer:
         self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
         self.tone = self._texture(tex["tone"])
         self.paper = self._cube(tex["paper"])
-        self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)],
-                                   depth_attachment=ctx.depth_texture((width, height)))
+        self.paper_flat = self._texture(tex["paper"])
+        lum = tex["paper"].astype(np.float64) @ [0.2126, 0.7152, 0.0722] / 255
+        self.paper_stats = (float(lum.mean()), float(2 * lum.std()))
+        self.depth = ctx.depth_texture((width, height))
+        self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)], depth_attachment=self.depth)
         self._gbuffer_fbo: moderngl.Framebuffer | None = None
+        self._scene_gbuffer: moderngl.Framebuffer | None = None
+        self._post = None
+        self._result = self.fbo
         self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
 
     def _texture(self, image: np.ndarray) -> moderngl.Texture:
@@ -160,43 +182,36 @@ class Renderer:
             else:
                 program[name].value = value
 
-    def _depth_prepass(self, gpu: GpuMesh, camera: Camera, model: np.ndarray, culling: bool) -> None:
-        """Write the front-most depth only; the colour pass then passes with depth func <=."""
-        program = self.programs.get("sumie.vert", "depth.frag")
-        for name, m in (("model", model), ("view", camera.view()),
-                        ("proj", camera.projection(self.width / self.height))):
-            program[name].write(_f4(m))
+    def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> moderngl.Framebuffer:
+        """Front-most normals and depth of all objects into textures, sharing the colour pass's
+        depth buffer: it is the depth pre-pass and the screen-space passes' input at once."""
+        if self._scene_gbuffer is None:
+            size = (self.width, self.height)
+            self._scene_gbuffer = self.ctx.framebuffer(
+                color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
+                depth_attachment=self.depth)
+        fbo = self._scene_gbuffer
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        program = self.programs.get("sumie.vert", "gbuffer.frag")
         self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = "<"
         self.ctx.disable(moderngl.BLEND)
-        (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
-        self.fbo.color_mask = False, False, False, False
-        self.fbo.use()  # moderngl applies a framebuffer's colour mask on use()
-        self.ctx.depth_func = "<"
-        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
-        self.fbo.color_mask = True, True, True, True
-        self.fbo.use()
-        self.ctx.depth_func = "<="
+        for obj in objects:
+            for name, m in (("model", obj.model), ("view", camera.view()),
+                            ("proj", camera.projection(self.width / self.height))):
+                program[name].write(_f4(m))
+            (self.ctx.enable if obj.style.culling else self.ctx.disable)(moderngl.CULL_FACE)
+            obj.gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+        return fbo
 
-    def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
-             model: np.ndarray | None = None, *, clear: bool = True, front_only: bool = False) -> None:
-        """Render one frame into the offscreen framebuffer (no readback).
-
-        front_only: a depth pre-pass first, so only the front-most surface is shaded and the
-        paper, not a back face, shows where it is transparent or discarded.
-        """
-        model = np.eye(4) if model is None else model
-        self.fbo.use()
-        if clear:
-            self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
-            self._draw_paper(camera)
-        self.ctx.depth_func = "<"
-        if front_only:
-            self._depth_prepass(gpu, camera, model, style.culling)
-        program = self.programs.get("sumie.vert", "sumie.frag",
-                                    style_defines(style, gpu.mesh.texture is not None))
-        self._set_uniforms(program, style, camera, light, model)
+    def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light) -> None:
+        """The dissertation's pass for one object (listing 8 with listing 6's GL state)."""
+        style = obj.style
+        program = self.programs.get("sumie.vert", "sumie.frag", style_defines(style, obj.gpu.mesh.texture is not None))
+        self._set_uniforms(program, style, camera, light, obj.model)
         self.brushes[style.brush].use(0)
-        gpu.texture.use(1)
+        obj.gpu.texture.use(1)
         self.tone.use(2)
         self.ctx.enable(moderngl.DEPTH_TEST)
         if style.alpha:
@@ -209,11 +224,49 @@ class Renderer:
             self.ctx.cull_face = "back"
         else:
             self.ctx.disable(moderngl.CULL_FACE)
-        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+        obj.gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+
+    def draw_scene(self, objects: list[SceneObject], camera: Camera, light: Light = Light(),
+                   effects: Style | None = None) -> None:
+        """Render a frame of several objects (no readback). `effects` (default: the first
+        object's style) holds the scene-wide switches: depth pre-pass and screen-space passes.
+        With them off this is exactly the faithful pipeline."""
+        effects = effects or objects[0].style
+        prepass = effects.depth_prepass
+        gbuffer = self._scene_gbuffer_pass(objects, camera) if prepass or effects.post_effects else None
+        self.fbo.use()
+        if not prepass:
+            self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
+        self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
+        self.ctx.depth_func = "<=" if prepass else "<"
+        for obj in objects:
+            self._colour_pass(obj, camera, light)
+        self.ctx.depth_func = "<"
+        self._result = self.fbo
+        if effects.post_effects:
+            if self._post is None:
+                from toolkit.post import PostPasses
+
+                self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
+                                        self.paper_flat, self.paper_stats)
+            self._result = self._post.run(
+                effects, camera, light, [o.model for o in objects],
+                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], colour_fbo=self.fbo,
+                g_normal=gbuffer.color_attachments[0], g_depth=gbuffer.color_attachments[1],
+                brush=self.brushes[effects.brush], paper=self.paper)
+
+    def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
+             model: np.ndarray | None = None, *, front_only: bool = False) -> None:
+        """Render one mesh (no readback). front_only forces the depth pre-pass: only the
+        front-most surface is shaded, the reference for measuring back-face leak."""
+        if front_only and not style.depth_prepass:
+            style = style.updated(depth_prepass=True)
+        obj = SceneObject(gpu, style, np.eye(4) if model is None else model)
+        self.draw_scene([obj], camera, light)
 
     def read(self) -> np.ndarray:
         """The one readback: the framebuffer as (H, W, 3) uint8, top row first."""
-        raw = self.fbo.read(components=3, alignment=1)
+        raw = self._result.read(components=3, alignment=1)
         return np.frombuffer(raw, np.uint8).reshape(self.height, self.width, 3)[::-1].copy()
 
     def render(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),

@@ -12,7 +12,7 @@ from toolkit.errors import ToolkitError
 
 KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
                "faceting_index", "back_face_leak", "tone_emd_median", "coverage", "endpoints_per_100px"]
-BASE = ["mesh", "recipe", "vertices", "faces", "preprocess_s", "frame_ms"]
+BASE = ["mesh", "recipe", "vertices", "thesis_vertices", "faces", "preprocess_s", "frame_ms", "thesis_fps"]
 FILES_README = """# {name}
 
 Produced by `sumie run {config}`; rebuild the tables and charts with `sumie report {out}`.
@@ -110,11 +110,12 @@ def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
 
     (out / "charts").mkdir(exist_ok=True)
     for pair in pairs:
-        x, y = pair.split(":")
+        x, y = pair.rsplit(":", 1)
         if not any(isinstance(r.get(x), float) and isinstance(r.get(y), float) for r in rows):
             continue
         fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
-        for (mesh, recipe), group in sorted(_groups(rows, ("mesh", "recipe")).items()):
+        usable = [r for r in rows if isinstance(r.get(x), float) and isinstance(r.get(y), float)]
+        for (mesh, recipe), group in sorted(_groups(usable, ("mesh", "recipe")).items()):
             ax.scatter([r[x] for r in group], [r[y] for r in group], label=f"{mesh} / {recipe}", s=18)
         ax.set_xlabel(x)
         ax.set_ylabel(y)

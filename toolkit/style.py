@@ -44,6 +44,23 @@ class Style:
     culling: bool = _flag(True, "back-face culling (listing 6)")
     nongdam: bool = _flag(False, "Park et al.'s Nong-Dam alpha term, eq. 2.10, multiplies alpha")
     listing8: bool = _flag(False, "reproduce listing 8 literally: r = 2(n.v)(n-v) with w=1 normals, tu = r.x/m + 0")
+    # Beyond the dissertation (all off by default: the defaults are the faithful pipeline).
+    depth_prepass: bool = _flag(False, "shade only the front-most surface: no back faces through the paper")
+    screen_edges: bool = _flag(False, "contours and creases from the depth and normal buffers, any tessellation")
+    line_width: float = _num(2.5, 0.5, 8.0, "width in pixels of screen-space lines")
+    crease_angle: float = _num(60.0, 10.0, 150.0, "normals further apart than this (degrees) draw a crease line")
+    stroke_brush: bool = _flag(True, "screen-space lines drawn with the brush texture along and across the stroke")
+    taper: float = _num(0.6, 0.0, 1.0, "how much line ends thin out (0 = blunt)")
+    pressure: float = _num(0.4, 0.0, 1.0, "how much lit parts of a line thin (brush pressure follows light)")
+    bleed: float = _num(0.0, 0.0, 6.0, "ink diffusion radius in pixels at stroke and tone edges")
+    granulation: float = _num(0.0, 0.0, 1.0, "paper grain modulating ink (ink settles in the fibres)")
+    paper_space: str = _choice("world", ("world", "screen"), "paper grain fixed to the world/surfaces or to the screen")
+    atmosphere: float = _num(0.0, 0.0, 1.0, "distant objects lighter and their lines thinner (Kang et al.)")
+
+    @property
+    def post_effects(self) -> bool:
+        """Whether the screen-space passes run (otherwise the image is the faithful pipeline's)."""
+        return self.screen_edges or self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -1,0 +1,67 @@
+#version 330
+// Ink on paper: diffusion (bleeding) into the fibres, granulation by the paper grain,
+// atmospheric lightening with depth, then ink laid over the paper, fixed to the world/surfaces
+// (triplanar on objects, the cube map behind them) or to the screen.
+uniform sampler2D ink_tex;    // from strokes.frag
+uniform sampler2D g_normal;
+uniform sampler2D g_depth;
+uniform sampler2D paper_flat; // the paper tile as a 2D texture
+uniform samplerCube paper;
+uniform mat4 inv_view_proj;
+uniform mat4 inv_view;
+uniform vec2 tan_half_fov;    // x: tan(fov/2) * aspect, y: tan(fov/2)
+uniform float bleed;
+uniform float granulation;
+uniform float atmosphere;
+uniform vec2 depth_range;
+uniform vec2 paper_stats;     // mean and spread of paper luminance, to centre the grain
+uniform int paper_screen;     // 1: paper fixed to the screen
+
+in vec2 v_uv;
+out vec4 frag_color;
+
+float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+vec3 paper_at(vec2 uv, ivec2 p) {
+    if (paper_screen == 1) {
+        return texture(paper_flat, vec2(p) / vec2(textureSize(paper_flat, 0))).rgb;
+    }
+    vec4 n = texelFetch(g_normal, p, 0);
+    if (n.w < 0.5) {
+        vec4 world = inv_view_proj * vec4(uv * 2.0 - 1.0, 1.0, 1.0);
+        return texture(paper, normalize(world.xyz / world.w)).rgb;
+    }
+    float depth = texelFetch(g_depth, p, 0).x;
+    vec3 pos_view = vec3((uv * 2.0 - 1.0) * tan_half_fov, -1.0) * depth;
+    vec3 pos = (inv_view * vec4(pos_view, 1.0)).xyz * 1.5;     // paper tiles 1.5x per unit
+    vec3 w = abs(mat3(inv_view) * n.xyz);
+    w /= (w.x + w.y + w.z);
+    return w.x * texture(paper_flat, pos.yz).rgb + w.y * texture(paper_flat, pos.zx).rgb
+         + w.z * texture(paper_flat, pos.xy).rgb;
+}
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    vec2 texel = 1.0 / vec2(textureSize(ink_tex, 0));
+    vec3 paper_rgb = paper_at(v_uv, p);
+    float grain = clamp((luminance(paper_rgb) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
+    vec2 here = texelFetch(ink_tex, p, 0).xy;
+    float ink = here.x;
+    if (bleed > 0.0) {
+        // 8-tap disc on two rings; the radius follows the fibres: ink runs further in lighter grain.
+        float r = bleed * (0.6 + 0.8 * grain);
+        float spread = 0.0;
+        for (int i = 0; i < 8; ++i) {
+            float a = 0.7853982 * (float(i) + 0.5);
+            float rr = r * (i % 2 == 0 ? 1.0 : 0.55);
+            spread += texture(ink_tex, v_uv + rr * vec2(cos(a), sin(a)) * texel).x;
+        }
+        ink = max(ink, 0.8 * spread / 8.0);
+    }
+    ink *= 1.0 - granulation * 0.9 * (grain - 0.5);   // ink settles in darker fibres
+    if (atmosphere > 0.0 && here.y > 0.5) {
+        float depth = texelFetch(g_depth, p, 0).x;
+        ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);
+    }
+    frag_color = vec4(paper_rgb * (1.0 - clamp(ink, 0.0, 1.0)), 1.0);
+}

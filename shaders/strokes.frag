@@ -1,0 +1,73 @@
+#version 330
+// Second half of the distance transform, then the brush stroke along the line and the ink of
+// the faithful image, as one ink density (0 = paper, 1 = black).
+uniform sampler2D dist_h;     // from dist_h.frag
+uniform sampler2D colour;     // the faithful pass (paper skybox included)
+uniform sampler2D g_normal;
+uniform sampler2D g_depth;
+uniform sampler2D brush_texture;
+uniform samplerCube paper;
+uniform mat4 inv_view_proj;   // as skybox.vert: pixel -> world direction
+uniform int radius;
+uniform float line_width;
+uniform float taper;
+uniform float pressure;
+uniform float atmosphere;
+uniform float brush_length;   // pixels per brush-texture repeat along the line
+uniform vec3 light_dir_view;  // unit direction to the light, view space
+uniform vec2 depth_range;     // nearest and farthest object depth, for atmosphere
+uniform int screen_edges;     // 0: no lines, only the faithful ink passes through
+uniform int stroke_brush;
+
+in vec2 v_uv;
+out vec4 out_ink;             // x ink density, y 1 on an object
+
+float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 size = textureSize(colour, 0);
+    vec4 world = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
+    vec3 paper_rgb = texture(paper, normalize(world.xyz / world.w)).rgb;
+    vec3 rgb = texelFetch(colour, p, 0).rgb;
+    // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
+    float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
+    float on_object = texelFetch(g_normal, p, 0).w;
+
+    if (screen_edges == 1) {
+        float best = 1e8;
+        vec2 nearest = vec2(0.0);
+        float count = 0.0;
+        for (int dy = -radius; dy <= radius; ++dy) {
+            int y = p.y + dy;
+            if (y < 0 || y >= size.y) continue;
+            vec2 h = texelFetch(dist_h, ivec2(p.x, y), 0).xy;
+            count += h.y;
+            float d2 = h.x * h.x + float(dy * dy);
+            if (d2 < best) { best = d2; nearest = vec2(h.x, float(dy)); }
+        }
+        float d = sqrt(best);
+        if (d <= float(radius)) {
+            ivec2 q = clamp(p + ivec2(nearest), ivec2(0), size - 1);
+            vec3 nq = texelFetch(g_normal, q, 0).xyz;
+            float depth = texelFetch(g_depth, q, 0).x;
+            float fog = smoothstep(depth_range.x, depth_range.y, depth) * atmosphere;
+            float ends = clamp(count / float(2 * radius + 1), 0.0, 1.0);      // ~0.5 at a line end
+            float lit = max(0.0, dot(normalize(nq), light_dir_view));
+            float half_width = 0.5 * line_width * mix(1.0, ends * ends, taper)
+                               * (1.0 - pressure * lit) * (1.0 - 0.6 * fog);
+            float cover = clamp(half_width - d + 0.5, 0.0, 1.0);
+            if (cover > 0.0) {
+                vec2 across = d > 0.5 ? normalize(-nearest) : vec2(0.0, 1.0);
+                vec2 along = vec2(-across.y, across.x);
+                float side = on_object > 0.5 ? 1.0 : -1.0;
+                vec2 uv = vec2(dot(vec2(p), along) / brush_length,
+                               0.5 + 0.5 * side * clamp(d / max(half_width, 1e-3), 0.0, 1.0));
+                float stroke = stroke_brush == 1 ? 1.0 - luminance(texture(brush_texture, uv).rgb) : 1.0;
+                float line_ink = cover * stroke * (1.0 - 0.5 * fog);
+                ink = 1.0 - (1.0 - ink) * (1.0 - line_ink);
+            }
+        }
+    }
+    out_ink = vec4(ink, on_object, 0.0, 1.0);
+}

@@ -1,0 +1,136 @@
+"""The renderer beyond the dissertation: pre-pass, screen-space lines, ink effects, scenes, animation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from skimage.morphology import skeletonize
+
+from toolkit import evaluate as ev
+from toolkit.camera import Camera, Light
+from toolkit.catalog import get_mesh, sample_meshes_dir
+from toolkit.mesh import load_mesh, make_mesh
+from toolkit.preprocess import op_normals
+from toolkit.render import SceneObject
+from toolkit.scene import model_matrix
+from toolkit.style import Style
+
+ALPHA = Style(alpha=True, alpha_threshold=0.95, outline_texture=False, unlit_outline=0.0, lit_outline=0.0,
+              cel_shader=False)
+FRONT = Camera(yaw=0.0, pitch=0.0, distance=1.6)
+
+
+def _quad(z: float):
+    v = np.array([[-0.4, -0.4, z], [0.4, -0.4, z], [0.4, 0.4, z], [-0.4, 0.4, z]], float)
+    return make_mesh(f"quad{z}", v, np.array([[0, 1, 2], [0, 2, 3]]))
+
+
+@pytest.mark.parametrize("culling", [True, False])
+def test_prepass_leaves_no_back_layer_in_a_two_layer_scene(gl, small_renderer, culling):
+    r = small_renderer
+    front, back = r.upload(_quad(0.2)), r.upload(_quad(-0.2))
+    style = ALPHA.updated(culling=culling)
+    light = Light((3.0, 0.0, 1.5))  # n.l ~ 0.45: a mid grey, so alpha ~ 0.55
+
+    def render(objs, prepass):
+        r.draw_scene([SceneObject(g, style) for g in objs], FRONT, light, style.updated(depth_prepass=prepass))
+        return r.read().astype(int)
+
+    alone = render([front], True)
+    region = r.gbuffer(front, FRONT).mask
+    for order in ([back, front], [front, back]):
+        leak_with = (np.abs(render(order, True) - alone).max(-1) > 2)[region].mean()
+        assert leak_with == 0.0
+    leak_without = (np.abs(render([back, front], False) - alone).max(-1) > 2)[region].mean()
+    assert leak_without > 0.5  # drawn back to front, the back quad shows through where it projects (~60%)
+
+
+def _line_pixels(renderer, gpu, camera, style):
+    """Lines alone: every faithful fragment discarded (alpha_skip 1), so only paper and the
+    screen-space lines (drawn from the G-buffer) remain."""
+    lined = renderer.render(gpu, style.updated(screen_edges=True, alpha=True, alpha_threshold=1.0,
+                                               alpha_skip=1.0), camera, Light(tuple(camera.eye())))
+    density, _ = ev.ink_density(lined)
+    return skeletonize(density > 0.3)
+
+
+@pytest.mark.parametrize("name", ["box", "sphere-482"])
+def test_screen_space_contours_match_ground_truth(gl, ctx, name):
+    from toolkit.render import Renderer
+
+    renderer = Renderer(ctx, 256, 192)
+    # The box with flat faces (crease-split normals), so its edges are creases in the normal buffer.
+    mesh = op_normals(load_mesh(sample_meshes_dir() / "cube.obj"), {"crease": 30.0}) if name == "box" else get_mesh(name)
+    gpu = renderer.upload(mesh)
+    camera = Camera(yaw=35.0, pitch=25.0, distance=2.0)
+    style = Style(unlit_outline=0.0, lit_outline=0.0, outline_texture=False, stroke_brush=False,
+                  line_width=2.0, taper=0.0, pressure=0.0, crease_angle=60.0)
+    lines = _line_pixels(renderer, gpu, camera, style)
+    gb = renderer.gbuffer(gpu, camera)
+    truth = ev.ground_truth_lines(gb.depth, gb.normal, gb.mask, crease_deg=60.0,
+                                  pixel_angle=2 * np.tan(np.radians(camera.fov) / 2) / 192)
+    acc = ev.edge_accuracy(lines, truth, tolerance=2.0)
+    assert acc["precision"] >= 0.9 and acc["recall"] >= 0.9, acc
+    if name == "sphere-482":  # one closed contour: covered by one stroke, no breaks
+        cont = ev.contour_continuity(lines, truth, tolerance=2.0)
+        assert cont["contour_covered_by_one"] >= 0.9 and cont["contour_breaks_per_100px"] == 0.0
+
+
+@pytest.mark.parametrize("part, on", [
+    ("depth_prepass", True), ("screen_edges", True), ("bleed", 2.0), ("granulation", 0.8), ("atmosphere", 1.0),
+])
+def test_each_part_switched_off_renders_the_faithful_image(gl, small_renderer, part, on):
+    gpu = small_renderer.upload(get_mesh("bunny"))
+    base = Style(alpha=True, alpha_threshold=0.9, culling=False)  # where the pre-pass matters
+    faithful = small_renderer.render(gpu, base, Camera())
+    switched_on = small_renderer.render(gpu, base.updated(**{part: on}), Camera())
+    assert np.abs(switched_on.astype(int) - faithful).max() > 8  # the part does something
+    off = {"depth_prepass": False, "screen_edges": False}.get(part, 0.0)
+    switched_off = small_renderer.render(gpu, base.updated(**{part: off}), Camera())
+    assert np.array_equal(switched_off, faithful)
+
+
+def test_atmosphere_lightens_the_distant_object(gl, small_renderer):
+    gpu = small_renderer.upload(get_mesh("sphere-482"))
+    style = Style(atmosphere=1.0, cel_shader=False)
+    near, far = model_matrix((-0.4, 0.0, 0.4), scale=0.5), model_matrix((0.4, 0.0, -2.0), scale=0.5)
+    small_renderer.draw_scene([SceneObject(gpu, style, near), SceneObject(gpu, style, far)], Camera(yaw=0, pitch=0), Light())
+    image = small_renderer.read()
+    small_renderer.draw_scene([SceneObject(gpu, style, near), SceneObject(gpu, style, far)], Camera(yaw=0, pitch=0),
+                              Light(), style.updated(atmosphere=0.001))  # same passes, no haze
+    plain = small_renderer.read()
+    w = image.shape[1]
+    paper = float(np.percentile(plain, 95))
+
+    def ink_kept(cols: slice) -> float:  # ink with haze over ink without, in that part of the image
+        return float((paper - image[:, cols].astype(float)).clip(0).sum() / (paper - plain[:, cols].astype(float)).clip(0).sum())
+
+    near, far = ink_kept(slice(0, w // 3)), ink_kept(slice(w // 2, w))
+    assert far < 0.85 and far < near - 0.1, (near, far)  # measured: near 0.98, far 0.78
+
+
+def test_screen_paper_stays_put_world_paper_turns(gl, small_renderer):
+    gpu = small_renderer.upload(get_mesh("sphere-482"))
+    corner = (slice(0, 20), slice(0, 20))
+    frames = {}
+    for space in ("screen", "world"):
+        style = Style(granulation=0.5, paper_space=space)
+        frames[space] = [small_renderer.render(gpu, style, Camera(yaw=y))[corner].astype(int) for y in (0.0, 40.0)]
+    assert np.array_equal(*frames["screen"])
+    assert np.abs(frames["world"][0] - frames["world"][1]).max() > 2
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
+    import imageio.v2 as imageio
+
+    from toolkit.cli import main
+
+    out = tmp_path / f"spin{suffix}"
+    assert main(["animate", "sphere-482", "-o", str(out), "--frames", "5", "--width", "64", "--height", "48"]) == 0
+    if suffix == ".gif":
+        assert len(imageio.mimread(out)) == 5
+    else:
+        import imageio_ffmpeg
+
+        assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 5
