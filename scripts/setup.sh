@@ -10,9 +10,10 @@ if [ -z "$PYTHON" ] || ! "$PYTHON" -c 'import sys; assert sys.version_info[:2] =
     exit 2
 fi
 
-# System libraries: libusb for open3d, Mesa EGL + llvmpipe for headless OpenGL.
+# System libraries: libusb for open3d, Mesa EGL + llvmpipe for headless OpenGL, Xvfb for the
+# viewer's tests (a virtual screen; the viewer itself needs a real or virtual display).
 missing=()
-for pkg in libusb-1.0-0 libegl1 libgl1-mesa-dri; do
+for pkg in libusb-1.0-0 libegl1 libgl1-mesa-dri xvfb; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -40,7 +41,7 @@ fi
 stamp=.venv/.installed-$(sha256sum pyproject.toml | cut -c1-16)
 if [ ! -f "$stamp" ]; then
     .venv/bin/pip install -q --upgrade pip
-    .venv/bin/pip install -q -e '.[dev]'
+    .venv/bin/pip install -q -e '.[dev,viewer]'
     rm -f .venv/.installed-* && touch "$stamp"
 fi
 echo "setup: ready ($(.venv/bin/python -c 'import toolkit; print("toolkit", toolkit.__version__)'))"

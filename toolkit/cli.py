@@ -149,7 +149,14 @@ def _register_animate(sub) -> None:
     register(sub)
 
 
-_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate, _register_run, _register_animate]
+def _register_view(sub) -> None:
+    from toolkit.viewer import register
+
+    register(sub)
+
+
+_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate, _register_run, _register_animate,
+                                   _register_view]
 
 
 def main(argv: list[str] | None = None) -> int:

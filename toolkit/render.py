@@ -8,6 +8,7 @@ and state; `read` is the only place pixels come back.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import moderngl
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from toolkit import textures
 from toolkit.camera import Camera, Light
 from toolkit.mesh import Mesh
-from toolkit.shaders import ProgramCache
+from toolkit.shaders import SHADER_DIR, ProgramCache
 from toolkit.style import Style
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
@@ -102,9 +103,9 @@ class Renderer:
     """Offscreen sumi-e renderer for one framebuffer size."""
 
     def __init__(self, ctx: moderngl.Context, width: int = 1024, height: int = 768,
-                 texture_set: dict[str, np.ndarray] | None = None) -> None:
+                 texture_set: dict[str, np.ndarray] | None = None, shader_dir: Path = SHADER_DIR) -> None:
         self.ctx, self.width, self.height = ctx, width, height
-        self.programs = ProgramCache(ctx)
+        self.programs = ProgramCache(ctx, shader_dir)
         tex = {name: build() for name, build in textures.catalogue().items()}
         tex.update(texture_set or {})
         self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
@@ -263,6 +264,11 @@ class Renderer:
             style = style.updated(depth_prepass=True)
         obj = SceneObject(gpu, style, np.eye(4) if model is None else model)
         self.draw_scene([obj], camera, light)
+
+    @property
+    def result(self) -> moderngl.Framebuffer:
+        """The framebuffer holding the last frame (the viewer blits it to its window)."""
+        return self._result
 
     def read(self) -> np.ndarray:
         """The one readback: the framebuffer as (H, W, 3) uint8, top row first."""

@@ -34,6 +34,18 @@ def with_defines(source: str, defines: dict[str, int], path: Path) -> str:
     return f"{first}\n{lines}#line 2\n{rest}"
 
 
+_GLSL_ERROR = re.compile(r"\d+:(\d+)\(\d+\):\s*(error.*)")
+
+
+def _locate(message: str, vpath: Path, fpath: Path) -> tuple[str, str]:
+    """(file:line, problem) from a GLSL compiler log; `#line 2` keeps lines the file's own."""
+    stage = vpath if "vertex_shader" in message.split("error")[0] else fpath
+    found = _GLSL_ERROR.search(message)
+    if found:
+        return f"{stage}:{found.group(1)}", found.group(2).strip()
+    return str(stage), "GLSL compile/link failed: " + " ".join(message.split())[:300]
+
+
 class ProgramCache:
     """Compiled programs keyed by (vertex file, fragment file, defines)."""
 
@@ -59,8 +71,23 @@ class ProgramCache:
         try:
             return self.ctx.program(vertex_shader=vpath.read_text(), fragment_shader=fsrc)
         except moderngl.Error as exc:
-            detail = " ".join(str(exc).split())[:300]
-            raise ToolkitError(f"{fpath.name}", f"GLSL compile/link failed: {detail}") from None
+            raise ToolkitError(*_locate(str(exc), vpath, fpath)) from None
+
+    def reload(self) -> str | None:
+        """Recompile every cached program from its files. All succeed and replace the old ones,
+        or none does: the old programs stay and the first error (file:line) is returned."""
+        fresh = {}
+        for key in self._programs:
+            vert, frag, defines = key
+            try:
+                fresh[key] = self.compile(vert, frag, dict(defines))
+            except ToolkitError as exc:
+                for program in fresh.values():
+                    program.release()
+                return str(exc)
+        for key, program in fresh.items():
+            self._programs[key] = program
+        return None
 
     def clear(self) -> None:
         for program in self._programs.values():

@@ -1,0 +1,139 @@
+"""The viewer: key logic without a window, then a real window under Xvfb in its own process."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from toolkit.camera import Camera, Light
+from toolkit.style import Style
+from toolkit.viewstate import LIGHT_STEP_DEG, STEP_DEG, ViewState
+
+HERE = Path(__file__).parent
+
+
+def test_dissertation_keys_move_camera_light_and_mesh():
+    state = ViewState()
+    for char in "ddw":
+        assert state.key(char)
+    assert state.camera.yaw == pytest.approx(Camera().yaw + 2 * STEP_DEG)
+    assert state.camera.pitch == pytest.approx(Camera().pitch + STEP_DEG)
+    state.key("l")
+    angle = np.degrees(np.arctan2(state.light.position[0], state.light.position[2]))
+    start = np.degrees(np.arctan2(Light().position[0], Light().position[2]))
+    assert (angle - start) % 360 == pytest.approx(LIGHT_STEP_DEG)
+    state.key("r")
+    state.wheel(2)
+    assert state.model_yaw == 15.0 and state.camera.distance == pytest.approx(Camera().distance * 0.81)
+    state.key("R")
+    assert (state.camera.yaw, state.camera.pitch, state.model_yaw) == (Camera().yaw, Camera().pitch, 0.0)
+    assert not state.key("x")
+
+
+def test_saved_settings_round_trip_into_cli_and_config(tmp_path):
+    state = ViewState(style=Style(wobble=0.5, cel_shader=False))
+    state.key("d")
+    assert "--set wobble=0.5" in state.set_line() and "--set cel_shader=false" in state.set_line()
+    snippet = state.toml()
+    config = tmp_path / "from_viewer.toml"
+    config.write_text('meshes = ["sphere-482"]\n' + snippet)
+    from toolkit.config import expand, load_experiment
+
+    cell = expand(load_experiment(config))[0]
+    assert cell.style.wobble == 0.5 and cell.view["yaw"] == pytest.approx(Camera().yaw + STEP_DEG)
+    assert tomllib.loads(snippet)["light"]["position"] == list(Light().position)
+
+
+def test_hot_reload_keeps_old_program_on_error(gl, tmp_path):
+    from toolkit.camera import Camera
+    from toolkit.catalog import get_mesh
+    from toolkit.render import Renderer
+    from toolkit.shaders import SHADER_DIR
+
+    shaders = tmp_path / "shaders"
+    shutil.copytree(SHADER_DIR, shaders)
+    renderer = Renderer(gl, 96, 72, shader_dir=shaders)
+    gpu = renderer.upload(get_mesh("sphere-482"))
+    before = renderer.render(gpu, Style(), Camera())
+    frag = shaders / "sumie.frag"
+    frag.write_text(frag.read_text().replace("float n_dot_v = dot(v, n);", "float n_dot_v = dot(v, n) + oops;"))
+    error = renderer.programs.reload()
+    assert error is not None and "sumie.frag:" in error and "oops" in error
+    line = int(error.split("sumie.frag:")[1].split(":")[0])
+    assert "oops" in frag.read_text().splitlines()[line - 1]  # file:line points at the bad line
+    assert np.array_equal(renderer.render(gpu, Style(), Camera()), before)  # old program kept
+    frag.write_text(frag.read_text().replace(" + oops", " * 1.0"))
+    assert renderer.programs.reload() is None
+
+
+@pytest.fixture(scope="module")
+def display():
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb not installed (scripts/setup.sh installs it)")
+    pytest.importorskip("moderngl_window")
+    number = 90 + os.getpid() % 9
+    proc = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(1.0)
+    yield f":{number}"
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def _session(display: str, out: Path, keys: str, frames: int = 2) -> dict:
+    env = {**os.environ, "DISPLAY": display}
+    subprocess.run([sys.executable, str(HERE / "viewer_session.py"), str(out), keys, str(frames)],
+                   env=env, check=True, capture_output=True, timeout=180)
+    return json.loads((out / "state.json").read_text())
+
+
+def test_window_opens_and_keys_move_the_camera(display, tmp_path):
+    state = _session(display, tmp_path, "ddwlr")
+    assert state["size"] == [480, 360]
+    assert state["yaw"] == pytest.approx(Camera().yaw + 2 * STEP_DEG)
+    assert state["pitch"] == pytest.approx(Camera().pitch + STEP_DEG)
+    assert state["model_yaw"] == 15.0
+    state = _session(display, tmp_path, "ddwR")
+    assert (state["yaw"], state["pitch"]) == (Camera().yaw, Camera().pitch)
+
+
+def test_window_scene_equals_offscreen_render(display, tmp_path, ctx):
+    from toolkit.catalog import get_mesh
+    from toolkit.render import Renderer
+    from toolkit.viewer import PANEL_WIDTH
+
+    state = _session(display, tmp_path, "dd", frames=3)
+    window = cv2.imread(str(tmp_path / "window.png"))[:, :, ::-1]
+    offscreen = Renderer(ctx, 480, 360)
+    camera = Camera(yaw=state["yaw"], pitch=state["pitch"], distance=state["distance"])
+    expected = offscreen.render(offscreen.upload(get_mesh("sphere-482")), Style(), camera, Light())
+    scene = slice(0, 480 - PANEL_WIDTH - 4)  # the panel covers the right-hand side
+    diff = np.abs(window[:, scene].astype(int) - expected[:, scene]).max(-1)
+    assert (diff > 8).mean() <= 0.005  # the golden-image tolerance
+
+
+def test_cli_screenshot_after_frames(display, tmp_path):
+    out = tmp_path / "shot.png"
+    env = {**os.environ, "DISPLAY": display}
+    subprocess.run([sys.executable, "-m", "toolkit", "view", "sphere-482", "--width", "320", "--height", "240",
+                    "--screenshot", str(out), "--after", "2", "--set", "wobble=0.3"],
+                   env=env, check=True, capture_output=True, timeout=180)
+    assert cv2.imread(str(out)).shape == (240, 320, 3)
+    assert "--set wobble=0.3" in out.with_suffix(".set.txt").read_text()
+    assert "wobble = 0.3" in out.with_suffix(".toml").read_text()
+
+
+def test_toolkit_imports_without_the_viewer_extra():
+    code = ("import sys, toolkit.cli, toolkit.render, toolkit.experiment, toolkit.report; "
+            "sys.exit(1 if 'moderngl_window' in sys.modules or 'imgui_bundle' in sys.modules else 0)")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
