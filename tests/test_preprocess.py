@@ -45,7 +45,7 @@ def test_recipes_keep_shape_within_hausdorff_bound(name, recipe, bound):
 def test_lowpoly_fix_picks_the_right_strategy():
     _, sphere = run_steps(get_mesh("sphere-482"), recipe_steps("lowpoly-fix"), use_cache=False)
     _, plane = run_steps(get_mesh("cartoon-airplane"), recipe_steps("lowpoly-fix"), use_cache=False)
-    assert "Loop subdivision x2" in sphere[-1].note
+    assert "butterfly subdivision x2" in sphere[-1].note
     assert "crease-split normals, positions kept" in plane[-1].note
     # Fewer faces than the dissertation's smooth variants (58,082 / 855,275 vertices).
     assert sphere[-1].vertices_after < 58082 and plane[-1].vertices_after < 855275
@@ -103,3 +103,18 @@ def test_bad_steps_name_the_problem(step, message):
 def test_steps_that_cannot_keep_uvs_refuse():
     with pytest.raises(ToolkitError, match="cannot keep texture coordinates"):
         run_steps(get_mesh("bunny10k"), [Step("subdivide", {"scheme": "loop"})], use_cache=False)
+
+
+def test_cli_preprocess_and_compare_write_their_outputs(tmp_path, capsys):
+    import cv2
+
+    from toolkit.cli import main
+
+    out = tmp_path / "cow.ply"
+    assert main(["preprocess", "cow", str(out), "--step", "decimate:ratio=0.5"]) == 0
+    assert "| decimate |" in capsys.readouterr().out and out.is_file()
+    assert main(["compare", "sphere-482", "--recipe", "lowpoly-fix", "--truth", "sphere-58082", "-o", str(tmp_path / "cmp"),
+                 "--width", "128", "--height", "96", "--frames", "2"]) == 0
+    table = (tmp_path / "cmp" / "compare.md").read_text()
+    assert "| lowpoly_shading |" in table and "edge_f1" in table and "ssim" in table
+    assert cv2.imread(str(tmp_path / "cmp" / "sheet.png")).shape == (96, 256, 3)

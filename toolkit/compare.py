@@ -13,9 +13,12 @@ import numpy as np
 
 from toolkit.catalog import get_mesh
 from toolkit.errors import ToolkitError
+from toolkit.measure import measure_render
 from toolkit.preprocess import Step, StepReport
 from toolkit.recipes import parse_step, recipe_steps, run_steps
 
+COMPARE_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
+                   "faceting_index", "back_face_leak", "tone_emd_median"]
 REPORT_COLUMNS = ["op", "seconds", "vertices_before", "vertices_after", "faces_before", "faces_after",
                   "hausdorff_mean_pct", "hausdorff_max_pct", "min_angle_deg", "p5_angle_deg", "mean_aspect",
                   "manifold", "watertight", "note"]
@@ -82,19 +85,25 @@ def cmd_compare(args: argparse.Namespace) -> None:
     camera, light = Camera(), Light()
     renderer = Renderer(create_context(), args.width, args.height)
     out = Path(args.output)
+    truth = renderer.upload(get_mesh(args.truth) if args.truth else mesh)
     images, rows = [], []
     for label, m in (("before", mesh), ("after", result)):
         gpu = renderer.upload(m)
-        images.append(renderer.render(gpu, style, camera, light))
+        image = renderer.render(gpu, style, camera, light)
+        images.append(image)
+        metrics = measure_render(renderer, gpu, truth, image, style, camera, light)
         rows.append({"mesh": label, "vertices": m.position_count, "faces": m.face_count,
-                     "median_ms": round(_frame_ms(renderer, gpu, style, camera, light, args.frames), 3)})
+                     "median_ms": _frame_ms(renderer, gpu, style, camera, light, args.frames),
+                     **{k: metrics[k] for k in COMPARE_METRICS}})
         gpu.release()
     write_png(out / "sheet.png", np.hstack(images))
-    table = "| mesh | vertices | faces | median ms/frame |\n|---|---:|---:|---:|\n" + "\n".join(
-        f"| {r['mesh']} | {r['vertices']} | {r['faces']} | {r['median_ms']:.3f} |" for r in rows)
+    columns = ["mesh", "vertices", "faces", "median_ms", *COMPARE_METRICS]
+    table = "| " + " | ".join(columns) + " |\n|" + "---|" * len(columns) + "\n" + "\n".join(
+        "| " + " | ".join(f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in columns) + " |"
+        for r in rows)
     text = (f"# {mesh.name}: {args.recipe or 'custom steps'}\n\n## Steps\n\n{format_report(reports)}\n\n"
-            f"## Render ({args.width}x{args.height}, {renderer.ctx.info['GL_RENDERER']}, "
-            f"median of {args.frames} frames)\n\n{table}\n")
+            f"## Render and metrics ({args.width}x{args.height}, {renderer.ctx.info['GL_RENDERER']}, "
+            f"median of {args.frames} frames; ground truth: {args.truth or mesh.name})\n\n{table}\n")
     _atomic_text(out / "compare.md", text)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -129,6 +138,7 @@ def register(sub) -> None:
     p.add_argument("--width", type=int, default=1024)
     p.add_argument("--height", type=int, default=768)
     p.add_argument("--frames", type=int, default=30)
+    p.add_argument("--truth", help="mesh rendered as ground truth (default: the input mesh)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(func=cmd_compare)
     register_bench_ops(sub)

@@ -14,10 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from toolkit.errors import ToolkitError
+from toolkit.measure import METRIC_GROUPS
 from toolkit.recipes import RECIPES
 from toolkit.style import STYLE_FIELDS, Style, check_value
 
-METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
 VIEW_KEYS = {"yaw", "pitch", "distance", "fov"}
 LIGHT_KEYS = {"position", "azimuth"}

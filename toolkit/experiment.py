@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 
-from toolkit import evaluate as ev
 from toolkit.camera import Camera, Light, rotation_y
 from toolkit.config import Cell, Experiment, expand
 from toolkit.errors import ToolkitError
@@ -115,44 +114,17 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
             "frame_ms": statistics.median(times), "eval_s": eval_s, **metrics}
 
 
-def pixel_angle(camera: Camera, height: int) -> float:
-    """The angle one pixel subtends: 2 tan(fov/2) / height."""
-    import math
-
-    return 2 * math.tan(math.radians(camera.fov) / 2) / height
-
-
 def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, camera, light) -> dict:
     """The configured metric groups for one render (ground truth from the reference pass)."""
     from toolkit.catalog import get_mesh
-    from toolkit.references import describe, tone_scores
+    from toolkit.measure import measure_render
 
     cfg = experiment.evaluation
-    row: dict[str, float] = {}
-    density, _ = ev.ink_density(image)
     truth_name = cfg.ground_truth.get(cell.mesh, cell.mesh)
     truth_gpu = _gpu(renderer, f"{truth_name}/none/{{}}", get_mesh(truth_name))
-    truth = renderer.gbuffer(truth_gpu, camera)
-    if "tone" in cfg.metrics:
-        desc = describe(image)
-        row.update(coverage=desc["coverage"], **tone_scores(np.array(desc["hist"]), _profile(experiment)))
-    if "strokes" in cfg.metrics:
-        row.update(ev.strokes(density, threshold=cfg.line_threshold))
-    if "edges" in cfg.metrics:
-        lines = ev.drawn_lines(density, threshold=cfg.line_threshold, mask=truth.mask)
-        gt = ev.ground_truth_lines(truth.depth, truth.normal, truth.mask, pixel_angle=pixel_angle(camera, renderer.height))
-        acc = ev.edge_accuracy(lines, gt, tolerance=cfg.tolerance_px)
-        row.update({f"edge_{k}": v for k, v in acc.items()})
-        row.update(ev.contour_continuity(lines, gt, tolerance=cfg.tolerance_px))
-    if "shading" in cfg.metrics:
-        reference = renderer.render(truth_gpu, cell.style, camera, light)
-        row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
-        own = renderer.gbuffer(gpu, camera)
-        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
-    if "leak" in cfg.metrics:
-        front = renderer.render(gpu, cell.style, camera, light, front_only=True)
-        row["back_face_leak"] = ev.back_face_leak(image, front, mask=renderer.gbuffer(gpu, camera).mask)
-    return {k: float(v) for k, v in row.items()}
+    return measure_render(renderer, gpu, truth_gpu, image, cell.style, camera, light, metrics=cfg.metrics,
+                          profile=_profile(experiment), tolerance_px=cfg.tolerance_px,
+                          line_threshold=cfg.line_threshold)
 
 
 def _worker_run(args: tuple[Experiment, Cell, str]) -> dict:

@@ -262,11 +262,12 @@ def sharp_edge_fraction(mesh: Mesh, crease_deg: float) -> float:
 def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
     """Give a low-poly mesh a normal field the shaders can use, keeping its shape.
 
-    Curved surfaces (few edges sharper than `crease`) get Loop subdivision, gentle positional
-    smoothing towards the limit surface, only as many times (at most `iterations`) as it takes
-    to bring the mean edge under `edge_px` pixels at the default 1024x768 view (a mesh already
-    that fine is kept). Faceted shapes with real creases (boxes, wings) keep their positions
-    and get crease-split normals instead.
+    Curved surfaces (few edges sharper than `crease`) get butterfly subdivision (interpolating:
+    the input vertices stay put and new ones lie on the smooth surface through them, so unlike
+    Loop's approximating scheme the shape does not shrink), only as many times (at most
+    `iterations`) as it takes to bring the mean edge under `edge_px` pixels at the default
+    1024x768 view (a mesh already that fine is kept). Faceted shapes with real creases
+    (boxes, wings) keep their positions and get crease-split normals instead.
     """
     from toolkit.quality import mean_edge_length
 
@@ -276,9 +277,9 @@ def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
         edge_px = mean_edge_length(mesh) * 768 / (2 * 1.5 * math.tan(math.radians(22.5)))
         wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
         k = min(int(params.get("iterations", 2)), wanted)
-        out = op_subdivide(mesh, {"scheme": "loop", "iterations": k, "drop_uvs": True}) if k else mesh
+        out = op_subdivide(mesh, {"scheme": "butterfly", "iterations": k, "drop_uvs": True}) if k else mesh
         note = (f"curved ({sharp:.1%} edges > {crease:g} deg, mean edge {edge_px:.1f} px): "
-                f"Loop subdivision x{k}" + (" (UVs dropped)" if k and mesh.uvs is not None else ""))
+                f"butterfly subdivision x{k}" + (" (UVs dropped)" if k and mesh.uvs is not None else ""))
     else:
         out = op_normals(mesh, {"crease": crease, "drop_uvs": True})
         note = f"creased ({sharp:.1%} edges > {crease:g} deg): crease-split normals, positions kept"
@@ -286,16 +287,17 @@ def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
 
 
 def op_resample(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
-    """Reach `faces` triangles: Loop-subdivide until there are enough, then decimate to the count
-    (the speed-vs-accuracy sweep's knob; UVs are dropped when subdivision is needed)."""
+    """Reach `faces` triangles: butterfly-subdivide (interpolating, shape kept) until there are
+    enough, then decimate to the count (the speed-vs-accuracy sweep's knob; UVs are dropped
+    when subdivision is needed)."""
     target = int(params["faces"])
     current, k = mesh, 0
     while current.face_count < target:
-        current = op_subdivide(current, {"scheme": "loop", "iterations": 1, "drop_uvs": True})
+        current = op_subdivide(current, {"scheme": "butterfly", "iterations": 1, "drop_uvs": True})
         k += 1
     if current.face_count > target * 1.02:
         current = op_decimate(current, {"faces": target})
-    return current, f"Loop x{k}, then quadric decimation to {target} faces"
+    return current, f"butterfly x{k}, then quadric decimation to {target} faces"
 
 
 # Operations return a Mesh, or (Mesh, note) when they choose between strategies.

@@ -1,0 +1,50 @@
+"""All metric groups for one render, given its renderer and a ground-truth mesh: shared by the
+experiment runner and `sumie compare`. The metrics themselves (toolkit.evaluate) need no GL;
+this module gathers their inputs: buffers of the reference pass and reference renders."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from toolkit import evaluate as ev
+from toolkit.camera import Camera, Light
+from toolkit.style import Style
+
+METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
+
+
+def pixel_angle(camera: Camera, height: int) -> float:
+    """The angle one pixel subtends: 2 tan(fov/2) / height."""
+    return 2 * math.tan(math.radians(camera.fov) / 2) / height
+
+
+def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
+                   metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
+                   tolerance_px: float = 2.0, line_threshold: float = 0.5) -> dict[str, float]:
+    """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh."""
+    from toolkit.references import describe, load_profile, tone_scores
+
+    row: dict[str, float] = {}
+    density, _ = ev.ink_density(image)
+    truth = renderer.gbuffer(truth_gpu, camera)
+    if "tone" in metrics:
+        desc = describe(image)
+        row.update(coverage=desc["coverage"], **tone_scores(np.array(desc["hist"]), profile or load_profile(None)))
+    if "strokes" in metrics:
+        row.update(ev.strokes(density, threshold=line_threshold))
+    if "edges" in metrics:
+        lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
+        gt = ev.ground_truth_lines(truth.depth, truth.normal, truth.mask, pixel_angle=pixel_angle(camera, renderer.height))
+        row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt, tolerance=tolerance_px).items()})
+        row.update(ev.contour_continuity(lines, gt, tolerance=tolerance_px))
+    if "shading" in metrics:
+        reference = renderer.render(truth_gpu, style, camera, light)
+        row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
+        own = renderer.gbuffer(gpu, camera)
+        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
+    if "leak" in metrics:
+        front = renderer.render(gpu, style, camera, light, front_only=True)
+        row["back_face_leak"] = ev.back_face_leak(image, front, mask=renderer.gbuffer(gpu, camera).mask)
+    return {k: float(v) for k, v in row.items()}
