@@ -61,9 +61,12 @@ void main() {
                 vec2 across = d > 0.5 ? normalize(-nearest) : vec2(0.0, 1.0);
                 vec2 along = vec2(-across.y, across.x);
                 float side = on_object > 0.5 ? 1.0 : -1.0;
+                // Across the line: the middle 40% of the brush texture (its loaded bristles);
+                // along: arc position. The smoothstep keeps ink dense, with the brush's own gaps.
                 vec2 uv = vec2(dot(vec2(p), along) / brush_length,
-                               0.5 + 0.5 * side * clamp(d / max(half_width, 1e-3), 0.0, 1.0));
-                float stroke = stroke_brush == 1 ? 1.0 - luminance(texture(brush_texture, uv).rgb) : 1.0;
+                               0.5 + 0.2 * side * clamp(d / max(half_width, 1e-3), 0.0, 1.0));
+                float bristles = 1.0 - luminance(texture(brush_texture, uv).rgb);
+                float stroke = stroke_brush == 1 ? smoothstep(0.05, 0.5, bristles) : 1.0;
                 float line_ink = cover * stroke * (1.0 - 0.5 * fog);
                 ink = 1.0 - (1.0 - ink) * (1.0 - line_ink);
             }

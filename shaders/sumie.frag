@@ -16,6 +16,9 @@
 #ifndef NONGDAM
 #error NONGDAM must be defined (1 Park et al.'s eq. 2.10 alpha term)
 #endif
+#ifndef INTERIOR
+#error INTERIOR must be defined (1 shade the interior, 0 listing 1's white interior: edges alone)
+#endif
 #ifndef LISTING8
 #error LISTING8 must be defined (1 reproduce listing 8's sphere map and edge test literally)
 #endif
@@ -101,7 +104,9 @@ void main() {
         color = vec4(vec3(solid_outline_color), 1.0);
 #endif
     } else {
-#if CEL_SHADER
+#if !INTERIOR
+        color = vec4(1.0);                                            // listing 1: edges alone
+#elif CEL_SHADER
         color = cel_shade(intensity);
 #else
         vec3 diffuse = texture(mesh_texture, v_uv).rgb;
@@ -115,7 +120,7 @@ void main() {
         // while u outside [0, 1] still wraps as the repeating texture of figure 3.7 does.
         color = texture(tone_texture, vec2(tone_u * (tone_size - 1.0) / tone_size + 0.5 / tone_size, 0.5));
 #endif
-#if MODEL_TEXTURE
+#if MODEL_TEXTURE && INTERIOR
         vec3 model_rgb = texture(mesh_texture, v_uv).rgb;             // listing 5 (Rec. 709 luminance)
         float bw = texture_luminance * dot(model_rgb, vec3(0.2126729, 0.7151522, 0.0721750));
         color = color * vec4(vec3(bw), 1.0);

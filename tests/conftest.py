@@ -33,8 +33,12 @@ def ctx():
 @pytest.fixture()
 def gl(ctx):
     """The session context, with GL errors checked after the test."""
+    from toolkit.gl import make_current
+
+    make_current(ctx)
     _ = ctx.error
     yield ctx
+    make_current(ctx)
     assert ctx.error == "GL_NO_ERROR"
 
 
@@ -47,6 +51,9 @@ def small_renderer(ctx):
 
 @pytest.fixture(scope="session")
 def is_llvmpipe(ctx) -> bool:
+    from toolkit.gl import make_current
+
+    make_current(ctx)
     return "llvmpipe" in ctx.info["GL_RENDERER"]
 
 

@@ -104,3 +104,24 @@ def test_paintings_read_through_the_same_transform(references_dir):
         pytest.skip("reference paintings not present")
     coverage = [float((ev.ink_density(read_image(f), border=0.03)[0] > 0.1).mean()) for f in files]
     assert 0.1 < np.median(coverage) < 0.9  # paper is found on silk and paper alike
+
+
+@pytest.mark.parametrize("name", ["sphere-482", "cartoon-airplane", "bunny"])
+def test_high_wobble_scores_as_more_broken(gl, ctx, name):
+    # Figure 4.2: high wobble gives sketchy edges. Measured at 256x192 on llvmpipe, wobble 0 -> 1:
+    # contour breaks per 100 px 4.34 -> 5.21 (sphere-482), 2.59 -> 3.49 (airplane), 3.59 -> 5.16 (bunny).
+    from toolkit.camera import Camera, Light
+    from toolkit.catalog import get_mesh
+    from toolkit.measure import measure_render
+    from toolkit.render import Renderer
+    from toolkit.style import Style
+
+    renderer = Renderer(ctx, 256, 192)
+    gpu = renderer.upload(get_mesh(name))
+    breaks = []
+    for wobble in (0.0, 1.0):
+        style = Style(wobble=wobble)
+        image = renderer.render(gpu, style, Camera())
+        breaks.append(measure_render(renderer, gpu, gpu, image, style, Camera(), Light(),
+                                     metrics=("edges",))["contour_breaks_per_100px"])
+    assert breaks[1] > breaks[0] * 1.1

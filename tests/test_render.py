@@ -55,7 +55,7 @@ def test_style_keys_and_shader_uniforms_stay_in_sync(small_renderer):
     assert set(post_styles.values()) <= post_declared
     numeric_styles = {k for k, f in STYLE_FIELDS.items() if f.type == "float"} - set(post_styles)
     assert numeric_styles <= declared
-    switch_styles = {"outline_texture", "cel_shader", "tone_form", "model_texture", "nongdam", "listing8"}
+    switch_styles = {"outline_texture", "cel_shader", "tone_form", "model_texture", "nongdam", "listing8", "interior"}
     gl_state_styles = {"alpha", "culling", "brush", "depth_prepass"}
     assert set(STYLE_FIELDS) == numeric_styles | switch_styles | gl_state_styles | set(post_styles)
 

@@ -17,6 +17,13 @@ def create_context() -> moderngl.Context:
     return ctx
 
 
+def make_current(ctx: moderngl.Context) -> None:
+    """Make `ctx` the current context. Several contexts may live in one process (tests, the
+    viewer, a runner's worker) and GL calls go to whichever is current; moderngl's `with ctx:`
+    does not nest (its exit leaves no context current), so this only ever enters."""
+    ctx.__enter__()
+
+
 def renderer_info(ctx: moderngl.Context) -> dict[str, str]:
     """GL vendor, renderer and version strings, for manifests and reports."""
     return {k: str(ctx.info.get(k, "")) for k in ("GL_VENDOR", "GL_RENDERER", "GL_VERSION")}

@@ -23,12 +23,20 @@ def pixel_angle(camera: Camera, height: int) -> float:
 def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                    metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
                    tolerance_px: float = 2.0, line_threshold: float = 0.5) -> dict[str, float]:
-    """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh."""
+    """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh.
+
+    tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
+    shading: against the ground-truth mesh rendered in the same style; leak: against the
+    front-only render."""
     from toolkit.references import describe, load_profile, tone_scores
 
     row: dict[str, float] = {}
-    density, _ = ev.ink_density(image)
     truth = renderer.gbuffer(truth_gpu, camera)
+    if {"strokes", "edges"} & set(metrics):
+        # Edges are judged on the edges alone: the same style with listing 1's white interior,
+        # so dark shading is not mistaken for drawn lines.
+        lines_only = renderer.render(gpu, style.updated(interior=False), camera, light)
+        density, _ = ev.ink_density(lines_only)
     if "tone" in metrics:
         desc = describe(image)
         row.update(coverage=desc["coverage"], **tone_scores(np.array(desc["hist"]), profile or load_profile(None)))

@@ -7,6 +7,7 @@ and state; `read` is the only place pixels come back.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from toolkit import textures
 from toolkit.camera import Camera, Light
+from toolkit.gl import make_current
 from toolkit.mesh import Mesh
 from toolkit.shaders import SHADER_DIR, ProgramCache
 from toolkit.style import Style
@@ -91,7 +93,17 @@ def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
         "MODEL_TEXTURE": int(style.model_texture and has_texture),
         "NONGDAM": int(style.nongdam),
         "LISTING8": int(style.listing8),
+        "INTERIOR": int(style.interior),
     }
+
+
+def current(method):
+    """Run a Renderer method with its own context current (see toolkit.gl.make_current)."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        make_current(self.ctx)
+        return method(self, *args, **kwargs)
+    return wrapper
 
 
 def _f4(matrix: np.ndarray) -> bytes:
@@ -105,6 +117,12 @@ class Renderer:
     def __init__(self, ctx: moderngl.Context, width: int = 1024, height: int = 768,
                  texture_set: dict[str, np.ndarray] | None = None, shader_dir: Path = SHADER_DIR) -> None:
         self.ctx, self.width, self.height = ctx, width, height
+        make_current(ctx)
+        self._setup(texture_set, shader_dir)
+
+    def _setup(self, texture_set: dict[str, np.ndarray] | None, shader_dir: Path) -> None:
+        """Textures, framebuffers and the skybox, created once with the context current."""
+        ctx, width, height = self.ctx, self.width, self.height
         self.programs = ProgramCache(ctx, shader_dir)
         tex = {name: build() for name, build in textures.catalogue().items()}
         tex.update(texture_set or {})
@@ -139,6 +157,7 @@ class Renderer:
         cube.filter = (moderngl.LINEAR, moderngl.LINEAR)
         return cube
 
+    @current
     def upload(self, mesh: Mesh) -> GpuMesh:
         """Send a mesh's vertices, indices and texture to the GPU once."""
         uvs = mesh.uvs if mesh.uvs is not None else np.zeros((mesh.vertex_count, 2), np.float32)
@@ -227,6 +246,7 @@ class Renderer:
             self.ctx.disable(moderngl.CULL_FACE)
         obj.gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
 
+    @current
     def draw_scene(self, objects: list[SceneObject], camera: Camera, light: Light = Light(),
                    effects: Style | None = None) -> None:
         """Render a frame of several objects (no readback). `effects` (default: the first
@@ -270,6 +290,7 @@ class Renderer:
         """The framebuffer holding the last frame (the viewer blits it to its window)."""
         return self._result
 
+    @current
     def read(self) -> np.ndarray:
         """The one readback: the framebuffer as (H, W, 3) uint8, top row first."""
         raw = self._result.read(components=3, alignment=1)
@@ -281,6 +302,7 @@ class Renderer:
         self.draw(gpu, style, camera, light, model, front_only=front_only)
         return self.read()
 
+    @current
     def gbuffer(self, gpu: GpuMesh, camera: Camera, model: np.ndarray | None = None) -> GBuffer:
         """Render the reference buffers of the front-most surface (culling off, no blending)."""
         if self._gbuffer_fbo is None:
@@ -310,6 +332,7 @@ class Renderer:
         face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
         return GBuffer(normal[..., :3].copy(), np.where(on, depth[..., 0], np.inf).astype(np.float32), face_id)
 
+    @current
     def finish(self) -> None:
         """Wait for the GPU (frame timing synchronises here)."""
         self.ctx.finish()

@@ -12,6 +12,7 @@ from pathlib import Path
 import moderngl
 
 from toolkit.errors import ToolkitError
+from toolkit.gl import make_current
 
 SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
 _SWITCH = re.compile(r"^\s*#\s*(?:if|ifdef|ifndef|elif)\s+(\w+)", re.MULTILINE)
@@ -68,6 +69,7 @@ class ProgramCache:
             if not p.is_file():
                 raise ToolkitError(str(p), "shader file not found")
         fsrc = with_defines(fpath.read_text(), defines, fpath) if defines else fpath.read_text()
+        make_current(self.ctx)
         try:
             return self.ctx.program(vertex_shader=vpath.read_text(), fragment_shader=fsrc)
         except moderngl.Error as exc:

@@ -44,6 +44,7 @@ class Style:
     culling: bool = _flag(True, "back-face culling (listing 6)")
     nongdam: bool = _flag(False, "Park et al.'s Nong-Dam alpha term, eq. 2.10, multiplies alpha")
     listing8: bool = _flag(False, "reproduce listing 8 literally: r = 2(n.v)(n-v) with w=1 normals, tu = r.x/m + 0")
+    interior: bool = _flag(True, "shade the interior; false draws it white as listing 1 does, to show edges alone")
     # Beyond the dissertation (all off by default: the defaults are the faithful pipeline).
     depth_prepass: bool = _flag(False, "shade only the front-most surface: no back faces through the paper")
     screen_edges: bool = _flag(False, "contours and creases from the depth and normal buffers, any tessellation")
