@@ -61,24 +61,36 @@ class Mesh:
                          source=self.source, normals=normals)
 
 
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit face normals (M, 3), float64; zero-area faces give a zero vector."""
+    tri = vertices[faces].astype(np.float64)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+
+
+def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Interior angle at each face corner (M, 3), radians."""
+    tri = vertices[faces].astype(np.float64)
+    angles = np.zeros(faces.shape)
+    for k in range(3):
+        a = tri[:, (k + 1) % 3] - tri[:, k]
+        b = tri[:, (k + 2) % 3] - tri[:, k]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        angles[:, k] = np.arccos(np.clip(cos, -1.0, 1.0))
+    return angles
+
+
 def angle_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Vertex normals weighted by each face's corner angle (Thürmer and Wüthrich 1998).
 
     Written with numpy because it must also run on UV-split vertex arrays in the render path,
     where a pymeshlab MeshSet round trip per call would cost more than the computation.
     """
-    v = vertices.astype(np.float64)
-    tri = v[faces]
-    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    face_n /= np.maximum(np.linalg.norm(face_n, axis=1, keepdims=True), 1e-30)
-    normals = np.zeros_like(v)
+    face_n, angles = face_normals(vertices, faces), corner_angles(vertices, faces)
+    normals = np.zeros((len(vertices), 3))
     for k in range(3):
-        a = tri[:, (k + 1) % 3] - tri[:, k]
-        b = tri[:, (k + 2) % 3] - tri[:, k]
-        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
-            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
-        angle = np.arccos(np.clip(cos, -1.0, 1.0))
-        np.add.at(normals, faces[:, k], face_n * angle[:, None])
+        np.add.at(normals, faces[:, k], face_n * angles[:, k, None])
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     fallback = np.array([0.0, 0.0, 1.0])
     normals = np.where(length > 1e-20, normals / np.maximum(length, 1e-30), fallback)

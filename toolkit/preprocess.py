@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import ToolkitError
-from toolkit.mesh import Mesh, angle_weighted_normals, make_mesh, split_wedge_uvs
+from toolkit.mesh import Mesh, angle_weighted_normals, corner_angles, face_normals, make_mesh, split_wedge_uvs
 
 
 @dataclass(frozen=True)
@@ -206,27 +206,22 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, crease_deg: float
     Each corner averages the angle-weighted normals of the faces around its vertex that lie
     within the crease angle of its own face. Returns (vertices, faces, normals), welded again.
     """
-    tri = vertices[faces].astype(np.float64)
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-30)
-    angles = np.zeros(faces.shape)
-    for k in range(3):
-        a, b = tri[:, (k + 1) % 3] - tri[:, k], tri[:, (k + 2) % 3] - tri[:, k]
-        cos = (a * b).sum(1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
-        angles[:, k] = np.arccos(np.clip(cos, -1, 1))
+    fn, angles = face_normals(vertices, faces), corner_angles(vertices, faces)
     corner_v = faces.reshape(-1)
     corner_f = np.repeat(np.arange(len(faces)), 3)
-    order = np.argsort(corner_v, kind="stable")
+    order = np.argsort(corner_v, kind="stable")          # corners grouped by vertex
     sv, sf, sa = corner_v[order], corner_f[order], angles.reshape(-1)[order]
-    starts = np.searchsorted(sv, np.arange(len(vertices)))
-    ends = np.searchsorted(sv, np.arange(len(vertices)), side="right")
-    cos_limit = math.cos(math.radians(crease_deg))
+    starts = np.searchsorted(sv, sv)                      # each sorted corner's group start
+    sizes = np.searchsorted(sv, sv, side="right") - starts
+    # Every (corner, corner of the same vertex) pair, vectorised: sum of degree^2 pairs.
+    owner = np.repeat(np.arange(len(sv)), sizes)
+    within = np.arange(len(owner)) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    other = np.repeat(starts, sizes) + within
+    near = np.einsum("ij,ij->i", fn[sf[owner]], fn[sf[other]]) >= math.cos(math.radians(crease_deg))
+    weighted = fn[sf[other]] * (sa[other] * near)[:, None]
+    summed = np.stack([np.bincount(owner, weighted[:, k], minlength=len(sv)) for k in range(3)], axis=1)
     normals = np.zeros((len(corner_v), 3))
-    for i, (v, f) in enumerate(zip(corner_v, corner_f)):
-        ring_f, ring_a = sf[starts[v]:ends[v]], sa[starts[v]:ends[v]]
-        near = fn[ring_f] @ fn[f] >= cos_limit
-        n = (fn[ring_f[near]] * ring_a[near, None]).sum(0)
-        normals[i] = n / max(np.linalg.norm(n), 1e-30)
+    normals[order] = summed / np.maximum(np.linalg.norm(summed, axis=1, keepdims=True), 1e-30)
     key = np.hstack([corner_v[:, None].astype(np.float64), np.round(normals, 5)])
     unique, inverse = np.unique(key, axis=0, return_inverse=True)
     return (vertices[unique[:, 0].astype(np.int64)], inverse.reshape(-1, 3).astype(np.int32),
@@ -245,9 +240,7 @@ def op_normals(mesh: Mesh, params: dict) -> Mesh:
 
 def sharp_edge_fraction(mesh: Mesh, crease_deg: float) -> float:
     """Fraction of interior edges whose dihedral angle exceeds `crease_deg`."""
-    tri = mesh.vertices[mesh.faces].astype(np.float64)
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-30)
+    fn = face_normals(mesh.vertices, mesh.faces)
     pos = np.unique(mesh.vertices, axis=0, return_inverse=True)[1].reshape(-1)
     welded = pos[mesh.faces]
     edges = np.sort(np.concatenate([welded[:, [0, 1]], welded[:, [1, 2]], welded[:, [2, 0]]]), axis=1)
@@ -278,8 +271,9 @@ def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
         wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
         k = min(int(params.get("iterations", 2)), wanted)
         out = op_subdivide(mesh, {"scheme": "butterfly", "iterations": k, "drop_uvs": True}) if k else mesh
-        note = (f"curved ({sharp:.1%} edges > {crease:g} deg, mean edge {edge_px:.1f} px): "
-                f"butterfly subdivision x{k}" + (" (UVs dropped)" if k and mesh.uvs is not None else ""))
+        action = f"butterfly subdivision x{k}" + (" (UVs dropped)" if mesh.uvs is not None else "") if k else \
+            "fine enough, kept"
+        note = f"curved ({sharp:.1%} edges > {crease:g} deg, mean edge {edge_px:.1f} px): {action}"
     else:
         out = op_normals(mesh, {"crease": crease, "drop_uvs": True})
         note = f"creased ({sharp:.1%} edges > {crease:g} deg): crease-split normals, positions kept"

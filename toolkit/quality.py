@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.mesh import Mesh
+from toolkit.mesh import Mesh, corner_angles
 
 
 def hausdorff_pct(a: Mesh, b: Mesh) -> tuple[float, float]:
@@ -30,13 +30,7 @@ def hausdorff_pct(a: Mesh, b: Mesh) -> tuple[float, float]:
 
 def triangle_angles(mesh: Mesh) -> np.ndarray:
     """All corner angles in degrees, shape (M, 3)."""
-    tri = mesh.vertices[mesh.faces].astype(np.float64)
-    out = np.zeros(mesh.faces.shape)
-    for k in range(3):
-        a, b = tri[:, (k + 1) % 3] - tri[:, k], tri[:, (k + 2) % 3] - tri[:, k]
-        cos = (a * b).sum(1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
-        out[:, k] = np.degrees(np.arccos(np.clip(cos, -1, 1)))
-    return out
+    return np.degrees(corner_angles(mesh.vertices, mesh.faces))
 
 
 def aspect_ratios(mesh: Mesh) -> np.ndarray:

@@ -20,7 +20,7 @@ from toolkit.mesh import Mesh
 from toolkit.preprocess import OPS, PARAMS, Step, StepReport
 
 log = logging.getLogger("sumie.preprocess")
-PREPROCESS_VERSION = "2"  # part of every cache key: bump when an operation's output changes
+PREPROCESS_VERSION = "3"  # part of every cache key: bump when an operation's output changes
 
 RECIPES: dict[str, list[Step]] = {
     # The dissertation's low-poly failures (sphere-482, cartoon-airplane): repair, then a

@@ -56,7 +56,8 @@ def markdown_table(rows: list[dict], columns: list[str]) -> str:
 
 def stability(rows: list[dict], sweep: str, metrics: list[str]) -> list[str]:
     """Variance of each metric along a one-key sweep and its cliffs: steps whose change is more
-    than 3x the median step and more than 0.05 of the metric's range over the sweep."""
+    than 3x the median step, more than 10% of the metric's range over the sweep and more than
+    2% of its mean (so a flat metric's noise is not called a cliff)."""
     lines = []
     for (mesh, recipe), group in _groups(rows, ("mesh", "recipe")).items():
         group = sorted(group, key=lambda r: r[sweep] if isinstance(r[sweep], float) else str(r[sweep]))
@@ -67,7 +68,8 @@ def stability(rows: list[dict], sweep: str, metrics: list[str]) -> list[str]:
             steps = np.abs(np.diff(values))
             span = max(np.ptp(values), 1e-12)
             cliffs = [f"{_fmt(group[i][sweep])}->{_fmt(group[i + 1][sweep])}" for i in np.flatnonzero(
-                (steps > 3 * max(np.median(steps), 1e-12)) & (steps > 0.05 * span))]
+                (steps > 3 * max(np.median(steps), 1e-12)) & (steps > 0.1 * span)
+                & (steps > 0.02 * abs(values.mean())))]
             lines.append(f"| {mesh} | {recipe} | {sweep.replace('sweep:', '')} | {m} | {values.var():.4g} | "
                          f"{values.min():.4g}..{values.max():.4g} | {', '.join(cliffs) or 'none'} |")
     return lines
@@ -80,14 +82,32 @@ def _groups(rows: list[dict], keys: tuple[str, ...]) -> dict:
     return out
 
 
+def means(rows: list[dict]) -> list[dict]:
+    """One row per (mesh, recipe): the mean of every numeric column, in first-seen order."""
+    out = []
+    for (mesh, recipe), group in _groups(rows, ("mesh", "recipe")).items():
+        row = {"mesh": mesh, "recipe": recipe}
+        for key in group[0]:
+            values = [r[key] for r in group if isinstance(r.get(key), float)]
+            if values and key not in row:
+                row[key] = float(np.mean(values))
+        out.append(row)
+    return out
+
+
 def write_summary(out: Path, rows: list[dict]) -> None:
     sweeps = [c for c in rows[0] if c.startswith("sweep:")] if rows else []
     text = [f"# Summary: {out.name}", ""]
     for part, group in _groups(rows, ("part",)).items():
         text += [f"## Part `{part[0]}` ({len(group)} cells)", "",
                  markdown_table(group, BASE[:2] + sweeps + BASE[2:] + KEY_METRICS), ""]
+        if len(group) > len(_groups(group, ("mesh", "recipe"))):
+            text += ["### Means per mesh and recipe (over sweep points and views)", "",
+                     markdown_table(means(group), BASE[:2] + BASE[2:] + KEY_METRICS), ""]
         part_sweeps = [s for s in sweeps if any(r.get(s, "") != "" for r in group)]
-        if len(part_sweeps) == 1 and len({str(r[part_sweeps[0]]) for r in group}) >= 3:
+        points = {tuple(str(r[s]) for s in part_sweeps) for r in group}
+        one_axis = part_sweeps and len({str(r[part_sweeps[0]]) for r in group}) == len(points)  # one key, or zipped
+        if one_axis and len(points) >= 3:
             text += ["### Stability along the sweep", "",
                      "| mesh | recipe | sweep | metric | variance | range | cliffs |", "|---|---|---|---|---|---|---|",
                      *stability(group, part_sweeps[0], ["edge_f1", "contour_covered_by_one", "ssim",
