@@ -80,3 +80,18 @@ def test_bench_prints_median_per_mesh(capsys):
     assert "sphere-482" in out and "482 vertices" in out
     median = float(out.split("median")[1].split("ms")[0])
     assert median > 0
+
+
+def test_user_png_replaces_a_procedural_texture(capsys, tmp_path):
+    import cv2
+
+    black = tmp_path / "black.png"
+    cv2.imwrite(str(black), np.zeros((16, 16, 3), np.uint8))
+    out = tmp_path / "o.png"
+    assert main(["render", "sphere-482", "-o", str(out), "--width", "64", "--height", "48",
+                 "--texture", f"paper={black}"]) == 0
+    assert cv2.imread(str(out))[0, 0].max() <= 2  # the paper background is now the user's black
+    code, err = _run(capsys, "render", "sphere-482", "-o", str(out), "--texture", f"paper={tmp_path / 'no.png'}")
+    assert code == 2 and "texture file not found" in err[0]
+    code, err = _run(capsys, "render", "sphere-482", "-o", str(out), "--texture", f"wood={black}")
+    assert code == 2 and "expected NAME=PATH" in err[0]

@@ -51,3 +51,30 @@ def test_a_few_degenerate_faces_are_dropped_with_warning():
 def test_bad_arrays_raise_one_clear_error(vertices, faces, message):
     with pytest.raises(ToolkitError, match=message):
         make_mesh("bad", vertices, faces)
+
+
+def test_gltf_loads_through_open3d(tmp_path):
+    import open3d as o3d
+
+    box = o3d.geometry.TriangleMesh.create_box(2.0, 1.0, 1.0)
+    path = tmp_path / "box.gltf"
+    assert o3d.io.write_triangle_mesh(str(path), box)
+    mesh = load_mesh(path)
+    assert mesh.face_count == 12
+    np.testing.assert_allclose(mesh.vertices.max(0) - mesh.vertices.min(0), [1.0, 0.5, 0.5], atol=1e-6)
+
+
+def test_garbage_gltf_is_an_error_not_an_empty_mesh(tmp_path):
+    path = tmp_path / "junk.glb"
+    path.write_bytes(b"not a gltf file at all")
+    with pytest.raises(ToolkitError, match="empty or cannot be read"):
+        load_mesh(path)
+
+
+def test_huge_mesh_is_refused(monkeypatch):
+    import toolkit.mesh as mesh_module
+
+    monkeypatch.setattr(mesh_module, "MAX_FACES", 10)
+    v = np.random.default_rng(0).uniform(size=(30, 3))
+    with pytest.raises(ToolkitError, match="mesh too large"):
+        make_mesh("big", v, np.arange(30).reshape(10, 3).repeat(2, axis=0)[:11] % 30)

@@ -18,7 +18,7 @@ from toolkit.viewer import build_config_class
 
 def main(out: Path, keys: str, frames: int) -> None:
     options = argparse.Namespace(width=480, height=360, mesh="sphere-482", recipe=None, style=Style(),
-                                 camera=Camera(), light=Light(), no_panel=False)
+                                 camera=Camera(), light=Light(), no_panel=False, textures={})
     config = mglw.create_window_config_instance(build_config_class(options), args=["--window", "pyglet"])
     wnd = config.wnd
     for char in keys:

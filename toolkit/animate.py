@@ -51,7 +51,7 @@ def write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
 
 def cmd_animate(args: argparse.Namespace) -> None:
     from toolkit.catalog import get_mesh
-    from toolkit.cli import _camera
+    from toolkit.cli import _camera, texture_overrides
     from toolkit.gl import create_context
     from toolkit.render import Renderer, SceneObject
     from toolkit.scene import load_scene
@@ -61,7 +61,7 @@ def cmd_animate(args: argparse.Namespace) -> None:
         raise ToolkitError("--frames", "an animation needs at least 2 frames")
     camera, light = _camera(args)
     base = style_from_pairs(args.set)
-    renderer = Renderer(create_context(), args.width, args.height)
+    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, base)
     else:

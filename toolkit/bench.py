@@ -28,11 +28,12 @@ def time_frames(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, 
 
 
 def bench_meshes(names: list[str], style_pairs: list[str], camera: Camera, light: Light,
-                 width: int, height: int, *, frames: int = 60, warmup: int = 5) -> list[dict]:
+                 width: int, height: int, *, frames: int = 60, warmup: int = 5,
+                 texture_set: dict | None = None) -> list[dict]:
     """One row per mesh: vertex count and median frame time over `frames` frames."""
     style = style_from_pairs(style_pairs)
     ctx = create_context()
-    renderer = Renderer(ctx, width, height)
+    renderer = Renderer(ctx, width, height, texture_set=texture_set)
     info = renderer_info(ctx)
     rows = []
     for name in names:

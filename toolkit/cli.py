@@ -31,6 +31,22 @@ def _add_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
     p.add_argument("--light", type=_vec3, default=light.position, help="world position x,y,z")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter")
+    p.add_argument("--texture", action="append", default=[], metavar="NAME=PNG",
+                   help="replace a procedural texture (paper, tone, brush-0..2) with an image file")
+
+
+def texture_overrides(pairs: list[str]) -> dict:
+    """`--texture NAME=PATH` pairs as {name: RGB array}; unknown names and unreadable files fail."""
+    from toolkit import textures
+
+    known = set(textures.catalogue()) - {"orange-peel", "bamboo-culm"}  # those two are mesh textures
+    out = {}
+    for pair in pairs:
+        name, _, path = pair.partition("=")
+        if name not in known or not path:
+            raise ToolkitError(f"--texture {pair}", f"expected NAME=PATH with NAME one of {', '.join(sorted(known))}")
+        out[name] = textures.load_texture(path)
+    return out
 
 
 def _camera(args: argparse.Namespace):
@@ -72,7 +88,7 @@ def cmd_render(args: argparse.Namespace) -> None:
 
     style = style_from_pairs(args.set)
     camera, light = _camera(args)
-    renderer = Renderer(create_context(), args.width, args.height)
+    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, style)
         objects = [SceneObject(renderer.upload(get_mesh(p.mesh)), p.style, p.model) for p in placements]
@@ -91,7 +107,7 @@ def cmd_bench(args: argparse.Namespace) -> None:
     style_pairs = args.set
     camera, light = _camera(args)
     for row in bench_meshes(args.meshes, style_pairs, camera, light, args.width, args.height,
-                            frames=args.frames, warmup=args.warmup):
+                            frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture)):
         print(f"{row['mesh']:24} {row['vertices']:9d} vertices  median {row['median_ms']:9.2f} ms/frame  "
               f"({row['fps']:.1f} fps, {row['frames']} frames, {row['renderer']})")
 

@@ -12,6 +12,7 @@ import numpy as np
 from toolkit.errors import ToolkitError
 
 PYMESHLAB_SUFFIXES = {".obj", ".ply", ".stl", ".off"}
+MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (sumie preprocess)
 OPEN3D_SUFFIXES = {".gltf", ".glb"}
 
 
@@ -123,6 +124,8 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
         raise ToolkitError(label, "mesh has no vertices")
     if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
         raise ToolkitError(label, "mesh has no triangle faces")
+    if len(faces) > MAX_FACES:
+        raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {MAX_FACES:,}); decimate it first")
     if not np.isfinite(vertices).all():
         raise ToolkitError(label, f"{int((~np.isfinite(vertices)).any(axis=1).sum())} vertex position(s) are NaN or infinite")
     if faces.min() < 0 or faces.max() >= len(vertices):

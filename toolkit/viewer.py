@@ -55,7 +55,7 @@ def build_config_class(options: argparse.Namespace):
             super().__init__(**kwargs)
             imgui.create_context()
             self.imgui = ModernglWindowRenderer(self.wnd)
-            self.renderer = Renderer(self.ctx, *self.wnd.buffer_size)
+            self.renderer = Renderer(self.ctx, *self.wnd.buffer_size, texture_set=options.textures)
             self.state = ViewState(style=options.style, camera=options.camera, light=options.light)
             self.mesh_names = list(ENTRIES) if options.mesh in ENTRIES else [options.mesh, *ENTRIES]
             self.mesh_name, self.recipe = options.mesh, options.recipe or "none"
@@ -240,7 +240,7 @@ def run_viewer(options: argparse.Namespace) -> None:
 
 
 def cmd_view(args: argparse.Namespace) -> None:
-    from toolkit.cli import _camera
+    from toolkit.cli import _camera, texture_overrides
     from toolkit.style import style_from_pairs
 
     if (args.screenshot is None) != (args.after is None):
@@ -249,6 +249,7 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise ToolkitError("--after", "must be >= 1")
     args.camera, args.light = _camera(args)
     args.style = style_from_pairs(args.set)
+    args.textures = texture_overrides(args.texture)
     run_viewer(args)
 
 

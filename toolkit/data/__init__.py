@@ -1,0 +1,1 @@
+"""Derived data the toolkit ships: the reference-painting profile (see README, Evaluation)."""
