@@ -18,59 +18,64 @@ uniform vec3 light_dir_view;  // unit direction to the light, view space
 uniform vec2 depth_range;     // nearest and farthest object depth, for atmosphere
 uniform int screen_edges;     // 0: no lines, only the faithful ink passes through
 uniform int stroke_brush;
+uniform int compose;          // 1: no ink pass follows; write the final colour (lines over the faithful image)
 
 in vec2 v_uv;
-out vec4 out_ink;             // x ink density, y 1 on an object
+out vec4 out_ink;             // x ink density, y 1 on an object (or the final colour, see compose)
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+// Ink of the line (0 = no line) at pixel p: nearest line pixel from the two-pass distance
+// transform, a brush stroke across and along it, thinned at ends, where lit and with distance.
+float line_ink(ivec2 p, ivec2 size, float on_object) {
+    float best = 1e8;
+    vec2 nearest = vec2(0.0);
+    float count = 0.0;
+    for (int dy = -radius; dy <= radius; ++dy) {
+        int y = p.y + dy;
+        if (y < 0 || y >= size.y) continue;
+        vec2 h = texelFetch(dist_h, ivec2(p.x, y), 0).xy;
+        count += h.y;
+        float d2 = h.x * h.x + float(dy * dy);
+        if (d2 < best) { best = d2; nearest = vec2(h.x, float(dy)); }
+    }
+    float d = sqrt(best);
+    if (d > float(radius)) return 0.0;
+    ivec2 q = clamp(p + ivec2(nearest), ivec2(0), size - 1);
+    vec3 nq = texelFetch(g_normal, q, 0).xyz;
+    float depth = texelFetch(g_depth, q, 0).x;
+    float fog = smoothstep(depth_range.x, depth_range.y, depth) * atmosphere;
+    float ends = clamp(count / float(2 * radius + 1), 0.0, 1.0);      // ~0.5 at a line end
+    float lit = max(0.0, dot(normalize(nq), light_dir_view));
+    float half_width = 0.5 * line_width * mix(1.0, ends * ends, taper)
+                       * (1.0 - pressure * lit) * (1.0 - 0.6 * fog);
+    float cover = clamp(half_width - d + 0.5, 0.0, 1.0);
+    if (cover <= 0.0) return 0.0;
+    vec2 across = d > 0.5 ? normalize(-nearest) : vec2(0.0, 1.0);
+    vec2 along = vec2(-across.y, across.x);
+    float side = on_object > 0.5 ? 1.0 : -1.0;
+    // Across the line: the middle 40% of the brush texture (its loaded bristles); along: arc
+    // position. The smoothstep keeps ink dense, with the brush's own gaps.
+    vec2 uv = vec2(dot(vec2(p), along) / brush_length,
+                   0.5 + 0.2 * side * clamp(d / max(half_width, 1e-3), 0.0, 1.0));
+    float bristles = 1.0 - luminance(texture(brush_texture, uv).rgb);
+    float stroke = stroke_brush == 1 ? smoothstep(0.05, 0.5, bristles) : 1.0;
+    return cover * stroke * (1.0 - 0.5 * fog);
+}
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     ivec2 size = textureSize(colour, 0);
+    vec3 rgb = texelFetch(colour, p, 0).rgb;
+    float on_object = texelFetch(g_normal, p, 0).w;
+    float line = screen_edges == 1 ? line_ink(p, size, on_object) : 0.0;
+    if (compose == 1) {  // lines alone: the faithful image darkened by the line ink
+        out_ink = vec4(rgb * (1.0 - line), 1.0);
+        return;
+    }
+    // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
     vec4 world = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
     vec3 paper_rgb = texture(paper, normalize(world.xyz / world.w)).rgb;
-    vec3 rgb = texelFetch(colour, p, 0).rgb;
-    // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
     float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
-    float on_object = texelFetch(g_normal, p, 0).w;
-
-    if (screen_edges == 1) {
-        float best = 1e8;
-        vec2 nearest = vec2(0.0);
-        float count = 0.0;
-        for (int dy = -radius; dy <= radius; ++dy) {
-            int y = p.y + dy;
-            if (y < 0 || y >= size.y) continue;
-            vec2 h = texelFetch(dist_h, ivec2(p.x, y), 0).xy;
-            count += h.y;
-            float d2 = h.x * h.x + float(dy * dy);
-            if (d2 < best) { best = d2; nearest = vec2(h.x, float(dy)); }
-        }
-        float d = sqrt(best);
-        if (d <= float(radius)) {
-            ivec2 q = clamp(p + ivec2(nearest), ivec2(0), size - 1);
-            vec3 nq = texelFetch(g_normal, q, 0).xyz;
-            float depth = texelFetch(g_depth, q, 0).x;
-            float fog = smoothstep(depth_range.x, depth_range.y, depth) * atmosphere;
-            float ends = clamp(count / float(2 * radius + 1), 0.0, 1.0);      // ~0.5 at a line end
-            float lit = max(0.0, dot(normalize(nq), light_dir_view));
-            float half_width = 0.5 * line_width * mix(1.0, ends * ends, taper)
-                               * (1.0 - pressure * lit) * (1.0 - 0.6 * fog);
-            float cover = clamp(half_width - d + 0.5, 0.0, 1.0);
-            if (cover > 0.0) {
-                vec2 across = d > 0.5 ? normalize(-nearest) : vec2(0.0, 1.0);
-                vec2 along = vec2(-across.y, across.x);
-                float side = on_object > 0.5 ? 1.0 : -1.0;
-                // Across the line: the middle 40% of the brush texture (its loaded bristles);
-                // along: arc position. The smoothstep keeps ink dense, with the brush's own gaps.
-                vec2 uv = vec2(dot(vec2(p), along) / brush_length,
-                               0.5 + 0.2 * side * clamp(d / max(half_width, 1e-3), 0.0, 1.0));
-                float bristles = 1.0 - luminance(texture(brush_texture, uv).rgb);
-                float stroke = stroke_brush == 1 ? smoothstep(0.05, 0.5, bristles) : 1.0;
-                float line_ink = cover * stroke * (1.0 - 0.5 * fog);
-                ink = 1.0 - (1.0 - ink) * (1.0 - line_ink);
-            }
-        }
-    }
-    out_ink = vec4(ink, on_object, 0.0, 1.0);
+    out_ink = vec4(1.0 - (1.0 - ink) * (1.0 - line), on_object, 0.0, 1.0);
 }

@@ -63,8 +63,8 @@ class PostPasses:
             tex.repeat_x = tex.repeat_y = False  # taps past the border clamp, never wrap
             return ctx.framebuffer(color_attachments=[tex])
 
-        self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f4")
-        self.ink_fbo, self.out_fbo = target(2, "f4"), target(4, "f1")
+        self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
+        self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self._scissor: tuple[int, int, int, int] | None = None
 
@@ -128,14 +128,18 @@ class PostPasses:
             self._pass("dist_h.frag", self.h_fbo, {"radius": radius},
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
             self._scissor = inner
-        self._pass("strokes.frag", self.ink_fbo, {
+        # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
+        compose = style.bleed == 0 and style.granulation == 0 and style.atmosphere == 0 and style.paper_space == "world"
+        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": style.line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
             "depth_range": depth_range, "screen_edges": int(style.screen_edges),
-            "stroke_brush": int(style.stroke_brush)},
+            "stroke_brush": int(style.stroke_brush), "compose": int(compose)},
             {"dist_h": self.h_fbo.color_attachments[0], "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper})
+        if compose:
+            return self.out_fbo
         self._pass("ink.frag", self.out_fbo, {
             "inv_view_proj": inv_view_proj, "inv_view": _f4(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,

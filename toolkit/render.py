@@ -207,8 +207,8 @@ class Renderer:
         depth buffer: it is the depth pre-pass and the screen-space passes' input at once."""
         if self._scene_gbuffer is None:
             size = (self.width, self.height)
-            self._scene_gbuffer = self.ctx.framebuffer(
-                color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
+            self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
+                color_attachments=[self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")],
                 depth_attachment=self.depth)
         fbo = self._scene_gbuffer
         fbo.use()
