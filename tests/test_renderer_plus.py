@@ -134,3 +134,18 @@ def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
         import imageio_ffmpeg
 
         assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 5
+
+
+def test_scene_file_renders_and_bad_scene_keys_are_named(tmp_path, capsys):
+    from toolkit.cli import main
+
+    out = tmp_path / "scene.png"
+    scene = tmp_path.parent / "scene.toml"
+    scene.write_text('[effects]\ndepth_prepass = true\n[[object]]\nmesh = "sphere-482"\nposition = [-0.3, 0, 0]\n'
+                     '[[object]]\nmesh = "cow"\nposition = [0.4, 0, -0.5]\nstyle = { cel_shader = false }\n')
+    assert main(["render", str(scene), "-o", str(out), "--width", "64", "--height", "48"]) == 0
+    assert "scene of 2 objects" in capsys.readouterr().out
+    scene.write_text('[[object]]\nmesh = "cow"\nstyle = { wobble = 9.0 }\n')
+    assert main(["render", str(scene), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "object[0].style.wobble" in err and "out of range" in err

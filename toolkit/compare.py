@@ -52,7 +52,7 @@ def write_mesh(path: Path, mesh) -> None:
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     ms = to_meshset(mesh)
     try:
-        ms.save_current_mesh(str(tmp), save_wedge_texcoord=False) if mesh.uvs is None else ms.save_current_mesh(str(tmp))
+        ms.save_current_mesh(str(tmp))
     except Exception as exc:  # pymeshlab raises its own exception type per format
         raise ToolkitError(str(path), f"cannot write mesh ({exc})") from None
     tmp.replace(path)

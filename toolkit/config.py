@@ -204,15 +204,20 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
                 tuple(views), light, zipped)
 
 
+def read_toml(path: Path, kind: str) -> dict:
+    """A TOML file as a dict; a missing file or bad TOML is one error naming the file."""
+    if not path.is_file():
+        raise _fail(str(path), f"{kind} file not found")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise _fail(str(path), f"invalid TOML ({exc})") from None
+
+
 def load_experiment(path: str | Path, overrides: list[str] | None = None) -> Experiment:
     """Parse and validate a config; `overrides` are `dotted.key=value` (TOML values)."""
     path = Path(path)
-    if not path.is_file():
-        raise _fail(str(path), "config file not found")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise _fail(str(path), f"invalid TOML ({exc})") from None
+    data = read_toml(path, "config")
     for text in overrides or []:
         _apply_override(data, text, str(path))
     try:

@@ -11,6 +11,7 @@ import json
 import multiprocessing as mp
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -176,6 +177,7 @@ def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet
     if not quiet:
         print(file=sys.stderr)
     stage["run_s"] = time.perf_counter() - start
+    stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
     rows = [json.loads((out / "cells" / f"{c.key()}.json").read_text()) for c in cells
             if (out / "cells" / f"{c.key()}.json").is_file()]
     if experiment.report.turntable and len(rows) == len(cells):

@@ -13,7 +13,6 @@ read from a TOML file:
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,13 +44,10 @@ def model_matrix(position: tuple[float, float, float] = (0, 0, 0), yaw: float = 
 
 def load_scene(path: str | Path, base: Style | None = None) -> tuple[list[Placement], Style]:
     """Objects and the scene-wide effects style; errors name the file and the key."""
+    from toolkit.config import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise ToolkitError(str(path), "scene file not found")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ToolkitError(str(path), f"invalid TOML ({exc})") from None
+    data = read_toml(path, "scene")
     unknown = set(data) - {"object", "effects"}
     if unknown:
         raise ToolkitError(f"{path}: {sorted(unknown)[0]}", "unknown key (known: object, effects)")
