@@ -38,6 +38,13 @@ class Camera:
         m[:3, 3] = -m[:3, :3] @ eye
         return m
 
+    def ray_matrix(self, aspect: float) -> np.ndarray:
+        """Inverse of projection x (view without translation): NDC -> world ray direction
+        (the skybox and the screen-space passes' paper lookup)."""
+        rotation = self.view()
+        rotation[:3, 3] = 0.0
+        return np.linalg.inv(self.projection(aspect) @ rotation)
+
     def projection(self, aspect: float) -> np.ndarray:
         f = 1.0 / math.tan(math.radians(self.fov) / 2)
         n, fa = self.near, self.far

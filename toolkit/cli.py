@@ -39,7 +39,7 @@ def texture_overrides(pairs: list[str]) -> dict:
     """`--texture NAME=PATH` pairs as {name: RGB array}; unknown names and unreadable files fail."""
     from toolkit import textures
 
-    known = set(textures.catalogue()) - {"orange-peel", "bamboo-culm"}  # those two are mesh textures
+    known = set(textures.RENDERER_TEXTURES)
     out = {}
     for pair in pairs:
         name, _, path = pair.partition("=")

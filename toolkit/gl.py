@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 
 from toolkit.errors import ToolkitError
 
@@ -22,6 +23,11 @@ def make_current(ctx: moderngl.Context) -> None:
     viewer, a runner's worker) and GL calls go to whichever is current; moderngl's `with ctx:`
     does not nest (its exit leaves no context current), so this only ever enters."""
     ctx.__enter__()
+
+
+def mat4_bytes(matrix: np.ndarray) -> bytes:
+    """A 4x4 numpy matrix as the column-major float32 bytes GLSL's mat4 expects."""
+    return np.asarray(matrix, np.float32).T.tobytes()
 
 
 def renderer_info(ctx: moderngl.Context) -> dict[str, str]:

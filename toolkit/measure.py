@@ -32,6 +32,13 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
 
     row: dict[str, float] = {}
     truth = renderer.gbuffer(truth_gpu, camera)
+    cached = [truth] if gpu is truth_gpu else []
+
+    def own_buffers():  # the rendered mesh's own buffers, drawn once and only when needed
+        if not cached:
+            cached.append(renderer.gbuffer(gpu, camera))
+        return cached[0]
+
     if {"strokes", "edges"} & set(metrics):
         # Edges are judged on the edges alone: the same style with listing 1's white interior,
         # so dark shading is not mistaken for drawn lines.
@@ -50,9 +57,9 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     if "shading" in metrics:
         reference = renderer.render(truth_gpu, style, camera, light)
         row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
-        own = renderer.gbuffer(gpu, camera)
-        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
+        buffers = own_buffers()
+        row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
     if "leak" in metrics:
         front = renderer.render(gpu, style, camera, light, front_only=True)
-        row["back_face_leak"] = ev.back_face_leak(image, front, mask=renderer.gbuffer(gpu, camera).mask)
+        row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
     return {k: float(v) for k, v in row.items()}

@@ -55,12 +55,6 @@ class Mesh:
                 h.update(str(arr.shape).encode())
         return h.hexdigest()[:16]
 
-    def with_geometry(self, vertices: np.ndarray, faces: np.ndarray,
-                      uvs: np.ndarray | None = None, normals: np.ndarray | None = None) -> Mesh:
-        """A copy with new geometry; normals are recomputed unless given."""
-        return make_mesh(self.name, vertices, faces, uvs=uvs, texture=self.texture if uvs is not None else None,
-                         source=self.source, normals=normals)
-
 
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit face normals (M, 3), float64; zero-area faces give a zero vector."""

@@ -10,16 +10,12 @@ import moderngl
 import numpy as np
 
 from toolkit.camera import Camera, Light
+from toolkit.gl import mat4_bytes
 from toolkit.shaders import ProgramCache
 from toolkit.style import Style
 
 BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
-UNIT_BOX_RADIUS = math.sqrt(3) / 2
-
-
-def _f4(matrix: np.ndarray) -> bytes:
-    return np.asarray(matrix, np.float32).T.tobytes()
 
 
 def screen_rect(camera: Camera, spheres: list[tuple[np.ndarray, float]], width: int, height: int,
@@ -66,9 +62,9 @@ class PostPasses:
         self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
         self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
         self._vaos: dict[int, moderngl.VertexArray] = {}
-        self._scissor: tuple[int, int, int, int] | None = None
 
-    def _pass(self, frag: str, fbo: moderngl.Framebuffer, uniforms: dict, textures: dict) -> None:
+    def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissor: tuple[int, int, int, int],
+              uniforms: dict, textures: dict) -> None:
         program = self.programs.get("post.vert", frag)
         for unit, (name, tex) in enumerate(textures.items()):
             tex.use(unit)
@@ -80,7 +76,7 @@ class PostPasses:
                     program[name].write(value)
                 else:
                     program[name].value = value
-        fbo.scissor = self._scissor
+        fbo.scissor = scissor
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         if id(program) not in self._vaos:
@@ -98,17 +94,15 @@ class PostPasses:
         """
         w, h = self.size
         margin = int(math.ceil(style.line_width + 2 * style.bleed)) + 4
-        self._scissor = screen_rect(camera, [((m @ [0, 0, 0, 1.0])[:3], r) for m, r in zip(models, radii)],
-                                    w, h, margin)
+        rect = screen_rect(camera, [((m @ [0, 0, 0, 1.0])[:3], r) for m, r in zip(models, radii)], w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
-            self._scissor = (0, 0, w, h)
+            rect = (0, 0, w, h)
         self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
-        view, proj = camera.view(), camera.projection(w / h)
-        rotation = view.copy()
-        rotation[:3, 3] = 0.0
-        inv_view_proj = _f4(np.linalg.inv(proj @ rotation))
+        view = camera.view()
+        inv_view_proj = mat4_bytes(camera.ray_matrix(w / h))
         centres = [-(view @ m @ [0, 0, 0, 1.0])[2] for m in models]
-        depth_range = (max(min(centres) - UNIT_BOX_RADIUS, 1e-3), max(centres) + UNIT_BOX_RADIUS)
+        depth_range = (max(min(c - r for c, r in zip(centres, radii)), 1e-3),
+                       max(c + r for c, r in zip(centres, radii)))
         to_light = np.asarray(light.position) - (models[0] @ [0, 0, 0, 1.0])[:3]
         light_view = view[:3, :3] @ (to_light / max(np.linalg.norm(to_light), 1e-9))
         radius = int(math.ceil(style.line_width / 2)) + 1
@@ -116,21 +110,19 @@ class PostPasses:
         if style.screen_edges:
             # The line passes cover the rectangle grown by the search radius (strokes.frag reads
             # that far), on a cleared mask, so no stale texel from an earlier frame is read.
-            inner = self._scissor
             self.edge_fbo.scissor = None
             self.edge_fbo.use()
             self.edge_fbo.clear(0.0, 0.0, 0.0, 0.0)
-            self._scissor = grow(inner, radius + 1, w, h)
-            self._pass("edges.frag", self.edge_fbo,
+            wide = grow(rect, radius + 1, w, h)
+            self._pass("edges.frag", self.edge_fbo, wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
                         "pixel_angle": 2 * math.tan(math.radians(camera.fov) / 2) / h},
                        {"g_normal": g_normal, "g_depth": g_depth})
-            self._pass("dist_h.frag", self.h_fbo, {"radius": radius},
+            self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
-            self._scissor = inner
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
         compose = style.bleed == 0 and style.granulation == 0 and style.atmosphere == 0 and style.paper_space == "world"
-        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, {
+        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, rect, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": style.line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
@@ -140,8 +132,8 @@ class PostPasses:
              "g_depth": g_depth, "brush_texture": brush, "paper": paper})
         if compose:
             return self.out_fbo
-        self._pass("ink.frag", self.out_fbo, {
-            "inv_view_proj": inv_view_proj, "inv_view": _f4(np.linalg.inv(view)),
+        self._pass("ink.frag", self.out_fbo, rect, {
+            "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
             "paper_screen": int(style.paper_space == "screen")},

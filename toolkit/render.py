@@ -16,7 +16,7 @@ import numpy as np
 
 from toolkit import textures
 from toolkit.camera import Camera, Light
-from toolkit.gl import make_current
+from toolkit.gl import make_current, mat4_bytes
 from toolkit.mesh import Mesh
 from toolkit.shaders import SHADER_DIR, ProgramCache
 from toolkit.style import Style
@@ -106,11 +106,6 @@ def current(method):
     return wrapper
 
 
-def _f4(matrix: np.ndarray) -> bytes:
-    """A numpy 4x4 matrix as GLSL's column-major float bytes."""
-    return np.asarray(matrix, np.float32).T.tobytes()
-
-
 class Renderer:
     """Offscreen sumi-e renderer for one framebuffer size."""
 
@@ -124,8 +119,9 @@ class Renderer:
         """Textures, framebuffers and the skybox, created once with the context current."""
         ctx, width, height = self.ctx, self.width, self.height
         self.programs = ProgramCache(ctx, shader_dir)
-        tex = {name: build() for name, build in textures.catalogue().items()}
-        tex.update(texture_set or {})
+        texture_set = texture_set or {}
+        tex = {name: texture_set[name] if name in texture_set else build()
+               for name, build in textures.catalogue().items() if name in textures.RENDERER_TEXTURES}
         self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
         self.tone = self._texture(tex["tone"])
         self.paper = self._cube(tex["paper"])
@@ -168,11 +164,8 @@ class Renderer:
         return GpuMesh(mesh, vbo, ibo, texture)
 
     def _draw_paper(self, camera: Camera) -> None:
-        rotation = camera.view().copy()
-        rotation[:3, 3] = 0.0
-        inv = np.linalg.inv(camera.projection(self.width / self.height) @ rotation)
         program = self.programs.get("skybox.vert", "skybox.frag")
-        program["inv_view_proj"].write(_f4(inv))
+        program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
         self.paper.use(0)
         program["paper"].value = 0
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
@@ -182,7 +175,7 @@ class Renderer:
         """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
         view = camera.view()
         return {
-            "model": _f4(model), "view": _f4(view), "proj": _f4(camera.projection(self.width / self.height)),
+            "model": mat4_bytes(model), "view": mat4_bytes(view), "proj": mat4_bytes(camera.projection(self.width / self.height)),
             "light_pos": tuple(map(float, light.position)), "view_pos": tuple(map(float, camera.eye())),
             "nongdam_center": tuple(map(float, (view @ model @ [0, 0, 0, 1.0])[:3])),
             "unlit_outline": style.unlit_outline, "lit_outline": style.lit_outline,
@@ -210,20 +203,24 @@ class Renderer:
             self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
                 color_attachments=[self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")],
                 depth_attachment=self.depth)
-        fbo = self._scene_gbuffer
+        self._draw_gbuffer(self._scene_gbuffer, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
+        return self._scene_gbuffer
+
+    def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool]],
+                      camera: Camera) -> None:
+        """gbuffer.frag for (mesh, model, culling) items into `fbo`: front-most normals and depth."""
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         program = self.programs.get("sumie.vert", "gbuffer.frag")
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.depth_func = "<"
         self.ctx.disable(moderngl.BLEND)
-        for obj in objects:
-            for name, m in (("model", obj.model), ("view", camera.view()),
-                            ("proj", camera.projection(self.width / self.height))):
-                program[name].write(_f4(m))
-            (self.ctx.enable if obj.style.culling else self.ctx.disable)(moderngl.CULL_FACE)
-            obj.gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
-        return fbo
+        program["view"].write(mat4_bytes(camera.view()))
+        program["proj"].write(mat4_bytes(camera.projection(self.width / self.height)))
+        for gpu, model, culling in items:
+            program["model"].write(mat4_bytes(model))
+            (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
+            gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
 
     def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light) -> None:
         """The dissertation's pass for one object (listing 8 with listing 6's GL state)."""
@@ -290,11 +287,16 @@ class Renderer:
         """The framebuffer holding the last frame (the viewer blits it to its window)."""
         return self._result
 
+    def _readback(self, fbo: moderngl.Framebuffer, components: int, dtype: str, attachment: int = 0) -> np.ndarray:
+        """The one place pixels come back: (H, W, components), top row first."""
+        raw = fbo.read(components=components, attachment=attachment, dtype=dtype, alignment=1)
+        kind = {"f1": np.uint8, "f4": np.float32}[dtype]
+        return np.frombuffer(raw, kind).reshape(self.height, self.width, components)[::-1].copy()
+
     @current
     def read(self) -> np.ndarray:
-        """The one readback: the framebuffer as (H, W, 3) uint8, top row first."""
-        raw = self._result.read(components=3, alignment=1)
-        return np.frombuffer(raw, np.uint8).reshape(self.height, self.width, 3)[::-1].copy()
+        """The last frame as (H, W, 3) uint8, top row first."""
+        return self._readback(self._result, 3, "f1")
 
     def render(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
                model: np.ndarray | None = None, *, front_only: bool = False) -> np.ndarray:
@@ -310,24 +312,8 @@ class Renderer:
             self._gbuffer_fbo = self.ctx.framebuffer(
                 color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
                 depth_attachment=self.ctx.depth_texture(size))
-        fbo = self._gbuffer_fbo
-        fbo.use()
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        program = self.programs.get("sumie.vert", "gbuffer.frag")
-        model = np.eye(4) if model is None else model
-        for name, m in (("model", model), ("view", camera.view()),
-                        ("proj", camera.projection(self.width / self.height))):
-            program[name].write(_f4(m))
-        self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.depth_func = "<"
-        self.ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
-        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
-
-        def grab(i: int) -> np.ndarray:
-            raw = fbo.read(components=4, attachment=i, dtype="f4")
-            return np.frombuffer(raw, np.float32).reshape(self.height, self.width, 4)[::-1]
-
-        normal, depth = grab(0), grab(1)
+        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, np.eye(4) if model is None else model, False)], camera)
+        normal, depth = (self._readback(self._gbuffer_fbo, 4, "f4", i) for i in (0, 1))
         on = normal[..., 3] > 0.5
         face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
         return GBuffer(normal[..., :3].copy(), np.where(on, depth[..., 0], np.inf).astype(np.float32), face_id)

@@ -90,8 +90,3 @@ class ProgramCache:
         for key, program in fresh.items():
             self._programs[key] = program
         return None
-
-    def clear(self) -> None:
-        for program in self._programs.values():
-            program.release()
-        self._programs.clear()

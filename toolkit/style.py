@@ -6,7 +6,7 @@ numeric defaults, so ours are chosen to reproduce figure 4.1's look and are docu
 
 from __future__ import annotations
 
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from toolkit.errors import ToolkitError
@@ -125,13 +125,3 @@ def style_from_dict(values: dict[str, Any], where: str = "style") -> Style:
     if unknown:
         raise ToolkitError(f"{where}.{unknown[0]}", f"unknown style key (known: {', '.join(STYLE_FIELDS)})")
     return Style(**values)
-
-
-def defaults_table() -> list[tuple[str, str, str, str]]:
-    """(key, default, range or choices, doc) for every field, for the README and viewer."""
-    rows = []
-    for f in fields(Style):
-        span = f.metadata.get("range") or f.metadata.get("choices") or ("true", "false")
-        rows.append((f.name, str(f.default if f.default is not MISSING else ""), " .. ".join(map(str, span)),
-                     f.metadata["doc"]))
-    return rows

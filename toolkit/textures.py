@@ -109,6 +109,10 @@ def bamboo_culm(seed: int = 0, size: int = 256) -> np.ndarray:
     return np.clip(shade[..., None] * base * 255, 0, 255).astype(np.uint8)
 
 
+# The renderer's own textures (the others are mesh textures of catalogue meshes).
+RENDERER_TEXTURES = ("paper", "tone", *(f"brush-{i}" for i in range(len(BRUSH_PRESETS))))
+
+
 def catalogue() -> dict[str, Callable[[], np.ndarray]]:
     """Every texture the renderer uses, by name, each deterministic."""
     entries: dict[str, Callable[[], np.ndarray]] = {
