@@ -95,3 +95,20 @@ def test_user_png_replaces_a_procedural_texture(capsys, tmp_path):
     assert code == 2 and "texture file not found" in err[0]
     code, err = _run(capsys, "render", "sphere-482", "-o", str(out), "--texture", f"wood={black}")
     assert code == 2 and "expected NAME=PATH" in err[0]
+
+
+def test_evaluate_json_has_one_object_per_image(capsys, tmp_path):
+    import json
+
+    import cv2
+
+    img = np.full((60, 80, 3), 235, np.uint8)
+    img[20:40, 10:70] = 20  # one dark stroke on paper
+    path = tmp_path / "stroke.png"
+    cv2.imwrite(str(path), img)
+    assert main(["evaluate", str(path), str(path), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert list(result) == [str(path)]  # keyed by image (the same path twice is one key)
+    row = result[str(path)]
+    assert row["coverage"] == pytest.approx(20 * 60 / (60 * 80), abs=0.02)
+    assert row["stroke_count"] == 1 and 0 <= row["tone_emd_median"] <= 1

@@ -14,13 +14,12 @@ from typing import Any
 import numpy as np
 
 from toolkit import quality
-from toolkit.catalog import cache_dir
+from toolkit.cache import cache_dir, source_hash
 from toolkit.errors import ToolkitError
 from toolkit.mesh import Mesh
 from toolkit.preprocess import OPS, PARAMS, Step, StepReport
 
 log = logging.getLogger("sumie.preprocess")
-PREPROCESS_VERSION = "3"  # part of every cache key: bump when an operation's output changes
 
 RECIPES: dict[str, list[Step]] = {
     # The dissertation's low-poly failures (sphere-482, cartoon-airplane): repair, then a
@@ -111,7 +110,8 @@ def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: floa
 def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple[Mesh, list[StepReport]]:
     """Apply steps in order, reporting each; results are cached by input content and steps."""
     validate_steps(steps)
-    payload = PREPROCESS_VERSION + mesh.content_hash() + "".join(s.key() for s in steps)
+    payload = source_hash("preprocess", "recipes", "quality", "mesh") + mesh.content_hash() + "".join(
+        s.key() for s in steps)
     key = hashlib.sha256(payload.encode()).hexdigest()[:20]
     path = cache_dir() / "preprocessed" / f"{key}.npz"
     if use_cache and path.is_file():

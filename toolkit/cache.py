@@ -1,0 +1,25 @@
+"""Where built artefacts are cached, and what invalidates them: the sources that made them."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from functools import cache
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent
+
+
+def cache_dir() -> Path:
+    """$SUMIE_CACHE or ~/.cache/sumie."""
+    return Path(os.environ.get("SUMIE_CACHE", Path.home() / ".cache" / "sumie"))
+
+
+@cache
+def source_hash(*modules: str) -> str:
+    """Short hash of the named toolkit modules' source: a cache key part that changes whenever
+    the code producing a cached artefact does, so a stale cache is never reused."""
+    h = hashlib.sha256()
+    for name in modules:
+        h.update((PACKAGE / f"{name}.py").read_bytes())
+    return h.hexdigest()[:12]
