@@ -118,3 +118,17 @@ def test_cli_preprocess_and_compare_write_their_outputs(tmp_path, capsys):
     table = (tmp_path / "cmp" / "compare.md").read_text()
     assert "| lowpoly_shading |" in table and "edge_f1" in table and "ssim" in table
     assert cv2.imread(str(tmp_path / "cmp" / "sheet.png")).shape == (96, 256, 3)
+
+
+def test_remesh_in_pixels_and_budget_match_reach_the_screen_edge_length():
+    from toolkit.camera import px_per_unit
+
+    plane = get_mesh("cartoon-airplane")
+    out = op_remesh(plane, {"edge_px": 12.0})
+    assert abs(quality.mean_edge_length(out) * px_per_unit() - 12.0) / 12.0 < 0.15
+    coarse = op_decimate(get_mesh("bunny"), {"faces": 2000})
+    kept, _ = run_steps(coarse, [Step("budget", {"edge_px": 8.0})], use_cache=False)
+    matched, reports = run_steps(coarse, [Step("budget", {"edge_px": 8.0, "mode": "match"})], use_cache=False)
+    target, _ = budget_faces(coarse, edge_px=8.0)
+    assert kept.face_count == 2000  # ceiling: a coarse mesh is left alone
+    assert abs(matched.face_count - target) / target < 0.3 and "remesh to 8-px edges" in reports[-1].note

@@ -55,6 +55,11 @@ class Camera:
         return m
 
 
+def px_per_unit(height: int = 768, distance: float = Camera.distance, fov: float = Camera.fov) -> float:
+    """Screen pixels per world unit at the orbit centre (the default view unless given)."""
+    return height / (2 * distance * math.tan(math.radians(fov) / 2))
+
+
 @dataclass(frozen=True)
 class Light:
     """Point light position in world space (listing 8 uses lightPos - position)."""

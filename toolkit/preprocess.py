@@ -113,11 +113,20 @@ def signed_volume(mesh: Mesh) -> float:
 
 
 def op_remesh(mesh: Mesh, params: dict) -> Mesh:
-    """Isotropic explicit remeshing to `edge` (absolute, in unit-box units)."""
+    """Isotropic explicit remeshing to `edge` (unit-box units) or `edge_px` (pixels on screen at
+    the default view, or at `height`/`distance`/`fov`)."""
     import pymeshlab
 
+    from toolkit.camera import px_per_unit
+
     _refuse_uvs(mesh, "remesh", params)
-    edge = float(params["edge"])
+    if "edge_px" in params:
+        view = {k: params[k] for k in ("height", "distance", "fov") if k in params}
+        edge = float(params["edge_px"]) / px_per_unit(**view)
+    elif "edge" in params:
+        edge = float(params["edge"])
+    else:
+        raise ToolkitError("step remesh", "needs edge=UNITS or edge_px=PIXELS")
     if not 1e-4 <= edge <= 0.5:
         raise ToolkitError("step remesh", f"edge={edge} outside 0.0001..0.5 (unit-box units)")
     ms = to_meshset(mesh)
@@ -262,12 +271,13 @@ def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
     1024x768 view (a mesh already that fine is kept). Faceted shapes with real creases
     (boxes, wings) keep their positions and get crease-split normals instead.
     """
+    from toolkit.camera import px_per_unit
     from toolkit.quality import mean_edge_length
 
     crease = float(params.get("crease", 35.0))
     sharp = sharp_edge_fraction(mesh, crease)
     if sharp < float(params.get("sharp_fraction", 0.02)):
-        edge_px = mean_edge_length(mesh) * 768 / (2 * 1.5 * math.tan(math.radians(22.5)))
+        edge_px = mean_edge_length(mesh) * px_per_unit()
         wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
         k = min(int(params.get("iterations", 2)), wanted)
         out = op_subdivide(mesh, {"scheme": "butterfly", "iterations": k, "drop_uvs": True}) if k else mesh
@@ -301,9 +311,9 @@ OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
     "lowpoly_shading": op_lowpoly_shading, "resample": op_resample,
 }
 PARAMS: dict[str, set[str]] = {
-    "repair": set(), "remesh": {"edge", "iterations", "featuredeg", "drop_uvs"},
+    "repair": set(), "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs"},
     "smooth": {"method", "lambda", "mu", "steps"}, "smooth_normals": {"steps"},
     "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio"},
     "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "sharp_fraction", "edge_px"},
-    "budget": {"edge_px", "width", "height", "distance", "fov"}, "resample": {"faces"},
+    "budget": {"edge_px", "height", "distance", "fov", "mode"}, "resample": {"faces"},
 }

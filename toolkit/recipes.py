@@ -15,6 +15,7 @@ import numpy as np
 
 from toolkit import quality
 from toolkit.cache import cache_dir, source_hash
+from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
 from toolkit.mesh import Mesh
 from toolkit.preprocess import OPS, PARAMS, Step, StepReport
@@ -44,24 +45,31 @@ def budget_faces(mesh: Mesh, *, edge_px: float, height: int = 768, distance: flo
     closed surface faces the camera, so A/2 of area is tessellated at that density; faces =
     A / (sqrt(3)/4 e^2) for edge e in world units.
     """
-    px_per_unit = height / (2 * distance * math.tan(math.radians(fov) / 2))
-    edge_world = edge_px / px_per_unit
+    density = px_per_unit(height, distance, fov)
+    edge_world = edge_px / density
     area = surface_area(mesh)
     faces = int(round(area / (math.sqrt(3) / 4 * edge_world ** 2)))
-    why = (f"{px_per_unit:.0f} px/unit at distance {distance:g}, fov {fov:g}, {height} px high; "
+    why = (f"{density:.0f} px/unit at distance {distance:g}, fov {fov:g}, {height} px high; "
            f"{edge_px:g}-px edges = {edge_world:.4f} units; area {area:.3f} -> {faces} faces")
     return faces, why
 
 
 def op_budget(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
-    """Decimate to the screen-space budget; a mesh already within it is left alone (this
-    step never adds triangles: the budget is a ceiling, lowpoly_shading adds where needed)."""
-    from toolkit.preprocess import op_decimate
+    """Bring the mesh to the screen-space budget. mode=ceiling (default): decimate a mesh above
+    it, leave one below it alone. mode=match: also remesh a coarser mesh (without UVs) up to the
+    budget's edge length."""
+    from toolkit.preprocess import op_decimate, op_remesh
 
-    keys = {k: params[k] for k in ("height", "distance", "fov") if k in params}
-    faces, why = budget_faces(mesh, edge_px=float(params.get("edge_px", 2.0)), **keys)
+    mode = params.get("mode", "ceiling")
+    if mode not in ("ceiling", "match"):
+        raise ToolkitError("step budget", f"mode={mode!r} not one of ceiling, match")
+    view = {k: params[k] for k in ("height", "distance", "fov") if k in params}
+    edge_px = float(params.get("edge_px", 8.0))
+    faces, why = budget_faces(mesh, edge_px=edge_px, **view)
     if faces < mesh.face_count * 0.98:
         return op_decimate(mesh, {"faces": max(faces, 20)}), f"decimate to {faces}: {why}"
+    if mode == "match" and faces > mesh.face_count * 1.5 and mesh.uvs is None:
+        return op_remesh(mesh, {"edge_px": edge_px, **view}), f"remesh to {edge_px:g}-px edges: {why}"
     return mesh, f"kept {mesh.face_count} faces (budget {faces}): {why}"
 
 
