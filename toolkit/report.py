@@ -197,7 +197,7 @@ def write_sheets(out: Path, rows: list[dict]) -> None:
             img = cv2.imread(str(path))[:, :, ::-1].copy()
             label = [f"{r['mesh']} {r['recipe']}"[:34]]
             label += [f"{k.replace('sweep:', '').split('.')[-1]}={_fmt(v)}" for k, v in r.items()
-                      if k.startswith("sweep:") and v != ""][:2]
+                      if k.startswith("sweep:") and v != ""][:3]
             label.append(" ".join(f"{n}={_fmt(r[k])}" for n, k in (("F1", "edge_f1"), ("leak", "back_face_leak"),
                                                                  ("emd", "tone_emd_median")) if isinstance(r.get(k), float)))
             band = np.full((14 * len(label) + 4, img.shape[1], 3), 255, np.uint8)
