@@ -10,29 +10,33 @@ if [ -z "$PYTHON" ] || ! "$PYTHON" -c 'import sys; assert sys.version_info[:2] =
     exit 2
 fi
 
-# System libraries: libusb for open3d, Mesa EGL + llvmpipe for headless OpenGL, Xvfb for the
-# viewer's tests (a virtual screen; the viewer itself needs a real or virtual display).
-missing=()
-for pkg in libusb-1.0-0 libegl1 libgl1-mesa-dri xvfb; do
-    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-    if ! command -v apt-get >/dev/null; then
-        echo "setup: error: missing system packages ${missing[*]} and no apt-get here; install them by hand" >&2
+# System libraries: libusb for open3d, Mesa EGL + llvmpipe for headless OpenGL (required);
+# Xvfb for the viewer's tests (optional: without it those tests are skipped).
+missing_packages() {
+    for pkg in "$@"; do
+        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || echo "$pkg"
+    done
+}
+apt_install() {  # apt_install PKG... ; returns non-zero when they cannot be installed here
+    command -v apt-get >/dev/null || return 1
+    local sudo=""
+    if [ "$(id -u)" -ne 0 ]; then
+        sudo="$(command -v sudo || true)"
+        [ -n "$sudo" ] || return 1
+    fi
+    $sudo apt-get update -qq && DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "$@" >/dev/null
+}
+required=$(missing_packages libusb-1.0-0 libegl1 libgl1-mesa-dri)
+if [ -n "$required" ]; then
+    echo "setup: installing $required"
+    if ! apt_install $required; then
+        echo "setup: error: cannot install $required (needs apt-get and root or sudo); install them by hand" >&2
         exit 2
     fi
-    if [ "$(id -u)" -ne 0 ]; then
-        SUDO="$(command -v sudo || true)"
-        if [ -z "$SUDO" ]; then
-            echo "setup: error: missing ${missing[*]}; run as root or install them: apt-get install ${missing[*]}" >&2
-            exit 2
-        fi
-    else
-        SUDO=""
-    fi
-    echo "setup: installing ${missing[*]}"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+optional=$(missing_packages xvfb)
+if [ -n "$optional" ] && ! apt_install $optional; then
+    echo "setup: warning: could not install $optional; the viewer's window tests will be skipped" >&2
 fi
 
 if [ ! -x .venv/bin/python ]; then
