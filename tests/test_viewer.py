@@ -137,3 +137,13 @@ def test_toolkit_imports_without_the_viewer_extra():
     code = ("import sys, toolkit.cli, toolkit.render, toolkit.experiment, toolkit.report; "
             "sys.exit(1 if 'moderngl_window' in sys.modules or 'imgui_bundle' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_view_without_a_display_is_one_clear_error(monkeypatch, capsys):
+    pytest.importorskip("moderngl_window")
+    from toolkit.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", "sphere-482"]) == 2
+    assert "no display" in capsys.readouterr().err

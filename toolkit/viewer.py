@@ -220,8 +220,12 @@ def build_config_class(options: argparse.Namespace):
 def run_viewer(options: argparse.Namespace) -> None:
     """Open the window; with --after N, render N frames, write --screenshot and exit."""
     _require_extra()
+    import os
+
     import moderngl_window as mglw
 
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise ToolkitError("sumie view", "no display (DISPLAY is unset); run under X or `xvfb-run sumie view ...`")
     config = mglw.create_window_config_instance(build_config_class(options), args=["--window", "pyglet"])
     window, timer, frames = config.wnd, config.timer, 0
     timer.start()
