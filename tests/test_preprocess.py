@@ -94,6 +94,7 @@ def test_cached_result_is_reused():
 @pytest.mark.parametrize("step, message", [
     ("nosuch", "unknown operation"), ("decimate:face=10", "unknown parameter 'face'"),
     ("decimate:faces=10", "cannot keep a shape"), ("remesh:edge=2", "outside"),
+    ("decimate:faces=abc", "bad parameter"), ("budget:mode=always", "not one of ceiling, match"),
 ])
 def test_bad_steps_name_the_problem(step, message):
     with pytest.raises(ToolkitError, match=message):

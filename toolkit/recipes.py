@@ -105,6 +105,19 @@ def recipe_steps(name: str) -> list[Step]:
     return RECIPES[name]
 
 
+def _apply(step: Step, mesh: Mesh):
+    """Run one step; a library failure on this mesh becomes one error naming the step."""
+    import pymeshlab
+
+    try:
+        return op_budget(mesh, step.params) if step.op == "budget" else OPS[step.op](mesh, step.params)
+    except pymeshlab.PyMeshLabException as exc:
+        detail = " ".join(str(exc).split())[:200]
+        raise ToolkitError(f"{mesh.name}: step {step.op}", f"pymeshlab failed ({detail})") from None
+    except (ValueError, TypeError) as exc:  # a parameter of the wrong type, e.g. faces=abc
+        raise ToolkitError(f"step {step.op}", f"bad parameter ({exc})") from None
+
+
 def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: float, note: str) -> StepReport:
     mean, worst = quality.hausdorff_pct(original, after)
     angles = quality.triangle_angles(after)
@@ -127,7 +140,7 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
     current, reports = mesh, []
     for step in steps:
         start = time.perf_counter()
-        result = op_budget(current, step.params) if step.op == "budget" else OPS[step.op](current, step.params)
+        result = _apply(step, current)
         result, note = result if isinstance(result, tuple) else (result, "")
         seconds = time.perf_counter() - start
         reports.append(_report(step, current, result, mesh, seconds, note))
