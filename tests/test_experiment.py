@@ -121,3 +121,17 @@ def test_cli_run_reports_bad_config_in_one_line(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bogus" in err[0]
+
+
+def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):
+    text = TINY.replace('meshes = ["sphere-482", "cartoon-airplane"]', 'meshes = ["sphere-482"]').replace(
+        'recipes = ["none", "lowpoly-fix"]', 'recipes = ["none"]')
+    rows = {}
+    for seed in (0, 0, 7):
+        path = tmp_path / "seeded.toml"
+        path.write_text(f"seed = {seed}\n" + text)
+        out = tmp_path / f"run-{seed}-{len(rows)}"
+        run_experiment(load_experiment(path), out, quiet=True)
+        rows.setdefault(seed, []).append(_stable(_rows(out)))
+    assert rows[0][0] == rows[0][1]  # same config and seed: the same numbers
+    assert rows[7][0] != rows[0][0]  # another seed: other paper and brushes, other numbers

@@ -77,7 +77,9 @@ class Part:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A whole config: its parts and the shared render, evaluation and report settings."""
+    """A whole config: its parts and the shared render, evaluation and report settings.
+
+    `seed` seeds the procedural paper and brush textures (catalogue meshes are fixed)."""
 
     name: str
     seed: int

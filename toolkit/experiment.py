@@ -54,10 +54,11 @@ def _renderer(experiment: Experiment):
     from toolkit.gl import create_context, renderer_info
     from toolkit.render import Renderer
 
-    size = (experiment.render.width, experiment.render.height)
-    if _WORKER.get("size") != size:
+    key = (experiment.render.width, experiment.render.height, experiment.seed)
+    if _WORKER.get("key") != key:
         ctx = _WORKER.get("ctx") or create_context()
-        _WORKER.update(ctx=ctx, size=size, renderer=Renderer(ctx, *size), gpus={}, info=renderer_info(ctx))
+        _WORKER.update(ctx=ctx, key=key, renderer=Renderer(ctx, *key[:2], seed=experiment.seed), gpus={},
+                       info=renderer_info(ctx))
     return _WORKER["renderer"]
 
 

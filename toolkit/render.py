@@ -110,8 +110,9 @@ class Renderer:
     """Offscreen sumi-e renderer for one framebuffer size."""
 
     def __init__(self, ctx: moderngl.Context, width: int = 1024, height: int = 768,
-                 texture_set: dict[str, np.ndarray] | None = None, shader_dir: Path = SHADER_DIR) -> None:
-        self.ctx, self.width, self.height = ctx, width, height
+                 texture_set: dict[str, np.ndarray] | None = None, shader_dir: Path = SHADER_DIR,
+                 seed: int = 0) -> None:
+        self.ctx, self.width, self.height, self.seed = ctx, width, height, seed
         make_current(ctx)
         self._setup(texture_set, shader_dir)
 
@@ -121,7 +122,7 @@ class Renderer:
         self.programs = ProgramCache(ctx, shader_dir)
         texture_set = texture_set or {}
         tex = {name: texture_set[name] if name in texture_set else build()
-               for name, build in textures.catalogue().items() if name in textures.RENDERER_TEXTURES}
+               for name, build in textures.catalogue(self.seed).items() if name in textures.RENDERER_TEXTURES}
         self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
         self.tone = self._texture(tex["tone"])
         self.paper = self._cube(tex["paper"])

@@ -113,12 +113,13 @@ def bamboo_culm(seed: int = 0, size: int = 256) -> np.ndarray:
 RENDERER_TEXTURES = ("paper", "tone", *(f"brush-{i}" for i in range(len(BRUSH_PRESETS))))
 
 
-def catalogue() -> dict[str, Callable[[], np.ndarray]]:
-    """Every texture the renderer uses, by name, each deterministic."""
+def catalogue(seed: int = 0) -> dict[str, Callable[[], np.ndarray]]:
+    """Every procedural texture by name, each deterministic; `seed` varies the paper and the
+    brushes (seed 0 is the default set), the tone ramp has no randomness."""
     entries: dict[str, Callable[[], np.ndarray]] = {
-        "paper": paper, "tone": tone, "orange-peel": orange_peel, "bamboo-culm": bamboo_culm}
+        "paper": lambda: paper(seed), "tone": tone, "orange-peel": orange_peel, "bamboo-culm": bamboo_culm}
     for i, preset in enumerate(BRUSH_PRESETS):
-        entries[f"brush-{i}"] = lambda p=preset: brush(**p)
+        entries[f"brush-{i}"] = lambda p=preset: brush(**{**p, "seed": p["seed"] + 1000 * seed})
     return entries
 
 
