@@ -7,7 +7,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 import tomllib
 from pathlib import Path
 
@@ -81,10 +80,13 @@ def display():
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb not installed (scripts/setup.sh installs it)")
     pytest.importorskip("moderngl_window")
-    number = 90 + os.getpid() % 9
-    proc = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(1.0)
+    # -displayfd: Xvfb picks a free display number and writes it to us once it is ready.
+    proc = subprocess.Popen(["Xvfb", "-displayfd", "1", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    number = proc.stdout.readline().strip()
+    if not number:
+        proc.kill()
+        pytest.fail("Xvfb did not start")
     yield f":{number}"
     proc.terminate()
     proc.wait(timeout=10)
