@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 
 from toolkit.errors import ToolkitError
@@ -135,44 +135,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_view_args(p)
     p.set_defaults(func=cmd_bench)
 
-    for register in _EXTRA_COMMANDS:
-        register(sub)
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"toolkit.{name}").register(sub)
     return parser
 
 
-def _register_compare(sub) -> None:
-    from toolkit.compare import register
-
-    register(sub)
-
-
-# Later stages add their subcommands here (each a function taking the subparsers object).
-def _register_evaluate(sub) -> None:
-    from toolkit.references import register
-
-    register(sub)
-
-
-def _register_run(sub) -> None:
-    from toolkit.runcli import register
-
-    register(sub)
-
-
-def _register_animate(sub) -> None:
-    from toolkit.animate import register
-
-    register(sub)
-
-
-def _register_view(sub) -> None:
-    from toolkit.viewer import register
-
-    register(sub)
-
-
-_EXTRA_COMMANDS: list[Callable] = [_register_compare, _register_evaluate, _register_run, _register_animate,
-                                   _register_view]
+# Modules that add their own subcommands: each has register(subparsers), called as the parser
+# is built (the viewer's window libraries load only when `sumie view` runs).
+COMMAND_MODULES = ("compare", "references", "runcli", "animate", "viewer")
 
 
 def main(argv: list[str] | None = None) -> int:

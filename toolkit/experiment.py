@@ -16,7 +16,6 @@ import statistics
 import subprocess
 import sys
 import time
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -62,13 +61,20 @@ def _renderer(experiment: Experiment):
     return _WORKER["renderer"]
 
 
-def _gpu(renderer, key: str, mesh):
-    gpus = _WORKER["gpus"]
-    if key not in gpus:
-        if len(gpus) >= 4:  # keep at most a few meshes resident
-            gpus.pop(next(iter(gpus))).release()
-        gpus[key] = renderer.upload(mesh)
-    return gpus[key]
+def resident(renderer, name: str, steps: list[Step]):
+    """(mesh, step reports, GpuMesh) for a catalogue mesh after `steps`, loaded, preprocessed and
+    uploaded once per process and kept while few enough meshes are resident."""
+    from toolkit.catalog import get_mesh
+    from toolkit.recipes import run_steps
+
+    key = (name, tuple(s.key() for s in steps))
+    entries = _WORKER["gpus"]
+    if key not in entries:
+        if len(entries) >= 4:  # keep at most a few meshes resident
+            entries.pop(next(iter(entries)))[2].release()
+        mesh, reports = run_steps(get_mesh(name), steps)
+        entries[key] = (mesh, reports, renderer.upload(mesh))
+    return entries[key]
 
 
 def _profile(experiment: Experiment) -> dict:
@@ -82,16 +88,12 @@ def _profile(experiment: Experiment) -> dict:
 def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
     """Preprocess, render, time and evaluate one cell; returns its row."""
     from toolkit.bench import time_frames
-    from toolkit.catalog import get_mesh
-    from toolkit.recipes import run_steps
+    from toolkit.catalog import TABLE_4_1
     from toolkit.textures import write_png
 
-    original = get_mesh(cell.mesh)
-    mesh, reports = run_steps(original, cell_steps(cell))
     renderer = _renderer(experiment)
     camera, light = cell_camera(cell), cell_light(cell)
-    mesh_key = f"{cell.mesh}/{cell.recipe}/{cell.preprocess}"
-    gpu = _gpu(renderer, mesh_key, mesh)
+    mesh, reports, gpu = resident(renderer, cell.mesh, cell_steps(cell))
     times = time_frames(renderer, gpu, cell.style, camera, light,
                         frames=experiment.render.frames, warmup=experiment.render.warmup)
     image = renderer.render(gpu, cell.style, camera, light)
@@ -104,8 +106,6 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
         scale = experiment.report.thumbnail / image.shape[1]
         write_png(out / "renders" / f"{cell.key()}.png",
                   cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
-    from toolkit.catalog import TABLE_4_1
-
     as_thesis = cell.mesh in TABLE_4_1 and cell.recipe == "none" and not cell.preprocess
     thesis = {"thesis_vertices": TABLE_4_1[cell.mesh], "thesis_fps": 144} if as_thesis else {}
     return {"key": cell.key(), "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe, **thesis,
@@ -118,12 +118,10 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
 
 def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, camera, light) -> dict:
     """The configured metric groups for one render (ground truth from the reference pass)."""
-    from toolkit.catalog import get_mesh
     from toolkit.measure import measure_render
 
     cfg = experiment.evaluation
-    truth_name = cfg.ground_truth.get(cell.mesh, cell.mesh)
-    truth_gpu = _gpu(renderer, f"{truth_name}/none/{{}}", get_mesh(truth_name))
+    _, _, truth_gpu = resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])
     return measure_render(renderer, gpu, truth_gpu, image, cell.style, camera, light, metrics=cfg.metrics,
                           profile=_profile(experiment), tolerance_px=cfg.tolerance_px,
                           line_threshold=cfg.line_threshold)
@@ -135,6 +133,11 @@ def _worker_run(args: tuple[Experiment, Cell, str]) -> dict:
         return run_cell(experiment, cell, Path(out))
     except ToolkitError as exc:
         return {"key": cell.key(), "error": str(exc)}
+
+
+def cell_file(out: Path, key: str) -> Path:
+    """Where the finished cell with this key keeps its row (resuming skips cells that have one)."""
+    return out / "cells" / f"{key}.json"
 
 
 def _write_json(path: Path, data: Any) -> None:
@@ -162,11 +165,10 @@ def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet
     cells = expand(experiment)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.toml").write_text(experiment.source)
-    todo = [c for c in cells if not (out / "cells" / f"{c.key()}.json").is_file()]
-    if limit is not None:
-        todo = todo[:limit]
+    unfinished = [c for c in cells if not cell_file(out, c.key()).is_file()]
+    todo = unfinished if limit is None else unfinished[:limit]
     start, stage = time.perf_counter(), {"cells_run": len(todo), "cells_total": len(cells)}
-    done = len(cells) - len([c for c in cells if not (out / "cells" / f"{c.key()}.json").is_file()])
+    done = len(cells) - len(unfinished)
     _progress(done, len(cells), start, quiet)
     jobs = [(experiment, c, str(out)) for c in todo]
     if workers > 1 and len(jobs) > 1:
@@ -179,8 +181,7 @@ def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet
         print(file=sys.stderr)
     stage["run_s"] = time.perf_counter() - start
     stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
-    rows = [json.loads((out / "cells" / f"{c.key()}.json").read_text()) for c in cells
-            if (out / "cells" / f"{c.key()}.json").is_file()]
+    rows = [json.loads(cell_file(out, c.key()).read_text()) for c in cells if cell_file(out, c.key()).is_file()]
     if experiment.report.turntable and len(rows) == len(cells):
         from toolkit.temporal import turntable_metrics
 
@@ -215,7 +216,7 @@ def _collect(results, out: Path, done: int, total: int, start: float, quiet: boo
     for row in results:
         if "error" in row:
             raise ToolkitError(row["key"], row["error"])
-        _write_json(out / "cells" / f"{row['key']}.json", row)
+        _write_json(cell_file(out, row["key"]), row)
         done += 1
         _progress(done, total, start, quiet)
     return done

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import warnings
 from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +42,7 @@ class Mesh:
     def face_count(self) -> int:
         return int(len(self.faces))
 
-    @property
+    @cached_property  # np.unique over all vertices: computed once per mesh (a frozen dataclass)
     def position_count(self) -> int:
         """Distinct vertex positions, i.e. the count before splitting at UV seams."""
         return int(len(np.unique(self.vertices, axis=0)))

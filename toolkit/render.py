@@ -34,12 +34,10 @@ class GpuMesh:
     texture: moderngl.Texture
     vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
 
-    @property
+    @functools.cached_property
     def radius(self) -> float:
         """Bounding-sphere radius about the model origin (the mesh is normalised around it)."""
-        if not hasattr(self, "_radius"):
-            object.__setattr__(self, "_radius", float(np.linalg.norm(self.mesh.vertices, axis=1).max()))
-        return self._radius
+        return float(np.linalg.norm(self.mesh.vertices, axis=1).max())
 
     def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
         key = id(program)

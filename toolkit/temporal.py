@@ -15,9 +15,7 @@ PLAIN = Style(unlit_outline=0.0, lit_outline=0.0, cel_shader=False)  # tone shad
 
 def turntable_metrics(experiment: Experiment) -> list[dict]:
     """One row per (part, mesh, recipe, non-yaw sweep point) whose part sweeps view.yaw."""
-    from toolkit.catalog import get_mesh
-    from toolkit.experiment import _renderer, cell_camera, cell_light, cell_steps
-    from toolkit.recipes import run_steps
+    from toolkit.experiment import _renderer, cell_camera, cell_light, cell_steps, resident
 
     renderer = _renderer(experiment)
     cells = [c for c in expand(experiment) if "view.yaw" in c.point]
@@ -26,8 +24,7 @@ def turntable_metrics(experiment: Experiment) -> list[dict]:
     rows = []
     for key, group in itertools.groupby(sorted(cells, key=lambda c: (group_key(c), c.view["yaw"])), key=group_key):
         group = list(group)
-        mesh, _ = run_steps(get_mesh(group[0].mesh), cell_steps(group[0]))
-        gpu = renderer.upload(mesh)
+        _, _, gpu = resident(renderer, group[0].mesh, cell_steps(group[0]))
         stylised, plain, flows, valid, depths = [], [], [], [], []
         for cell in group:
             cam, light = cell_camera(cell), cell_light(cell)
@@ -38,7 +35,6 @@ def turntable_metrics(experiment: Experiment) -> list[dict]:
             flow, ok = pixel_flow(d0, d1, c0, c1)
             flows.append(flow)
             valid.append(ok)
-        gpu.release()
         rows.append({"part": key[0], "mesh": key[1], "recipe": key[2], "point": dict(key[3]),
                      "frames": len(group), "flicker_ratio": ev.flicker_ratio(stylised, plain),
                      "warping_error": ev.warping_error(stylised, flows, valid),
