@@ -135,3 +135,19 @@ def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):
         rows.setdefault(seed, []).append(_stable(_rows(out)))
     assert rows[0][0] == rows[0][1]  # same config and seed: the same numbers
     assert rows[7][0] != rows[0][0]  # another seed: other paper and brushes, other numbers
+
+
+def test_face_sweep_records_the_budget_and_draws_the_pareto_chart(tmp_path):
+    from toolkit.catalog import get_mesh
+    from toolkit.experiment import lod_budget
+
+    path = tmp_path / "faces.toml"
+    path.write_text('meshes = ["sphere-482"]\n[sweep]\n"preprocess.faces" = [200, 400]\n'
+                    '[render]\nwidth = 96\nheight = 72\nframes = 1\nwarmup = 0\n'
+                    '[evaluation]\nmetrics = ["edges", "shading"]\n')
+    out = tmp_path / "out"
+    run_experiment(load_experiment(path), out, quiet=True)
+    rows = _rows(out)
+    assert [int(r["faces"]) for r in rows] == [200, 400]
+    assert {float(r["budget_faces"]) for r in rows} == {float(lod_budget(get_mesh("sphere-482")))}
+    assert (out / "charts" / "pareto-sphere-482.png").is_file()

@@ -14,6 +14,7 @@ import numpy as np
 from toolkit.catalog import get_mesh
 from toolkit.errors import ToolkitError
 from toolkit.measure import measure_render
+from toolkit.references import load_profile
 from toolkit.preprocess import Step, StepReport
 from toolkit.recipes import parse_step, recipe_steps, run_steps
 
@@ -86,12 +87,13 @@ def cmd_compare(args: argparse.Namespace) -> None:
     renderer = Renderer(create_context(), args.width, args.height)
     out = Path(args.output)
     truth = renderer.upload(get_mesh(args.truth) if args.truth else mesh)
+    profile = load_profile(None)
     images, rows = [], []
     for label, m in (("before", mesh), ("after", result)):
         gpu = renderer.upload(m)
         image = renderer.render(gpu, style, camera, light)
         images.append(image)
-        metrics = measure_render(renderer, gpu, truth, image, style, camera, light)
+        metrics = measure_render(renderer, gpu, truth, image, style, camera, light, profile=profile)
         rows.append({"mesh": label, "vertices": m.position_count, "faces": m.face_count,
                      "median_ms": _frame_ms(renderer, gpu, style, camera, light, args.frames),
                      **{k: metrics[k] for k in COMPARE_METRICS}})

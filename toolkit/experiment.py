@@ -85,6 +85,15 @@ def _profile(experiment: Experiment) -> dict:
     return _WORKER["profile"]
 
 
+def lod_budget(mesh) -> int:
+    """Faces the `lod` recipe's budget step chooses for this mesh at its own settings."""
+    from toolkit.recipes import RECIPES, budget_faces
+
+    params = next(s.params for s in RECIPES["lod"] if s.op == "budget")
+    view = {k: params[k] for k in ("height", "distance", "fov") if k in params}
+    return budget_faces(mesh, edge_px=float(params["edge_px"]), **view)[0]
+
+
 def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
     """Preprocess, render, time and evaluate one cell; returns its row."""
     from toolkit.bench import time_frames
@@ -106,6 +115,8 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
         scale = experiment.report.thumbnail / image.shape[1]
         write_png(out / "renders" / f"{cell.key()}.png",
                   cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
+    if "faces" in cell.preprocess:  # a face sweep: record what the lod recipe's budget would pick
+        metrics["budget_faces"] = float(lod_budget(resident(renderer, cell.mesh, [])[0]))
     as_thesis = cell.mesh in TABLE_4_1 and cell.recipe == "none" and not cell.preprocess
     thesis = {"thesis_vertices": TABLE_4_1[cell.mesh], "thesis_fps": 144} if as_thesis else {}
     return {"key": cell.key(), "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe, **thesis,

@@ -28,7 +28,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
     shading: against the ground-truth mesh rendered in the same style; leak: against the
     front-only render."""
-    from toolkit.references import describe, load_profile, tone_scores
+    from toolkit.references import describe_tone, load_profile, tone_scores
 
     row: dict[str, float] = {}
     truth = renderer.gbuffer(truth_gpu, camera)
@@ -45,8 +45,8 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
         lines_only = renderer.render(gpu, style.updated(interior=False), camera, light)
         density, _ = ev.ink_density(lines_only)
     if "tone" in metrics:
-        desc = describe(image)
-        row.update(coverage=desc["coverage"], **tone_scores(np.array(desc["hist"]), profile or load_profile(None)))
+        tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
+        row.update(coverage=tone["coverage"], **tone_scores(np.array(tone["hist"]), profile or load_profile(None)))
     if "strokes" in metrics:
         row.update(ev.strokes(density, threshold=line_threshold))
     if "edges" in metrics:

@@ -31,12 +31,18 @@ def read_image(path: Path) -> np.ndarray:
     return image[:, :, ::-1].copy()
 
 
+def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Tone histogram and ink coverage of one image, with the ink density and mask they came from."""
+    density, valid = ev.ink_density(image, border=border)
+    tone = {"hist": ev.tone_histogram(density, mask=valid).round(6).tolist(),
+            "coverage": float((density[valid] > 0.1).mean())}
+    return tone, density, valid
+
+
 def describe(image: np.ndarray, *, border: float = 0.0) -> dict:
     """Tone histogram, ink coverage and stroke statistics of one image."""
-    density, valid = ev.ink_density(image, border=border)
-    return {"hist": ev.tone_histogram(density, mask=valid).round(6).tolist(),
-            "coverage": float((density[valid] > 0.1).mean()),
-            **ev.strokes(density, mask=valid)}
+    tone, density, valid = describe_tone(image, border=border)
+    return {**tone, **ev.strokes(density, mask=valid)}
 
 
 def build_profile(folder: Path) -> dict:
@@ -57,8 +63,11 @@ def load_profile(folder: str | None) -> dict:
         path = Path(folder)
         if not path.is_dir():
             raise ToolkitError(str(path), "references folder not found")
-        return build_profile(path)
-    return json.loads(SHIPPED_PROFILE.read_text())
+        profile = build_profile(path)
+    else:
+        profile = json.loads(SHIPPED_PROFILE.read_text())
+    profile["leave_one_out"] = leave_one_out(profile).tolist()  # once, not per scored image
+    return profile
 
 
 def leave_one_out(profile: dict) -> np.ndarray:
@@ -73,7 +82,7 @@ def tone_scores(hist: np.ndarray, profile: dict, *, exclude: str | None = None) 
     whether the median EMD lies inside the references' own leave-one-out range (<= its max)."""
     refs = {k: np.array(v["hist"]) for k, v in profile["images"].items() if k != exclude}
     emd = np.array([ev.tone_emd(hist, h) for h in refs.values()])
-    loo = leave_one_out(profile)
+    loo = np.asarray(profile.get("leave_one_out") or leave_one_out(profile))
     return {"tone_emd_median": float(np.median(emd)), "tone_emd_p25": float(np.percentile(emd, 25)),
             "tone_emd_p75": float(np.percentile(emd, 75)),
             "tone_chi2_median": float(np.median([ev.tone_chi2(hist, h) for h in refs.values()])),

@@ -150,10 +150,7 @@ def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
 
 def write_pareto(out: Path, rows: list[dict], plt) -> None:
     """Per mesh: accuracy against frame time over the face sweep, the Pareto front, and the
-    budget step's choice (lod recipe: 8-px edges at the default view) marked."""
-    from toolkit.catalog import get_mesh
-    from toolkit.recipes import budget_faces
-
+    budget step's choice (the `budget_faces` column the runner records) marked."""
     for (mesh,), group in _groups([r for r in rows if r.get("sweep:preprocess.faces", "") != ""], ("mesh",)).items():
         group = sorted(group, key=lambda r: r["faces"])
         fig, axes = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
@@ -169,7 +166,7 @@ def write_pareto(out: Path, rows: list[dict], plt) -> None:
                     front.append(i)
                     best = ys[i]
             ax.plot(xs[front], ys[front], "k--", lw=0.8, label="Pareto front")
-            budget, _ = budget_faces(get_mesh(mesh), edge_px=8.0)
+            budget = int(group[0]["budget_faces"])
             pick = int(np.argmin([abs(np.log(r["faces"] / budget)) for r in group]))
             ax.scatter([xs[pick]], [ys[pick]], marker="*", s=180, c="red", label=f"budget choice (~{budget} faces)")
             ax.set_xlabel("median frame ms")
