@@ -13,6 +13,7 @@ import numpy as np
 
 from toolkit.camera import Camera, Light, rotation_y
 from toolkit.errors import ToolkitError
+from toolkit.files import atomic_path
 
 MODES = ("turntable", "orbit", "light")
 
@@ -40,13 +41,11 @@ def write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
     suffix = path.suffix.lower()
     if suffix not in {".gif", ".mp4"}:
         raise ToolkitError(str(path), "animation output must be .gif or .mp4")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{suffix}")
-    if suffix == ".gif":
-        imageio.mimsave(tmp, frames, duration=1000 / fps, loop=0)
-    else:
-        imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8, codec="libx264", quality=7)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        if suffix == ".gif":
+            imageio.mimsave(tmp, frames, duration=1000 / fps, loop=0)
+        else:
+            imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8, codec="libx264", quality=7)
 
 
 def cmd_animate(args: argparse.Namespace) -> None:

@@ -27,6 +27,12 @@ def time_frames(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, 
     return times
 
 
+def median_frame_ms(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, light: Light,
+                    *, frames: int, warmup: int) -> float:
+    """The reported frame time: median of `frames` GPU-synchronised frames after the warm-up."""
+    return statistics.median(time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=warmup))
+
+
 def bench_meshes(names: list[str], style_pairs: list[str], camera: Camera, light: Light,
                  width: int, height: int, *, frames: int = 60, warmup: int = 5,
                  texture_set: dict | None = None) -> list[dict]:
@@ -39,8 +45,7 @@ def bench_meshes(names: list[str], style_pairs: list[str], camera: Camera, light
     for name in names:
         mesh = get_mesh(name)
         gpu = renderer.upload(mesh)
-        times = time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=warmup)
-        median = statistics.median(times)
+        median = median_frame_ms(renderer, gpu, style, camera, light, frames=frames, warmup=warmup)
         rows.append({"mesh": mesh.name, "vertices": mesh.position_count, "faces": mesh.face_count,
                      "median_ms": median, "fps": 1e3 / median, "frames": frames,
                      "renderer": info["GL_RENDERER"]})

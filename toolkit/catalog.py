@@ -15,6 +15,7 @@ import numpy as np
 from toolkit import procedural, textures
 from toolkit.cache import cache_dir, source_hash
 from toolkit.errors import ToolkitError
+from toolkit.files import atomic_path
 from toolkit.mesh import Mesh, load_mesh, make_mesh, normalise
 
 
@@ -104,12 +105,10 @@ TABLE_4_1 = {"bunny-2503": 2503, "sphere-482": 482, "sphere-58082": 58082, "cart
 
 
 def _save(path: Path, mesh: Mesh) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
     arrays = {k: getattr(mesh, k) for k in ("vertices", "faces", "normals", "uvs", "texture")
               if getattr(mesh, k) is not None}
-    np.savez(tmp, source=np.array(mesh.source), **arrays)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        np.savez(tmp, source=np.array(mesh.source), **arrays)
 
 
 def _load(path: Path, name: str) -> Mesh:

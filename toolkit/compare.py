@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import statistics
 from dataclasses import asdict
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import numpy as np
 
 from toolkit.catalog import get_mesh
 from toolkit.errors import ToolkitError
+from toolkit.files import atomic_path, write_text_atomic
 from toolkit.measure import measure_render
 from toolkit.references import load_profile
 from toolkit.preprocess import Step, StepReport
@@ -49,14 +49,12 @@ def write_mesh(path: Path, mesh) -> None:
     """Write a mesh atomically with pymeshlab (the extension picks the format)."""
     from toolkit.preprocess import to_meshset
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     ms = to_meshset(mesh)
-    try:
-        ms.save_current_mesh(str(tmp))
-    except Exception as exc:  # pymeshlab raises its own exception type per format
-        raise ToolkitError(str(path), f"cannot write mesh ({exc})") from None
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        try:
+            ms.save_current_mesh(str(tmp))
+        except Exception as exc:  # pymeshlab raises its own exception type per format
+            raise ToolkitError(str(path), f"cannot write mesh ({exc})") from None
 
 
 def cmd_preprocess(args: argparse.Namespace) -> None:
@@ -67,13 +65,8 @@ def cmd_preprocess(args: argparse.Namespace) -> None:
     print(f"{args.output}: {result.position_count} vertices, {result.face_count} faces")
 
 
-def _frame_ms(renderer, gpu, style, camera, light, frames: int) -> float:
-    from toolkit.bench import time_frames
-
-    return statistics.median(time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=3))
-
-
 def cmd_compare(args: argparse.Namespace) -> None:
+    from toolkit.bench import median_frame_ms
     from toolkit.camera import Camera, Light
     from toolkit.gl import create_context
     from toolkit.render import Renderer
@@ -95,7 +88,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
         images.append(image)
         metrics = measure_render(renderer, gpu, truth, image, style, camera, light, profile=profile)
         rows.append({"mesh": label, "vertices": m.position_count, "faces": m.face_count,
-                     "median_ms": _frame_ms(renderer, gpu, style, camera, light, args.frames),
+                     "median_ms": median_frame_ms(renderer, gpu, style, camera, light, frames=args.frames, warmup=3),
                      **{k: metrics[k] for k in COMPARE_METRICS}})
         gpu.release()
     write_png(out / "sheet.png", np.hstack(images))
@@ -106,20 +99,13 @@ def cmd_compare(args: argparse.Namespace) -> None:
     text = (f"# {mesh.name}: {args.recipe or 'custom steps'}\n\n## Steps\n\n{format_report(reports)}\n\n"
             f"## Render and metrics ({args.width}x{args.height}, {renderer.ctx.info['GL_RENDERER']}, "
             f"median of {args.frames} frames; ground truth: {args.truth or mesh.name})\n\n{table}\n")
-    _atomic_text(out / "compare.md", text)
+    write_text_atomic(out / "compare.md", text)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
     writer.writeheader()
     writer.writerows(rows)
-    _atomic_text(out / "frames.csv", buf.getvalue())
+    write_text_atomic(out / "frames.csv", buf.getvalue())
     print(text)
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def register(sub) -> None:

@@ -12,7 +12,6 @@ import multiprocessing as mp
 import os
 import platform
 import resource
-import statistics
 import subprocess
 import sys
 import time
@@ -24,6 +23,7 @@ import numpy as np
 from toolkit.camera import Camera, Light, rotation_y
 from toolkit.config import Cell, Experiment, expand
 from toolkit.errors import ToolkitError
+from toolkit.files import write_text_atomic
 from toolkit.preprocess import Step
 
 _WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes and reference profile
@@ -96,15 +96,15 @@ def lod_budget(mesh) -> int:
 
 def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
     """Preprocess, render, time and evaluate one cell; returns its row."""
-    from toolkit.bench import time_frames
+    from toolkit.bench import median_frame_ms
     from toolkit.catalog import TABLE_4_1
     from toolkit.textures import write_png
 
     renderer = _renderer(experiment)
     camera, light = cell_camera(cell), cell_light(cell)
     mesh, reports, gpu = resident(renderer, cell.mesh, cell_steps(cell))
-    times = time_frames(renderer, gpu, cell.style, camera, light,
-                        frames=experiment.render.frames, warmup=experiment.render.warmup)
+    frame_ms = median_frame_ms(renderer, gpu, cell.style, camera, light,
+                               frames=experiment.render.frames, warmup=experiment.render.warmup)
     image = renderer.render(gpu, cell.style, camera, light)
     start = time.perf_counter()
     metrics = evaluate_cell(experiment, cell, renderer, gpu, image, camera, light)
@@ -124,7 +124,7 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
             "vertices": mesh.position_count, "faces": mesh.face_count,
             "preprocess_s": sum(r.seconds for r in reports),
             "hausdorff_max_pct": max((r.hausdorff_max_pct for r in reports), default=0.0),
-            "frame_ms": statistics.median(times), "eval_s": eval_s, **metrics}
+            "frame_ms": frame_ms, "eval_s": eval_s, **metrics}
 
 
 def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, camera, light) -> dict:
@@ -152,10 +152,7 @@ def cell_file(out: Path, key: str) -> Path:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=True, default=str))
-    tmp.replace(path)
+    write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True, default=str))
 
 
 def _progress(done: int, total: int, start: float, quiet: bool) -> None:
@@ -218,9 +215,7 @@ def write_metrics_csv(path: Path, rows: list[dict]) -> None:
     writer.writeheader()
     for row in rows:
         writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(buf.getvalue())
-    tmp.replace(path)
+    write_text_atomic(path, buf.getvalue())
 
 
 def _collect(results, out: Path, done: int, total: int, start: float, quiet: bool) -> int:

@@ -17,6 +17,7 @@ from toolkit import quality
 from toolkit.cache import cache_dir, source_hash
 from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
+from toolkit.files import atomic_path
 from toolkit.mesh import Mesh
 from toolkit.preprocess import OPS, PARAMS, Step, StepReport
 
@@ -152,11 +153,10 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
 
 
 def _save_cached(path: Path, mesh: Mesh, reports: list[StepReport]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
     arrays = {k: getattr(mesh, k) for k in ("vertices", "faces", "normals", "uvs") if getattr(mesh, k) is not None}
-    np.savez(tmp, reports=np.array(json.dumps([asdict(r) for r in reports])), source=np.array(mesh.source), **arrays)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        np.savez(tmp, reports=np.array(json.dumps([asdict(r) for r in reports])), source=np.array(mesh.source),
+                 **arrays)
 
 
 def _load_cached(path: Path, original: Mesh) -> tuple[Mesh, list[StepReport]]:

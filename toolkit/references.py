@@ -12,6 +12,7 @@ import numpy as np
 
 from toolkit import evaluate as ev
 from toolkit.errors import ToolkitError
+from toolkit.files import write_text_atomic
 
 SHIPPED_PROFILE = Path(__file__).parent / "data" / "reference_profile.json"
 IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
@@ -113,9 +114,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 def cmd_profile(args: argparse.Namespace) -> None:
     profile = build_profile(Path(args.folder))
     out = Path(args.output)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(profile, indent=1, sort_keys=True))
-    tmp.replace(out)
+    write_text_atomic(out, json.dumps(profile, indent=1, sort_keys=True))
     loo = leave_one_out(profile)
     print(f"{out}: {len(profile['images'])} references; leave-one-out EMD median {np.median(loo):.4f}, "
           f"range {loo.min():.4f}..{loo.max():.4f}")

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.errors import ToolkitError
+from toolkit.files import write_text_atomic
 
 KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
                "faceting_index", "back_face_leak", "tone_emd_median", "coverage", "endpoints_per_100px"]
@@ -119,7 +120,7 @@ def write_summary(out: Path, rows: list[dict]) -> None:
                  markdown_table([{**r, "point": json.dumps(r["point"])} for r in t],
                                 ["part", "mesh", "recipe", "point", "frames", "flicker_ratio", "warping_error",
                                  "warping_error_plain"]), ""]
-    _atomic(out / "summary.md", "\n".join(text))
+    write_text_atomic(out / "summary.md", "\n".join(text))
 
 
 def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
@@ -222,11 +223,7 @@ def build_report(out: Path) -> None:
     write_charts(out, rows, experiment.report.charts)
     if experiment.report.sheets:
         write_sheets(out, rows)
-    _atomic(out / "README.md", FILES_README.format(name=experiment.name, out=out,
-                                                   config=f"experiments/{experiment.name}.toml"))
+    write_text_atomic(out / "README.md", FILES_README.format(name=experiment.name, out=out,
+                                                            config=f"experiments/{experiment.name}.toml"))
 
 
-def _atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)

@@ -13,6 +13,7 @@ import numpy as np
 from skimage.filters import gaussian
 
 from toolkit.errors import ToolkitError
+from toolkit.files import atomic_path
 
 
 def _periodic_noise(rng: np.random.Generator, size: int, sigma: float) -> np.ndarray:
@@ -135,11 +136,8 @@ def load_texture(path: str | Path) -> np.ndarray:
 
 
 def write_png(path: str | Path, image: np.ndarray) -> None:
-    """Write an RGB(A) uint8 image atomically (temp file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
+    """Write an RGB(A) uint8 image atomically (the extension picks the format)."""
     bgr = image[..., ::-1] if image.ndim == 3 else image
-    if not cv2.imwrite(str(tmp), np.ascontiguousarray(bgr)):
-        raise ToolkitError(str(path), "could not write image")
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        if not cv2.imwrite(str(tmp), np.ascontiguousarray(bgr)):
+            raise ToolkitError(str(path), "could not write image")
