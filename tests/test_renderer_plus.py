@@ -149,3 +149,10 @@ def test_scene_file_renders_and_bad_scene_keys_are_named(tmp_path, capsys):
     assert main(["render", str(scene), "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert "object[0].style.wobble" in err and "out of range" in err
+
+
+def test_screen_paper_alone_is_not_a_silent_no_op(gl, small_renderer):
+    gpu = small_renderer.upload(get_mesh("sphere-482"))
+    world = small_renderer.render(gpu, Style(), Camera())
+    screen = small_renderer.render(gpu, Style(paper_space="screen"), Camera())
+    assert np.abs(world.astype(int) - screen).max() > 2

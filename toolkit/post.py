@@ -121,7 +121,7 @@ class PostPasses:
             self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
-        compose = style.bleed == 0 and style.granulation == 0 and style.atmosphere == 0 and style.paper_space == "world"
+        compose = not style.ink_effects
         self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, rect, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": style.line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,

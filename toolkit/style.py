@@ -59,9 +59,15 @@ class Style:
     atmosphere: float = _num(0.0, 0.0, 1.0, "distant objects lighter and their lines thinner (Kang et al.)")
 
     @property
+    def ink_effects(self) -> bool:
+        """Whether ink is re-laid on the paper (shaders/ink.frag runs): bleed, granulation,
+        atmosphere or screen-fixed paper."""
+        return self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0 or self.paper_space == "screen"
+
+    @property
     def post_effects(self) -> bool:
         """Whether the screen-space passes run (otherwise the image is the faithful pipeline's)."""
-        return self.screen_edges or self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0
+        return self.screen_edges or self.ink_effects
 
     def __post_init__(self) -> None:
         for f in fields(self):
