@@ -9,6 +9,7 @@ from skimage.morphology import skeletonize
 from toolkit import evaluate as ev
 from toolkit.camera import Camera, Light
 from toolkit.catalog import get_mesh, sample_meshes_dir
+from toolkit.linetruth import image_lines
 from toolkit.mesh import load_mesh, make_mesh
 from toolkit.preprocess import op_normals
 from toolkit.render import SceneObject
@@ -67,12 +68,12 @@ def test_screen_space_contours_match_ground_truth(gl, ctx, name):
                   line_width=2.0, taper=0.0, pressure=0.0, crease_angle=60.0)
     lines = _line_pixels(renderer, gpu, camera, style)
     gb = renderer.gbuffer(gpu, camera)
-    truth = ev.ground_truth_lines(gb.depth, gb.normal, gb.mask, crease_deg=60.0,
-                                  pixel_angle=2 * np.tan(np.radians(camera.fov) / 2) / 192)
-    acc = ev.edge_accuracy(lines, truth, tolerance=2.0)
+    truth = image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=60.0,
+                        pixel_angle=2 * np.tan(np.radians(camera.fov) / 2) / 192)
+    acc = ev.edge_accuracy(lines, truth.lines, tolerance=2.0)
     assert acc["precision"] >= 0.9 and acc["recall"] >= 0.9, acc
     if name == "sphere-482":  # one closed contour: covered by one stroke, no breaks
-        cont = ev.contour_continuity(lines, truth, tolerance=2.0)
+        cont = ev.contour_continuity(lines, truth.contour, tolerance=2.0)
         assert cont["contour_covered_by_one"] >= 0.9 and cont["contour_breaks_per_100px"] == 0.0
 
 

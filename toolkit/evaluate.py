@@ -33,14 +33,37 @@ def seal_mask(image: np.ndarray, *, min_saturation: float = 0.35) -> np.ndarray:
     return ndimage.binary_dilation(red, iterations=2)
 
 
+INK = 0.1  # ink density above which a pixel counts as inked (coverage, inked-pixel tone)
+PAPER_DEFAULT = 0.95  # paper lightness assumed when an image shows no paper at all
+
+
+def paper_tone(lightness: np.ndarray, valid: np.ndarray, *, band: float = 0.1) -> float:
+    """Paper lightness: the mode of the light pixels (L >= 0.35, dark silk included) in the frame's outer `band`.
+
+    The mode, not a high percentile, so a brighter-than-paper object interior does not move
+    it; the border band first, since paintings and renders leave paper at the edges; all light
+    pixels next; `PAPER_DEFAULT` when fewer than 1% are light (an all-black image is all ink)."""
+    h, w = lightness.shape
+    bh, bw = max(int(h * band), 1), max(int(w * band), 1)
+    edge = np.ones((h, w), bool)
+    edge[bh:h - bh, bw:w - bw] = False
+    light = valid & (lightness >= 0.35)
+    for region in (light & edge, light):
+        if region.sum() >= 0.01 * max(int(valid.sum()), 1):
+            counts, edges = np.histogram(lightness[region], bins=65, range=(0.35, 1.0))
+            counts = ndimage.uniform_filter1d(counts.astype(float), 3, mode="nearest")
+            k = int(np.argmax(counts))
+            return float((edges[k] + edges[k + 1]) / 2)
+    return PAPER_DEFAULT
+
+
 def ink_density(image: np.ndarray, *, paper: float | None = None, border: float = 0.0,
                 mask_seals: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Ink density in [0, 1] (paper = 0) and the mask of pixels that count.
 
-    density = clip((P - L) / P, 0, 1), L the CIE L* lightness / 100 and P the paper tone:
-    the 90th percentile of L when not given (most of a sumi-e image is paper, and the
-    percentile ignores highlights and mounting). Seals are masked; `border` trims that
-    fraction of each side (mounting, scroll edges).
+    density = clip((P - L) / P, 0, 1), L the CIE L* lightness / 100 and P the paper tone
+    (`paper_tone` when not given). Seals are masked; `border` trims that fraction of each
+    side (mounting, scroll edges).
     """
     rgb = as_float(image)
     lightness = color.rgb2lab(np.repeat(rgb[..., None], 3, -1) if rgb.ndim == 2 else rgb)[..., 0] / 100.0
@@ -51,9 +74,14 @@ def ink_density(image: np.ndarray, *, paper: float | None = None, border: float 
         trim = np.zeros_like(valid)
         trim[bh:h - bh, bw:w - bw] = True
         valid &= trim
-    p = float(np.percentile(lightness[valid], 90)) if paper is None else paper
+    p = paper_tone(lightness, valid) if paper is None else paper
     density = np.clip((p - lightness) / max(p, 1e-6), 0.0, 1.0)
     return density, valid
+
+
+def coverage(density: np.ndarray, mask: np.ndarray) -> float:
+    """Fraction of counted pixels carrying ink (density > INK)."""
+    return float((density[mask] > INK).mean()) if mask.any() else 0.0
 
 
 def tone_histogram(density: np.ndarray, *, mask: np.ndarray | None = None, bins: int = TONE_BINS) -> np.ndarray:
@@ -138,34 +166,6 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
     return {"contour_covered_by_one": float(counts.max() / n), "contour_breaks_per_100px": 100.0 * gaps / n}
 
 
-def ground_truth_lines(depth: np.ndarray, normal: np.ndarray, mask: np.ndarray, *,
-                       pixel_angle: float = 0.0, depth_jump: float = 0.02, crease_deg: float = 60.0) -> np.ndarray:
-    """Reference line pixels from render buffers (1-px wide, on the nearer side).
-
-    Occluding contour: an object pixel whose 4-neighbour is off the object, or farther than the
-    surface's own slope explains: d_q > d (1 + depth_jump) + 2 d a tan(theta), with a the angle
-    one pixel subtends (`pixel_angle`, 2 tan(fov/2) / height) and cos(theta) = |n_z| (>= 0.1).
-    Crease: a 4-neighbour on the same surface whose normal is more than `crease_deg` away.
-    shaders/edges.frag applies the same rule, so the lines it draws are comparable.
-    """
-    lines = np.zeros(mask.shape, bool)
-    cos_limit = np.cos(np.radians(crease_deg))
-    d = np.where(mask, depth, 1e30)  # finite, so differences off the object stay defined
-    nz = np.clip(np.abs(normal[..., 2]), 0.1, 1.0)
-    slope = 2.0 * d * pixel_angle * np.sqrt(1.0 - nz * nz) / nz
-    for axis in (0, 1):
-        for shift in (1, -1):
-            nd = np.roll(d, shift, axis)
-            nn = np.roll(normal, shift, axis)
-            nm = np.roll(mask, shift, axis)
-            far = nd > d * (1 + depth_jump) + slope
-            off = ~nm | far
-            crease = nm & ~far & (np.abs(nd - d) <= d * depth_jump + slope) & ((normal * nn).sum(-1) < cos_limit)
-            lines |= mask & (off | crease)
-    lines[0, :] &= False
-    return lines
-
-
 def edge_accuracy(lines: np.ndarray, truth: np.ndarray, *, tolerance: float = 2.0) -> dict[str, float]:
     """Precision, recall and F1 of drawn line pixels against true line pixels.
 
@@ -198,7 +198,7 @@ def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarr
     Both images grey in [0, 1]; the SSIM map and squared error are averaged over `mask`
     eroded by 3 px (so outlines do not count). PSNR = 10 log10(1 / MSE), capped at 100 dB.
     """
-    a, b = _grey(image), _grey(reference)
+    a, b = grey(image), grey(reference)
     inner = ndimage.binary_erosion(mask, iterations=3)
     _, ssim_map = metrics.structural_similarity(a, b, data_range=1.0, full=True)
     mse = float(((a - b) ** 2)[inner].mean()) if inner.any() else 0.0
@@ -215,7 +215,7 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     `region` restricts it (e.g. to surfaces facing the camera, n.v > 0.7, so outline strokes
     where projected triangles crowd at the silhouette do not count).
     """
-    g = _grey(image)
+    g = grey(image)
     grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
     on = (face_id >= 0) if region is None else (face_id >= 0) & region
     edge = np.zeros(on.shape, bool)
@@ -240,13 +240,19 @@ def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarra
 
 def flicker(frames: list[np.ndarray]) -> float:
     """Mean absolute grey difference between consecutive frames."""
-    greys = [_grey(f) for f in frames]
+    greys = [grey(f) for f in frames]
     return float(np.mean([np.abs(a - b).mean() for a, b in zip(greys, greys[1:])])) if len(greys) > 1 else 0.0
 
 
 def flicker_ratio(stylised: list[np.ndarray], plain: list[np.ndarray]) -> float:
     """Flicker of the stylised sequence over that of the plain shaded one (1 = no extra flicker)."""
     return flicker(stylised) / max(flicker(plain), 1e-9)
+
+
+def temporal_ratio(warping_stylised: float, warping_plain: float) -> float:
+    """Swimming: warping error of the stylised sequence over that of plain shading of the same
+    motion (1 = texture and lines move with the surface as shading does; > 1 = they swim)."""
+    return warping_stylised / max(warping_plain, 1e-9)
 
 
 def warping_error(frames: list[np.ndarray], flows: list[np.ndarray], valid: list[np.ndarray]) -> float:
@@ -257,13 +263,14 @@ def warping_error(frames: list[np.ndarray], flows: list[np.ndarray], valid: list
     """
     errors = []
     for a, b, flow, ok in zip(frames, frames[1:], flows, valid):
-        ga, gb = _grey(a), _grey(b)
+        ga, gb = grey(a), grey(b)
         rows, cols = np.mgrid[0:ga.shape[0], 0:ga.shape[1]].astype(float)
         warped = ndimage.map_coordinates(gb, [rows + flow[..., 0], cols + flow[..., 1]], order=1, mode="nearest")
         errors.append(np.abs(warped - ga)[ok].mean() if ok.any() else 0.0)
     return float(np.mean(errors)) if errors else 0.0
 
 
-def _grey(image: np.ndarray) -> np.ndarray:
+def grey(image: np.ndarray) -> np.ndarray:
+    """Luminance (H, W) in [0, 1] of a grey or RGB image."""
     f = as_float(image)
     return color.rgb2gray(f) if f.ndim == 3 else f

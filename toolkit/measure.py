@@ -10,6 +10,7 @@ import numpy as np
 
 from toolkit import evaluate as ev
 from toolkit.camera import Camera, Light
+from toolkit.linetruth import image_lines
 from toolkit.style import Style
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
@@ -28,7 +29,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
     shading: against the ground-truth mesh rendered in the same style; leak: against the
     front-only render."""
-    from toolkit.references import describe_tone, load_profile, tone_scores
+    from toolkit.references import describe_tone, load_profile, score
 
     row: dict[str, float] = {}
     truth = renderer.gbuffer(truth_gpu, camera)
@@ -46,14 +47,15 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
         density, _ = ev.ink_density(lines_only)
     if "tone" in metrics:
         tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
-        row.update(coverage=tone["coverage"], **tone_scores(np.array(tone["hist"]), profile or load_profile(None)))
+        row.update(score(tone, profile or load_profile(None)))
     if "strokes" in metrics:
         row.update(ev.strokes(density, threshold=line_threshold))
     if "edges" in metrics:
         lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
-        gt = ev.ground_truth_lines(truth.depth, truth.normal, truth.mask, pixel_angle=pixel_angle(camera, renderer.height))
-        row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt, tolerance=tolerance_px).items()})
-        row.update(ev.contour_continuity(lines, gt, tolerance=tolerance_px))
+        gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
+                         pixel_angle=pixel_angle(camera, renderer.height))
+        row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
+        row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
     if "shading" in metrics:
         reference = renderer.render(truth_gpu, style, camera, light)
         row.update(ev.shading_fidelity(image, reference, mask=truth.mask))

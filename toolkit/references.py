@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit import evaluate as ev
+from toolkit import likeness as lk
 from toolkit.errors import ToolkitError
 from toolkit.files import write_text_atomic
 
@@ -33,15 +34,18 @@ def read_image(path: Path) -> np.ndarray:
 
 
 def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.ndarray, np.ndarray]:
-    """Tone histogram and ink coverage of one image, with the ink density and mask they came from."""
+    """Inked-pixel tone histogram, coverage and style features of one image (at the feature
+    scale), with the ink density and mask they came from."""
+    image = lk.at_feature_scale(image)
     density, valid = ev.ink_density(image, border=border)
-    tone = {"hist": ev.tone_histogram(density, mask=valid).round(6).tolist(),
-            "coverage": float((density[valid] > 0.1).mean())}
+    features = lk.style_features(density, valid, ev.grey(image))
+    tone = {"hist": ev.tone_histogram(density, mask=valid & (density > ev.INK)).round(6).tolist(),
+            "coverage": features["coverage"], "features": features}
     return tone, density, valid
 
 
 def describe(image: np.ndarray, *, border: float = 0.0) -> dict:
-    """Tone histogram, ink coverage and stroke statistics of one image."""
+    """Tone histogram, coverage, style features and stroke statistics of one image."""
     tone, density, valid = describe_tone(image, border=border)
     return {**tone, **ev.strokes(density, mask=valid)}
 
@@ -68,6 +72,8 @@ def load_profile(folder: str | None) -> dict:
     else:
         profile = json.loads(SHIPPED_PROFILE.read_text())
     profile["leave_one_out"] = leave_one_out(profile).tolist()  # once, not per scored image
+    loo, own = lk.reference_spread(profile)
+    profile["spread"] = {"loo": loo.tolist(), "own": own.tolist()}
     return profile
 
 
@@ -79,16 +85,20 @@ def leave_one_out(profile: dict) -> np.ndarray:
 
 
 def tone_scores(hist: np.ndarray, profile: dict, *, exclude: str | None = None) -> dict[str, float]:
-    """EMD, chi-square and intersection against each reference: medians, EMD quartiles, and
-    whether the median EMD lies inside the references' own leave-one-out range (<= its max)."""
+    """EMD, chi-square and intersection of the inked-pixel tone histogram against each
+    reference: medians and EMD quartiles."""
     refs = {k: np.array(v["hist"]) for k, v in profile["images"].items() if k != exclude}
     emd = np.array([ev.tone_emd(hist, h) for h in refs.values()])
-    loo = np.asarray(profile.get("leave_one_out") or leave_one_out(profile))
     return {"tone_emd_median": float(np.median(emd)), "tone_emd_p25": float(np.percentile(emd, 25)),
             "tone_emd_p75": float(np.percentile(emd, 75)),
             "tone_chi2_median": float(np.median([ev.tone_chi2(hist, h) for h in refs.values()])),
-            "tone_intersection_median": float(np.median([ev.tone_intersection(hist, h) for h in refs.values()])),
-            "tone_inside_references": float(np.median(emd) <= loo.max())}
+            "tone_intersection_median": float(np.median([ev.tone_intersection(hist, h) for h in refs.values()]))}
+
+
+def score(tone: dict, profile: dict, *, exclude: str | None = None) -> dict[str, float]:
+    """Coverage, tone distances and painting-likeness of a `describe_tone` result."""
+    return {"coverage": tone["coverage"], **tone_scores(np.array(tone["hist"]), profile, exclude=exclude),
+            **lk.painting_likeness(tone["features"], profile, exclude=exclude)}
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
@@ -99,13 +109,13 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         if not path.is_file():
             raise ToolkitError(name, "image not found")
         desc = describe(read_image(path), border=args.border)
-        hist = np.array(desc.pop("hist"))
-        rows[name] = {**desc, **tone_scores(hist, profile, exclude=path.name if args.references else None)}
+        scores = score(desc, profile, exclude=path.name if args.references and path.name in profile["images"] else None)
+        rows[name] = {**{k: v for k, v in desc.items() if k not in ("hist", "features")}, **desc["features"], **scores}
     if args.json:
         print(json.dumps(rows, indent=2, sort_keys=True))
         return
-    keys = ["coverage", "tone_emd_median", "tone_emd_p25", "tone_emd_p75", "tone_inside_references",
-            "stroke_count", "stroke_length_median", "endpoints_per_100px"]
+    keys = ["painting_likeness", "inside_references", "coverage", "tone_emd_median", "stroke_width_median",
+            "edge_softness", "stroke_count", "endpoints_per_100px"]
     print("| image | " + " | ".join(keys) + " |\n|---|" + "---:|" * len(keys))
     for name, row in rows.items():
         print(f"| {Path(name).name} | " + " | ".join(f"{row[k]:.4f}" for k in keys) + " |")
@@ -116,8 +126,9 @@ def cmd_profile(args: argparse.Namespace) -> None:
     out = Path(args.output)
     write_text_atomic(out, json.dumps(profile, indent=1, sort_keys=True))
     loo = leave_one_out(profile)
+    spread, _ = lk.reference_spread(profile)
     print(f"{out}: {len(profile['images'])} references; leave-one-out EMD median {np.median(loo):.4f}, "
-          f"range {loo.min():.4f}..{loo.max():.4f}")
+          f"range {loo.min():.4f}..{loo.max():.4f}; likeness distance median {np.median(spread):.3f}")
 
 
 def register(sub) -> None:

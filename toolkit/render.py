@@ -131,6 +131,7 @@ class Renderer:
         self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)], depth_attachment=self.depth)
         self._gbuffer_fbo: moderngl.Framebuffer | None = None
         self._scene_gbuffer: moderngl.Framebuffer | None = None
+        self._lines_fbo: moderngl.Framebuffer | None = None
         self._post = None
         self._result = self.fbo
         self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
@@ -316,6 +317,41 @@ class Renderer:
         on = normal[..., 3] > 0.5
         face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
         return GBuffer(normal[..., :3].copy(), np.where(on, depth[..., 0], np.inf).astype(np.float32), face_id)
+
+    @current
+    def visible_edges(self, gpu: GpuMesh, camera: Camera, segments: np.ndarray, *,
+                      model: np.ndarray | None = None) -> np.ndarray:
+        """(H, W) bool: pixels of object-space `segments` (S, 2, 3) that the mesh does not hide.
+
+        The mesh is drawn depth-only (culling off) with a slope-scaled polygon offset, then the
+        segments as 1-px lines with a depth test: the object-space half of the line truth."""
+        if self._lines_fbo is None:
+            size = (self.width, self.height)
+            self._lines_fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 1)],
+                                                   depth_attachment=self.ctx.depth_renderbuffer(size))
+        program = self.programs.get("feature_lines.vert", "feature_lines.frag")
+        program["model"].write(mat4_bytes(np.eye(4) if model is None else model))
+        program["view"].write(mat4_bytes(camera.view()))
+        program["proj"].write(mat4_bytes(camera.projection(self.width / self.height)))
+        self._lines_fbo.use()
+        self._lines_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        self.ctx.depth_func = "<"
+        program["value"].value, program["pull"].value = 0.0, 0.0
+        self.ctx.polygon_offset = 1.0, 1.0
+        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+        self.ctx.polygon_offset = 0.0, 0.0
+        if len(segments):
+            program["value"].value, program["pull"].value = 1.0, 1e-3
+            vbo = self.ctx.buffer(np.ascontiguousarray(segments, np.float32).tobytes())
+            vao = self.ctx.vertex_array(program, [(vbo, "3f", "in_position")])
+            self.ctx.depth_func = "<="
+            vao.render(moderngl.LINES)
+            self.ctx.depth_func = "<"
+            vao.release()
+            vbo.release()
+        return self._readback(self._lines_fbo, 1, "f1")[..., 0] > 127
 
     @current
     def finish(self) -> None:

@@ -12,7 +12,8 @@ from toolkit.errors import ToolkitError
 from toolkit.files import write_text_atomic
 
 KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
-               "faceting_index", "back_face_leak", "tone_emd_median", "coverage", "endpoints_per_100px"]
+               "faceting_index", "back_face_leak", "painting_likeness", "tone_emd_median", "coverage",
+               "endpoints_per_100px"]
 BASE = ["mesh", "recipe", "vertices", "thesis_vertices", "faces", "preprocess_s", "frame_ms", "thesis_fps"]
 FILES_README = """# {name}
 
@@ -118,7 +119,7 @@ def write_summary(out: Path, rows: list[dict]) -> None:
         t = json.loads(temporal.read_text())
         text += ["## Turntable temporal stability", "",
                  markdown_table([{**r, "point": json.dumps(r["point"])} for r in t],
-                                ["part", "mesh", "recipe", "point", "frames", "flicker_ratio", "warping_error",
+                                ["part", "mesh", "recipe", "point", "frames", "temporal_ratio", "flicker_ratio", "warping_error",
                                  "warping_error_plain"]), ""]
     write_text_atomic(out / "summary.md", "\n".join(text))
 

@@ -1,5 +1,6 @@
-"""Turntable temporal stability: flicker of the stylised sequence relative to plain shading, and
-warping error with the renderer's exact motion (toolkit.motion)."""
+"""Turntable temporal stability. Headline: temporal_ratio, the warping error (with the renderer's
+exact motion, toolkit.motion) of the stylised sequence over that of plain shading: swimming.
+Flicker ratio is kept as a secondary number (blind to swimming)."""
 
 from __future__ import annotations
 
@@ -35,8 +36,9 @@ def turntable_metrics(experiment: Experiment) -> list[dict]:
             flow, ok = pixel_flow(d0, d1, c0, c1)
             flows.append(flow)
             valid.append(ok)
+        warping, warping_plain = ev.warping_error(stylised, flows, valid), ev.warping_error(plain, flows, valid)
         rows.append({"part": key[0], "mesh": key[1], "recipe": key[2], "point": dict(key[3]),
-                     "frames": len(group), "flicker_ratio": ev.flicker_ratio(stylised, plain),
-                     "warping_error": ev.warping_error(stylised, flows, valid),
-                     "warping_error_plain": ev.warping_error(plain, flows, valid)})
+                     "frames": len(group), "temporal_ratio": ev.temporal_ratio(warping, warping_plain),
+                     "warping_error": warping, "warping_error_plain": warping_plain,
+                     "flicker_ratio": ev.flicker_ratio(stylised, plain)})
     return rows
