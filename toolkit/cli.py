@@ -142,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Modules that add their own subcommands: each has register(subparsers), called as the parser
 # is built (the viewer's window libraries load only when `sumie view` runs).
-COMMAND_MODULES = ("compare", "references", "runcli", "animate", "viewer")
+COMMAND_MODULES = ("compare", "references", "likeness_validation", "runcli", "animate", "viewer")
 
 
 def main(argv: list[str] | None = None) -> int:

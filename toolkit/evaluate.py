@@ -53,7 +53,9 @@ def paper_tone(lightness: np.ndarray, valid: np.ndarray, *, band: float = 0.1) -
             counts, edges = np.histogram(lightness[region], bins=65, range=(0.35, 1.0))
             counts = ndimage.uniform_filter1d(counts.astype(float), 3, mode="nearest")
             k = int(np.argmax(counts))
-            return float((edges[k] + edges[k + 1]) / 2)
+            values = lightness[region]
+            near = values[(values >= edges[max(k - 1, 0)]) & (values <= edges[min(k + 2, len(edges) - 1)])]
+            return float(np.median(near))  # the mode, refined below the bin width
     return PAPER_DEFAULT
 
 

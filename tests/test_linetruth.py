@@ -1,0 +1,106 @@
+"""Geometric line truth: two independent computations agree, creases come from the geometry
+(not the vertex normals), intersections of parts are lines, the frame border is not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit import evaluate as ev
+from toolkit import linetruth as lt
+from toolkit.camera import Camera
+from toolkit.catalog import ENTRIES, get_mesh
+from toolkit.measure import pixel_angle
+from toolkit.mesh import make_mesh, normalise
+
+
+def _both(renderer, mesh, camera, crease_angle=60.0):
+    gpu = renderer.upload(mesh)
+    gb = renderer.gbuffer(gpu, camera)
+    image = lt.image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=crease_angle,
+                           pixel_angle=pixel_angle(camera, renderer.height))
+    segments, is_crease = lt.feature_edges(mesh, camera.eye(), crease_angle=crease_angle)
+    obj = renderer.visible_edges(gpu, camera, segments)
+    crease_only = renderer.visible_edges(gpu, camera, segments[is_crease])
+    gpu.release()
+    return image, obj, crease_only, gb
+
+
+@pytest.fixture(scope="module")
+def full_renderer(ctx):
+    from toolkit.render import Renderer
+
+    return Renderer(ctx, 1024, 768)
+
+
+@pytest.mark.parametrize("name", list(ENTRIES))
+def test_image_and_object_space_truth_agree_on_every_catalogue_mesh(gl, full_renderer, name):
+    # The issue's bar: F1 >= 0.97 at 1024x768, default view, 2-px tolerance (the evaluation's).
+    image, obj, _, _ = _both(full_renderer, get_mesh(name), Camera())
+    acc = ev.edge_accuracy(obj, image.lines, tolerance=2.0)
+    assert acc["f1"] >= 0.97, acc
+
+
+def octahedron() -> tuple[np.ndarray, np.ndarray]:
+    v = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    f = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+    return v, f
+
+
+def test_shared_vertex_octahedron_has_crease_lines(gl, small_renderer):
+    # Shared vertices give smooth interpolated normals, so the old buffer truth found no crease.
+    # Its faces meet at 109.5 degrees (normals 70.5 apart > 60): every visible edge is a line.
+    mesh = normalise(make_mesh("octahedron", *octahedron()))
+    image, obj, crease_only, _ = _both(small_renderer, mesh, Camera(yaw=20, pitch=25))
+    assert image.crease.sum() >= 40  # interior edges at 160x120, several 20-px edges
+    assert ev.edge_accuracy(crease_only, image.crease, tolerance=2.0)["recall"] >= 0.9
+    assert ev.edge_accuracy(obj, image.lines, tolerance=2.0)["f1"] >= 0.95
+
+
+def test_flat_dihedral_below_the_crease_angle_is_no_line(gl, small_renderer):
+    # The same octahedron with a crease angle of 80 degrees: 70.5 < 80, no crease anywhere.
+    mesh = normalise(make_mesh("octahedron", *octahedron()))
+    image, _, crease_only, _ = _both(small_renderer, mesh, Camera(yaw=20, pitch=25), crease_angle=80.0)
+    assert image.crease.sum() == 0 and crease_only.sum() == 0
+
+
+def box(centre, size) -> tuple[np.ndarray, np.ndarray]:
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    v = np.asarray(centre) + corners * np.asarray(size) / 2
+    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    return v, f
+
+
+def test_parts_crossing_each_other_draw_their_intersection(gl, small_renderer):
+    # A plank through a block (a wing through a fuselage): where they cross is a line that no
+    # edge of either part carries; both computations must find it.
+    v1, f1 = box((0, 0, 0), (0.6, 0.4, 0.4))
+    v2, f2 = box((0, 0.05, 0), (1.2, 0.06, 0.25))
+    mesh = normalise(make_mesh("crossing", np.vstack([v1, v2]), np.vstack([f1, f2 + 8])))
+    table = lt.edge_table(mesh)
+    assert table.component.max() == 1 and len(table.intersections) >= 4
+    image, obj, _, _ = _both(small_renderer, mesh, Camera(yaw=30, pitch=30))
+    assert ev.edge_accuracy(obj, image.lines, tolerance=2.0)["f1"] >= 0.95
+
+
+def test_frame_border_is_not_a_contour(gl, small_renderer):
+    # From inside the bounding sphere distance the sphere fills the frame: no true line at all
+    # may lie on the frame's border rows and columns.
+    image, obj, _, gb = _both(small_renderer, get_mesh("sphere-58082"), Camera(distance=0.75))
+    border = np.zeros(gb.mask.shape, bool)
+    border[[0, -1], :] = border[:, [0, -1]] = True
+    assert gb.mask[border].all()
+    assert not image.lines[border].any() and not obj[border].any()
+
+
+def test_orientation_flip_is_not_a_crease():
+    # One face of the octahedron wound the other way: the dihedral angle is unchanged.
+    v, f = octahedron()
+    f = f.copy()
+    f[0] = f[0][::-1]
+    mesh = make_mesh("flipped", v, f)
+    table = lt.edge_table(mesh)
+    assert table.flipped.sum() == 3  # the flipped face's three edges
+    _, is_crease = lt.feature_edges(mesh, np.array([5.0, 4.0, 3.0]), crease_angle=80.0)
+    assert not is_crease.any()
