@@ -112,3 +112,5 @@ def test_evaluate_json_has_one_object_per_image(capsys, tmp_path):
     row = result[str(path)]
     assert row["coverage"] == pytest.approx(20 * 60 / (60 * 80), abs=0.02)
     assert row["stroke_count"] == 1 and 0 <= row["tone_emd_median"] <= 1
+    # A flat black bar on white is no painting: far from every reference, so outside them.
+    assert 0.0 <= row["painting_likeness"] <= 0.1 and row["inside_references"] == 0.0

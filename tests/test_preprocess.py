@@ -42,11 +42,14 @@ def test_recipes_keep_shape_within_hausdorff_bound(name, recipe, bound):
     assert max(r.hausdorff_max_pct for r in reports) <= bound  # % of bounding-box diagonal
 
 
-def test_lowpoly_fix_picks_the_right_strategy():
-    _, sphere = run_steps(get_mesh("sphere-482"), recipe_steps("lowpoly-fix"), use_cache=False)
-    _, plane = run_steps(get_mesh("cartoon-airplane"), recipe_steps("lowpoly-fix"), use_cache=False)
-    assert "butterfly subdivision x2" in sphere[-1].note
-    assert "crease-split normals, positions kept" in plane[-1].note
+def test_lowpoly_fix_decides_per_region():
+    # sphere-482 has no crease: all of it is subdivided. The cartoon airplane mixes boxes (creases
+    # kept, crease-split normals) and round wheels (subdivided): both happen in one mesh.
+    sphere_mesh, sphere = run_steps(get_mesh("sphere-482"), recipe_steps("lowpoly-fix"), use_cache=False)
+    plane_mesh, plane = run_steps(get_mesh("cartoon-airplane"), recipe_steps("lowpoly-fix"), use_cache=False)
+    assert "0% of vertices on creases" in sphere[-1].note and "subdivision x2" in sphere[-1].note
+    assert sphere_mesh.vertex_count == sphere_mesh.position_count  # smooth: no split normals
+    assert "subdivision x2" in plane[-1].note and plane_mesh.vertex_count > plane_mesh.position_count
     # Fewer faces than the dissertation's smooth variants (58,082 / 855,275 vertices).
     assert sphere[-1].vertices_after < 58082 and plane[-1].vertices_after < 855275
 

@@ -23,3 +23,23 @@ def source_hash(*modules: str) -> str:
     for name in modules:
         h.update((PACKAGE / f"{name}.py").read_bytes())
     return h.hexdigest()[:12]
+
+
+@cache
+def code_hash() -> str:
+    """Short hash of every toolkit module and shader: part of each experiment cell's key, so a
+    result made by other code is never reused."""
+    h = hashlib.sha256()
+    for path in sorted([*PACKAGE.rglob("*.py"), *(PACKAGE.parent / "shaders").glob("*.*")]):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def file_hash(*paths: Path) -> str:
+    """Short hash of files' bytes (a mesh file, a reference folder's images)."""
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit import procedural, textures
-from toolkit.cache import cache_dir, source_hash
+from toolkit.cache import cache_dir, file_hash, source_hash
 from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path
 from toolkit.mesh import Mesh, load_mesh, make_mesh, normalise
@@ -82,15 +82,16 @@ class Entry:
     name: str
     build: Callable[[], Mesh]
     cached: bool = False
+    sample: str = ""  # the pymeshlab sample file it is built from, if any
 
 
 ENTRIES: dict[str, Entry] = {e.name: e for e in [
-    Entry("bunny", _sample("bunny.obj")),
-    Entry("bunny10k", _sample("bunny10k_textured.obj")),
-    Entry("cow", _sample("cow.obj")),
-    Entry("airplane", _sample("airplane.obj")),
-    Entry("bone", _sample("bone.ply")),
-    Entry("bunny-2503", _bunny_2503, cached=True),
+    Entry("bunny", _sample("bunny.obj"), sample="bunny.obj"),
+    Entry("bunny10k", _sample("bunny10k_textured.obj"), sample="bunny10k_textured.obj"),
+    Entry("cow", _sample("cow.obj"), sample="cow.obj"),
+    Entry("airplane", _sample("airplane.obj"), sample="airplane.obj"),
+    Entry("bone", _sample("bone.ply"), sample="bone.ply"),
+    Entry("bunny-2503", _bunny_2503, cached=True, sample="bunny.obj"),
     Entry("sphere-482", _sphere(32, 16, "sphere-482")),
     Entry("sphere-58082", _sphere(352, 166, "sphere-58082"), cached=True),
     Entry("cartoon-airplane", _airplane({}, "cartoon-airplane", "")),
@@ -116,6 +117,19 @@ def _load(path: Path, name: str) -> Mesh:
         get = lambda k: data[k] if k in data else None  # noqa: E731
         return Mesh(name, data["vertices"], data["faces"], data["normals"], get("uvs"), get("texture"),
                     str(data["source"]))
+
+
+def mesh_fingerprint(name_or_path: str) -> str:
+    """What a mesh is made from, without building it: the catalogue code and the sample file it
+    reads for a name, the file's bytes for a path (a changed file is another mesh)."""
+    entry = ENTRIES.get(name_or_path)
+    code = source_hash("catalog", "procedural", "textures", "mesh")
+    if entry is None:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ToolkitError(name_or_path, "mesh file not found")
+        return code + file_hash(path)
+    return code + (file_hash(sample_meshes_dir() / entry.sample) if entry.sample else entry.name)
 
 
 def get_mesh(name_or_path: str) -> Mesh:

@@ -87,7 +87,34 @@ class Experiment:
     render: RenderConfig
     evaluation: EvaluationConfig
     report: ReportConfig
-    source: str = ""
+    source: str = ""  # the resolved config (file and --set overrides) as TOML: what config.toml holds
+
+    def fingerprint(self) -> str:
+        """Everything outside a cell that can change its row: seed, render and evaluation
+        settings, thumbnail size, the reference set's content and the code."""
+        import hashlib
+        import json
+        from dataclasses import asdict
+
+        from toolkit.cache import code_hash
+
+        payload = json.dumps([self.seed, asdict(self.render), asdict(self.evaluation), self.report.thumbnail,
+                              references_fingerprint(self.evaluation.references), code_hash()], sort_keys=True,
+                             default=str)
+        return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def references_fingerprint(folder: str) -> str:
+    """Content hash of a reference folder's images, or of the shipped profile."""
+    from toolkit.cache import file_hash
+    from toolkit.references import IMAGE_SUFFIXES, SHIPPED_PROFILE
+
+    if not folder:
+        return file_hash(SHIPPED_PROFILE)
+    path = Path(folder)
+    if not path.is_dir():
+        raise ToolkitError(f"evaluation.references = {folder!r}", "references folder not found")
+    return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
 
 
 @dataclass(frozen=True)
@@ -103,14 +130,19 @@ class Cell:
     point: dict[str, Any]
     preprocess: dict[str, Any]
 
-    def key(self) -> str:
-        import hashlib
-        import json
+    key: str = ""  # set by `expand`: the cell's settings, its mesh's content, the run fingerprint
 
-        payload = json.dumps([self.part, self.mesh, self.recipe, sorted(vars(self.style).items()),
-                              sorted(self.view.items()), sorted(self.light.items()),
-                              sorted(self.point.items()), sorted(self.preprocess.items())], default=str)
-        return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+def cell_key(cell: Cell, mesh_fingerprint: str, run_fingerprint: str) -> str:
+    """Hash of everything that makes the cell's row: resuming reuses a row only when all of it is
+    unchanged (settings, inputs, code)."""
+    import hashlib
+    import json
+
+    payload = json.dumps([cell.part, cell.mesh, cell.recipe, sorted(vars(cell.style).items()),
+                          sorted(cell.view.items()), sorted(cell.light.items()), sorted(cell.point.items()),
+                          sorted(cell.preprocess.items()), mesh_fingerprint, run_fingerprint], default=str)
+    return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
 def _fail(where: str, problem: str) -> ToolkitError:
@@ -266,18 +298,25 @@ def _experiment(data: dict, path: Path) -> Experiment:
     seed = data.get("seed", 0)
     if not isinstance(seed, int):
         raise _fail("seed", f"expected int, got {seed!r}")
-    return Experiment(str(data.get("name", path.stem)), seed, parts, render, evaluation, report, path.read_text())
+    import tomli_w
+
+    return Experiment(str(data.get("name", path.stem)), seed, parts, render, evaluation, report, tomli_w.dumps(data))
 
 
 def expand(experiment: Experiment) -> list[Cell]:
-    """Every cell, in a fixed order: parts, meshes, recipes, sweep points, views."""
+    """Every cell with its key, in a fixed order: parts, meshes, recipes, sweep points, views."""
+    from toolkit.catalog import mesh_fingerprint
+
+    run = experiment.fingerprint()
+    meshes = {m: mesh_fingerprint(m) for part in experiment.parts for m in part.meshes}
     cells = []
     for part in experiment.parts:
         for mesh in part.meshes:
             for recipe in part.recipes:
                 for point in part.points():
                     for view in part.views:
-                        cells.append(_cell(part, mesh, recipe, point, view))
+                        cell = _cell(part, mesh, recipe, point, view)
+                        cells.append(replace(cell, key=cell_key(cell, meshes[mesh], run)))
     return cells
 
 

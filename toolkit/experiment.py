@@ -113,13 +113,13 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
         import cv2
 
         scale = experiment.report.thumbnail / image.shape[1]
-        write_png(out / "renders" / f"{cell.key()}.png",
+        write_png(out / "renders" / f"{cell.key}.png",
                   cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
     if "faces" in cell.preprocess:  # a face sweep: record what the lod recipe's budget would pick
         metrics["budget_faces"] = float(lod_budget(resident(renderer, cell.mesh, [])[0]))
     as_thesis = cell.mesh in TABLE_4_1 and cell.recipe == "none" and not cell.preprocess
     thesis = {"thesis_vertices": TABLE_4_1[cell.mesh], "thesis_fps": 144} if as_thesis else {}
-    return {"key": cell.key(), "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe, **thesis,
+    return {"key": cell.key, "part": cell.part, "mesh": cell.mesh, "recipe": cell.recipe, **thesis,
             **{f"sweep:{k}": v for k, v in cell.point.items()},
             "vertices": mesh.position_count, "faces": mesh.face_count,
             "preprocess_s": sum(r.seconds for r in reports),
@@ -143,7 +143,7 @@ def _worker_run(args: tuple[Experiment, Cell, str]) -> dict:
     try:
         return run_cell(experiment, cell, Path(out))
     except ToolkitError as exc:
-        return {"key": cell.key(), "error": str(exc)}
+        return {"key": cell.key, "error": str(exc)}
 
 
 def cell_file(out: Path, key: str) -> Path:
@@ -173,7 +173,7 @@ def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet
     cells = expand(experiment)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.toml").write_text(experiment.source)
-    unfinished = [c for c in cells if not cell_file(out, c.key()).is_file()]
+    unfinished = [c for c in cells if not cell_file(out, c.key).is_file()]
     todo = unfinished if limit is None else unfinished[:limit]
     start, stage = time.perf_counter(), {"cells_run": len(todo), "cells_total": len(cells)}
     done = len(cells) - len(unfinished)
@@ -189,7 +189,7 @@ def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet
         print(file=sys.stderr)
     stage["run_s"] = time.perf_counter() - start
     stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
-    rows = [json.loads(cell_file(out, c.key()).read_text()) for c in cells if cell_file(out, c.key()).is_file()]
+    rows = [json.loads(cell_file(out, c.key).read_text()) for c in cells if cell_file(out, c.key).is_file()]
     if experiment.report.turntable and len(rows) == len(cells):
         from toolkit.temporal import turntable_metrics
 

@@ -88,14 +88,21 @@ def _refuse_uvs(mesh: Mesh, op: str, params: dict) -> None:
 
 # ---- operations -------------------------------------------------------------------------
 
+REPAIR_MAX_HAUSDORFF_PCT = 0.5  # repair may move surface this far (% of the diagonal), no more
+
+
 def op_repair(mesh: Mesh, params: dict) -> Mesh:
-    """Merge duplicate vertices, drop null/duplicate faces and unreferenced vertices, fix
-    non-manifold edges and vertices, orient faces coherently."""
+    """Merge duplicate vertices, drop null/duplicate faces and unreferenced vertices, split
+    non-manifold edges and vertices (never delete faces: a low-poly model's roof and its inner
+    ceiling share edges, and removing faces there removes visible surface), orient faces
+    coherently. Refuses when the result lies farther than `max_hausdorff_pct` from the input."""
+    from toolkit.quality import hausdorff_pct
+
     ms = to_meshset(mesh)
     ms.meshing_remove_duplicate_vertices()
     ms.meshing_remove_duplicate_faces()
     ms.meshing_remove_null_faces()
-    ms.meshing_repair_non_manifold_edges()
+    ms.meshing_repair_non_manifold_edges(method="Split Vertices")
     ms.meshing_repair_non_manifold_vertices()
     ms.meshing_remove_unreferenced_vertices()
     ms.meshing_re_orient_faces_coherently()
@@ -103,6 +110,11 @@ def op_repair(mesh: Mesh, params: dict) -> Mesh:
     if signed_volume(out) * signed_volume(mesh) < 0:  # coherent, but the whole orientation flipped
         out = make_mesh(out.name, out.vertices, out.faces[:, ::-1], uvs=out.uvs, texture=out.texture,
                         source=out.source)
+    bound = float(params.get("max_hausdorff_pct", REPAIR_MAX_HAUSDORFF_PCT))
+    worst = hausdorff_pct(mesh, out)[1]
+    if worst > bound:
+        raise ToolkitError(f"{mesh.name}: step repair", f"would move the surface by {worst:.2f}% of the diagonal "
+                           f"(bound {bound:g}%, raise it with repair:max_hausdorff_pct=...); nothing written")
     return out
 
 
@@ -247,47 +259,91 @@ def op_normals(mesh: Mesh, params: dict) -> Mesh:
     return make_mesh(mesh.name, v, f, normals=n, source=mesh.source)
 
 
-def sharp_edge_fraction(mesh: Mesh, crease_deg: float) -> float:
-    """Fraction of interior edges whose dihedral angle exceeds `crease_deg`."""
+def crease_vertices(mesh: Mesh, crease_deg: float, *, flat_deg: float = 10.0) -> np.ndarray:
+    """(N,) bool: vertices on a true crease.
+
+    An edge is a crease when its dihedral angle exceeds `crease_deg` and one of its faces is
+    flat-sided: that face's other edges are flat (< `flat_deg`) or creases too, as on a box,
+    a wing or a cylinder's cap. A sharp edge among bent ones (a coarse cow's leg) is
+    curvature, not a crease. Over welded positions, so UV seams are not edges."""
     fn = face_normals(mesh.vertices, mesh.faces)
     pos = np.unique(mesh.vertices, axis=0, return_inverse=True)[1].reshape(-1)
     welded = pos[mesh.faces]
-    edges = np.sort(np.concatenate([welded[:, [0, 1]], welded[:, [1, 2]], welded[:, [2, 0]]]), axis=1)
-    face_of = np.tile(np.arange(len(mesh.faces)), 3)
-    order = np.lexsort((edges[:, 1], edges[:, 0]))
-    e, fo = edges[order], face_of[order]
-    same = (e[1:] == e[:-1]).all(1)
-    cos = (fn[fo[1:][same]] * fn[fo[:-1][same]]).sum(1)
-    return float((cos < math.cos(math.radians(crease_deg))).mean()) if same.any() else 0.0
+    edges = np.sort(welded[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)  # face f's edges: rows 3f..3f+2
+    _, edge_id = np.unique(edges, axis=0, return_inverse=True)
+    edge_id = edge_id.reshape(-1)
+    order = np.argsort(edge_id, kind="stable")
+    counts = np.bincount(edge_id)
+    first = order[np.concatenate([[0], np.cumsum(counts)[:-1]])]
+    second = np.where(counts == 2, order[np.minimum(np.concatenate([[0], np.cumsum(counts)[:-1]]) + 1,
+                                                     len(order) - 1)], first)
+    cos = np.einsum("ij,ij->i", fn[first // 3], fn[second // 3])
+    bend = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    bend[counts != 2] = 180.0  # boundary and non-manifold edges are features
+    sharp = bend > crease_deg
+    per_face = edge_id.reshape(-1, 3)
+    calm = (bend < flat_deg) | sharp
+    flat_sided = calm[per_face].sum(axis=1) == 3  # every edge of the face flat or sharp
+    crease = sharp & (flat_sided[first // 3] | flat_sided[second // 3])
+    on = np.zeros(pos.max() + 1, bool)
+    on[edges[np.isin(edge_id, np.flatnonzero(crease))].reshape(-1)] = True
+    return on[pos]
+
+
+def _crease_aware_subdivision(mesh: Mesh, crease_deg: float) -> Mesh:
+    """One 1-to-4 split: new vertices take butterfly positions (on the smooth surface) unless
+    their edge touches a crease, where they take the midpoint (flat faces and creases stay
+    exactly as they were). pymeshlab's two schemes give the same topology, so the choice is
+    per vertex."""
+    mid = op_subdivide(mesh, {"scheme": "midpoint", "iterations": 1, "drop_uvs": True})
+    smooth = op_subdivide(mesh, {"scheme": "butterfly", "iterations": 1, "drop_uvs": True})
+    if not np.array_equal(mid.faces, smooth.faces):
+        raise ToolkitError(f"{mesh.name}: step lowpoly_shading", "subdivision schemes disagree on topology")
+    sharp = crease_vertices(mesh, crease_deg)
+    edges = np.unique(np.sort(mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    midpoints = mesh.vertices[edges].mean(axis=1)
+    n = mesh.vertex_count
+    both = np.round(np.vstack([midpoints, mid.vertices[n:]]).astype(np.float64), 6)
+    _, ids = np.unique(both, axis=0, return_inverse=True)
+    ids = ids.reshape(-1)
+    edge_of_id = np.full(ids.max() + 1, -1)
+    edge_of_id[ids[:len(edges)]] = np.arange(len(edges))
+    source = edge_of_id[ids[len(edges):]]
+    keep_mid = np.ones(len(source), bool)
+    found = source >= 0
+    keep_mid[found] = sharp[edges[source[found]]].any(axis=1)
+    vertices = mid.vertices.copy()
+    vertices[n:][~keep_mid] = smooth.vertices[n:][~keep_mid]
+    return make_mesh(mesh.name, vertices, mid.faces, source=mesh.source)
 
 
 def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
-    """Give a low-poly mesh a normal field the shaders can use, keeping its shape.
+    """Give a low-poly mesh a normal field the shaders can use, keeping its shape, per edge.
 
-    Curved surfaces (few edges sharper than `crease`) get butterfly subdivision (interpolating:
-    the input vertices stay put and new ones lie on the smooth surface through them, so unlike
-    Loop's approximating scheme the shape does not shrink), only as many times (at most
-    `iterations`) as it takes to bring the mean edge under `edge_px` pixels at the default
-    1024x768 view (a mesh already that fine is kept). Faceted shapes with real creases
-    (boxes, wings) keep their positions and get crease-split normals instead.
+    Real low-poly models mix flat parts with true creases (wings, a box house) and coarse
+    curved parts (a fuselage, a torus, a sphere). Edges sharper than `crease` degrees are
+    creases where a face beside them is flat-sided (`crease_vertices`): they stay sharp
+    (crease-split normals) and the faces around them stay flat. The
+    rest is subdivided towards the smooth surface (butterfly: interpolating, so it does not
+    shrink), as many times (at most `iterations`) as it takes to bring the mean edge under
+    `edge_px` pixels at the default 1024x768 view; a mesh that is all creases or already fine
+    enough keeps its positions.
     """
     from toolkit.camera import px_per_unit
     from toolkit.quality import mean_edge_length
 
-    crease = float(params.get("crease", 35.0))
-    sharp = sharp_edge_fraction(mesh, crease)
-    if sharp < float(params.get("sharp_fraction", 0.02)):
-        edge_px = mean_edge_length(mesh) * px_per_unit()
-        wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
-        k = min(int(params.get("iterations", 2)), wanted)
-        out = op_subdivide(mesh, {"scheme": "butterfly", "iterations": k, "drop_uvs": True}) if k else mesh
-        action = f"butterfly subdivision x{k}" + (" (UVs dropped)" if mesh.uvs is not None else "") if k else \
-            "fine enough, kept"
-        note = f"curved ({sharp:.1%} edges > {crease:g} deg, mean edge {edge_px:.1f} px): {action}"
-    else:
-        out = op_normals(mesh, {"crease": crease, "drop_uvs": True})
-        note = f"creased ({sharp:.1%} edges > {crease:g} deg): crease-split normals, positions kept"
-    return out, note
+    crease = float(params.get("crease", 60.0))
+    sharp = crease_vertices(mesh, crease)
+    edge_px = mean_edge_length(mesh) * px_per_unit()
+    wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
+    k = min(int(params.get("iterations", 2)), wanted) if not sharp.all() else 0
+    current = mesh
+    for _ in range(k):
+        current = _crease_aware_subdivision(current, crease)
+    out = op_normals(current, {"crease": crease, "drop_uvs": True})
+    action = f"crease-aware subdivision x{k}" + (" (UVs dropped)" if mesh.uvs is not None else "") if k         else "positions kept"
+    return out, (f"{sharp.mean():.0%} of vertices on creases > {crease:g} deg, mean edge {edge_px:.1f} px: "
+                 f"{action}, crease-split normals")
 
 
 def op_resample(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
@@ -311,9 +367,9 @@ OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
     "lowpoly_shading": op_lowpoly_shading, "resample": op_resample,
 }
 PARAMS: dict[str, set[str]] = {
-    "repair": set(), "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs"},
+    "repair": {"max_hausdorff_pct"}, "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs"},
     "smooth": {"method", "lambda", "mu", "steps"}, "smooth_normals": {"steps"},
     "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio"},
-    "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "sharp_fraction", "edge_px"},
+    "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "edge_px"},
     "budget": {"edge_px", "height", "distance", "fov", "mode"}, "resample": {"faces"},
 }

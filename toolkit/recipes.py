@@ -25,8 +25,9 @@ log = logging.getLogger("sumie.preprocess")
 
 RECIPES: dict[str, list[Step]] = {
     # The dissertation's low-poly failures (sphere-482, cartoon-airplane): repair, then a
-    # normal field the N.V edge test and cel bands can use, without changing the shape.
-    "lowpoly-fix": [Step("repair"), Step("lowpoly_shading", {"crease": 35.0, "iterations": 2, "edge_px": 8.0})],
+    # normal field the N.V edge test and cel bands can use, without changing the shape. 60
+    # degrees: a cartoon box's right angles are creases, an 8-sided torus's 45 are curvature.
+    "lowpoly-fix": [Step("repair"), Step("lowpoly_shading", {"crease": 60.0, "iterations": 2, "edge_px": 8.0})],
     # Level of detail: no more triangles than 8-px edges at 1024x768 from the default camera
     # (finer than the brush-texture detail and the cel bands resolve).
     "lod": [Step("repair"), Step("budget", {"edge_px": 8.0})],
