@@ -17,7 +17,7 @@ from toolkit.camera import Camera
 from toolkit.catalog import get_mesh
 from toolkit.render import Renderer
 from toolkit.style import Style
-from toolkit.textures import write_png
+from toolkit.images import write_png
 
 GOLDEN = Path(__file__).parent / "golden"
 FAILURES = Path(__file__).parent / "_failures"

@@ -7,10 +7,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolkit.errors import ToolkitError
+
+FOV_RANGE = (1.0, 170.0)
+DISTANCE_RANGE = (0.06, 45.0)  # beyond the near plane, inside the far plane
+
 
 @dataclass(frozen=True)
 class Camera:
-    """Orbit camera: yaw/pitch in degrees around the origin, distance in unit-box sizes, vertical fov."""
+    """Orbit camera: yaw/pitch in degrees around the origin, distance in unit-box sizes, vertical fov.
+
+    Every value is checked when the camera is made (one ToolkitError naming the key), so a NaN,
+    an infinite distance or a 500-degree fov never reaches a render as a blank frame."""
 
     yaw: float = 30.0
     pitch: float = 15.0
@@ -18,6 +26,17 @@ class Camera:
     fov: float = 45.0
     near: float = 0.05
     far: float = 50.0
+
+    def __post_init__(self) -> None:
+        for key in ("yaw", "pitch", "distance", "fov"):
+            value = getattr(self, key)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+                raise ToolkitError(f"view.{key}", f"expected a finite number, got {value!r}")
+        if not FOV_RANGE[0] <= self.fov <= FOV_RANGE[1]:
+            raise ToolkitError("view.fov", f"{self.fov:g} outside {FOV_RANGE[0]:g}..{FOV_RANGE[1]:g} degrees")
+        if not DISTANCE_RANGE[0] <= self.distance <= DISTANCE_RANGE[1]:
+            raise ToolkitError("view.distance", f"{self.distance:g} outside {DISTANCE_RANGE[0]:g}..{DISTANCE_RANGE[1]:g} "
+                               "unit-box sizes")
 
     def eye(self) -> np.ndarray:
         y, p = math.radians(self.yaw), math.radians(self.pitch)
@@ -65,6 +84,12 @@ class Light:
     """Point light position in world space (listing 8 uses lightPos - position)."""
 
     position: tuple[float, float, float] = (-1.0, 1.5, 2.0)
+
+    def __post_init__(self) -> None:
+        p = self.position
+        if (not isinstance(p, (tuple, list)) or len(p) != 3
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in p)):
+            raise ToolkitError("light.position", f"expected three finite numbers x,y,z, got {p!r}")
 
 
 def rotation_y(degrees: float) -> np.ndarray:

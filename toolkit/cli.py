@@ -52,29 +52,36 @@ def texture_overrides(pairs: list[str]) -> dict:
 def _camera(args: argparse.Namespace):
     from toolkit.camera import Camera, Light
 
-    if not (16 <= args.width <= 8192 and 16 <= args.height <= 8192):
-        raise ToolkitError("--width/--height", "must be within 16..8192")
-    if not 1.0 <= args.fov <= 170.0 or args.distance <= 0:
-        raise ToolkitError("--fov/--distance", "fov must be in 1..170 degrees and distance > 0")
-    return Camera(yaw=args.yaw, pitch=args.pitch, distance=args.distance, fov=args.fov), Light(args.light)
+    check_size(args.width, args.height)
+    try:
+        return Camera(yaw=args.yaw, pitch=args.pitch, distance=args.distance, fov=args.fov), Light(args.light)
+    except ToolkitError as exc:
+        raise ToolkitError("--" + exc.where.split(".")[-1].replace("position", "light"), exc.problem) from None
+
+
+def check_size(width: int, height: int) -> None:
+    """Framebuffer sizes every command accepts (the GL limit of the drivers we run on)."""
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise ToolkitError("--width/--height", f"{width}x{height} not within 16..8192")
 
 
 def cmd_meshes(args: argparse.Namespace) -> None:
     from toolkit.catalog import ENTRIES, get_mesh
 
-    print(f"{'name':24} {'vertices':>9} {'gpu verts':>9} {'faces':>9}  uv  source")
+    print(f"{'name':24} {'vertices':>9} {'gpu verts':>9} {'faces':>9}  uv  {'normals':16} source")
     for name in ENTRIES:
         m = get_mesh(name)
         print(f"{name:24} {m.position_count:9d} {m.vertex_count:9d} {m.face_count:9d}  "
-              f"{'yes' if m.uvs is not None else 'no ':3} {m.source}")
+              f"{'yes' if m.uvs is not None else 'no ':3} {m.normals_from:16} {m.source}")
 
 
 def cmd_textures(args: argparse.Namespace) -> None:
     from toolkit import textures
+    from toolkit.images import write_png
 
     for name, build in textures.catalogue().items():
         path = Path(args.output) / f"{name}.png"
-        textures.write_png(path, build())
+        write_png(path, build())
         print(path)
 
 
@@ -84,7 +91,7 @@ def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.render import Renderer, SceneObject
     from toolkit.scene import load_scene
     from toolkit.style import style_from_pairs
-    from toolkit.textures import write_png
+    from toolkit.images import write_png
 
     style = style_from_pairs(args.set)
     camera, light = _camera(args)
@@ -98,7 +105,8 @@ def cmd_render(args: argparse.Namespace) -> None:
         return
     mesh = get_mesh(args.mesh)
     write_png(args.output, renderer.render(renderer.upload(mesh), style, camera, light))
-    print(f"{args.output}: {mesh.name}, {mesh.position_count} vertices, {args.width}x{args.height}")
+    print(f"{args.output}: {mesh.name}, {mesh.position_count} vertices, normals {mesh.normals_from}, "
+          f"{args.width}x{args.height}")
 
 
 def cmd_bench(args: argparse.Namespace) -> None:

@@ -58,9 +58,11 @@ def write_mesh(path: Path, mesh) -> None:
 
 
 def cmd_preprocess(args: argparse.Namespace) -> None:
+    from toolkit.mesh import denormalise
+
     mesh = get_mesh(args.input)
     result, reports = run_steps(mesh, steps_from_args(args), use_cache=not args.no_cache)
-    write_mesh(Path(args.output), result)
+    write_mesh(Path(args.output), denormalise(result, mesh.frame))  # the input's coordinates, not the unit box
     print(format_report(reports))
     print(f"{args.output}: {result.position_count} vertices, {result.face_count} faces")
 
@@ -71,7 +73,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from toolkit.gl import create_context
     from toolkit.render import Renderer
     from toolkit.style import style_from_pairs
-    from toolkit.textures import write_png
+    from toolkit.images import write_png
 
     style = style_from_pairs(args.set)
     mesh = get_mesh(args.mesh)

@@ -8,6 +8,9 @@ bad one fails naming the file and the key path.
 from __future__ import annotations
 
 import itertools
+import math
+import os
+import re
 import tomllib
 from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
@@ -15,10 +18,13 @@ from typing import Any
 
 from toolkit.errors import ToolkitError
 from toolkit.measure import METRIC_GROUPS
+from toolkit.mesh import max_faces
 from toolkit.recipes import RECIPES
 from toolkit.style import STYLE_FIELDS, Style, check_value
 
 SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")  # experiment and part names become folder/file names
+MAX_CELLS = 20_000  # a run larger than this is refused before it starts (SUMIE_MAX_CELLS raises it)
 VIEW_KEYS = {"yaw", "pitch", "distance", "fov"}
 LIGHT_KEYS = {"position", "azimuth"}
 
@@ -66,6 +72,11 @@ class Part:
     views: tuple[dict[str, float], ...]
     light: dict[str, Any]
     zipped: dict[str, tuple[Any, ...]] = field(default_factory=dict)  # lists stepped together
+
+    def cell_count(self) -> int:
+        """Cells this part expands to, without expanding it."""
+        zipped = len(next(iter(self.zipped.values()))) if self.zipped else 1
+        return len(self.meshes) * len(self.recipes) * math.prod(map(len, self.sweep.values())) * zipped * len(self.views)
 
     def points(self) -> list[dict[str, Any]]:
         """Sweep points: the cartesian product of `sweep`, times the rows of `zip`."""
@@ -190,14 +201,75 @@ def _check_sweep(sweep: dict, where: str) -> dict[str, tuple]:
         for v in values:
             if group == "style":
                 _check_style({name: v}, f"{where}.{key}")
-            elif group == "view" and (name not in VIEW_KEYS or not isinstance(v, (int, float))):
-                raise _fail(f"{where}.{key}", f"view keys are {', '.join(sorted(VIEW_KEYS))}, numeric")
-            elif group == "light" and name not in LIGHT_KEYS:
-                raise _fail(f"{where}.{key}", f"light keys are {', '.join(sorted(LIGHT_KEYS))}")
-            elif group == "preprocess" and (name != "faces" or not isinstance(v, int) or v < 20):
-                raise _fail(f"{where}.{key}", "preprocess sweeps take faces = [int >= 20, ...]")
+            elif group == "view":
+                if name not in VIEW_KEYS:
+                    raise _fail(f"{where}.{key}", f"view keys are {', '.join(sorted(VIEW_KEYS))}")
+                _check_view({name: v}, f"{where}.{key}")
+            elif group == "light":
+                if name not in LIGHT_KEYS:
+                    raise _fail(f"{where}.{key}", f"light keys are {', '.join(sorted(LIGHT_KEYS))}")
+                _check_light({name: v}, f"{where}.{key}")
+            elif group == "preprocess" and (name != "faces" or not isinstance(v, int) or isinstance(v, bool)
+                                            or not 20 <= v <= max_faces()):
+                raise _fail(f"{where}.{key}", f"preprocess sweeps take faces = [int in 20..{max_faces():,}, ...] "
+                            "(SUMIE_MAX_FACES raises the limit)")
         out[key] = tuple(values)
     return out
+
+
+def _check_view(view: Any, where: str) -> None:
+    """A view table: known keys whose values make a valid Camera (finite, in range)."""
+    from toolkit.camera import Camera
+
+    if not isinstance(view, dict):
+        raise _fail(where, f"expected a table of {', '.join(sorted(VIEW_KEYS))}, got {view!r}")
+    bad = set(view) - VIEW_KEYS
+    if bad:
+        raise _fail(f"{where}.{sorted(bad)[0]}", f"unknown view key (known: {', '.join(sorted(VIEW_KEYS))})")
+    try:
+        Camera(**view)
+    except ToolkitError as exc:
+        raise _fail(f"{where}.{exc.where.split('.')[-1]}", exc.problem) from None
+    except TypeError as exc:
+        raise _fail(where, str(exc)) from None
+
+
+def _check_light(light: Any, where: str) -> None:
+    from toolkit.camera import Light
+
+    if not isinstance(light, dict):
+        raise _fail(where, f"expected a table of {', '.join(sorted(LIGHT_KEYS))}, got {light!r}")
+    if set(light) - LIGHT_KEYS:
+        raise _fail(f"{where}.{sorted(set(light) - LIGHT_KEYS)[0]}", "unknown light key")
+    if "position" in light:
+        p = light["position"]
+        try:
+            Light(tuple(p) if isinstance(p, list) else p)
+        except ToolkitError as exc:
+            raise _fail(f"{where}.position", exc.problem) from None
+    a = light.get("azimuth", 0.0)
+    if not isinstance(a, (int, float)) or isinstance(a, bool) or not math.isfinite(a):
+        raise _fail(f"{where}.azimuth", f"expected a finite number of degrees, got {a!r}")
+
+
+def _raw_points(table: dict) -> int:
+    """Sweep points of an unchecked part table: the product of its sweep lists, times a zip length."""
+    lists = [*(table.get("sweep") or {}).values(), *list((table.get("zip") or {}).values())[:1]] \
+        if isinstance(table.get("sweep", {}), dict) and isinstance(table.get("zip", {}), dict) else []
+    return math.prod(len(v) for v in lists if isinstance(v, list))
+
+
+def _check_cell_count(cells: int, where: str) -> None:
+    limit = int(os.environ.get("SUMIE_MAX_CELLS", MAX_CELLS))
+    if cells > limit:
+        raise _fail(where, f"{cells:,} cells exceed the limit of {limit:,} (SUMIE_MAX_CELLS raises it; "
+                    "or split the study into configs run separately)")
+
+
+def _check_name(value: Any, where: str) -> str:
+    if not isinstance(value, str) or not NAME.fullmatch(value):
+        raise _fail(where, f"{value!r} is not a plain name (letters, digits, . _ -; no path): it names a folder")
+    return value
 
 
 def _part(table: dict, defaults: dict, where: str) -> Part:
@@ -212,6 +284,8 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
     if not meshes or not isinstance(meshes, list):
         raise _fail(f"{where}.meshes", "expected a non-empty list of catalogue names or paths")
     for m in meshes:
+        if not isinstance(m, str):
+            raise _fail(f"{where}.meshes", f"expected catalogue names or paths (strings), got {m!r}")
         if m not in ENTRIES and not Path(m).suffix:
             raise _fail(f"{where}.meshes", f"unknown catalogue mesh {m!r}")
     recipes = merged.get("recipes", ["none"])
@@ -221,21 +295,21 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
     style = {**defaults.get("style", {}), **table.get("style", {})}
     _check_style(style, f"{where}.style")
     views = merged.get("views", [{}])
+    if not isinstance(views, list) or not views:
+        raise _fail(f"{where}.views", "expected a non-empty list of view tables")
     for i, view in enumerate(views):
-        bad = set(view) - VIEW_KEYS
-        if bad:
-            raise _fail(f"{where}.views[{i}].{sorted(bad)[0]}", f"unknown view key (known: {', '.join(sorted(VIEW_KEYS))})")
+        _check_view(view, f"{where}.views[{i}]")
     light = merged.get("light", {})
-    if set(light) - LIGHT_KEYS:
-        raise _fail(f"{where}.light.{sorted(set(light) - LIGHT_KEYS)[0]}", "unknown light key")
+    _check_light(light, f"{where}.light")
+    _check_cell_count(len(meshes) * len(recipes) * len(views) * _raw_points(merged), where)  # before any value
     sweep = _check_sweep(merged.get("sweep", {}), f"{where}.sweep")
     zipped = _check_sweep(merged.get("zip", {}), f"{where}.zip")
     if len({len(v) for v in zipped.values()}) > 1:
         raise _fail(f"{where}.zip", "zipped lists must all have the same length")
     if set(zipped) & set(sweep):
         raise _fail(f"{where}.zip", "a key cannot be both swept and zipped")
-    return Part(str(merged.get("name", "main")), tuple(meshes), tuple(recipes), style, sweep,
-                tuple(views), light, zipped)
+    name = _check_name(merged.get("name", "main"), f"{where}.name")
+    return Part(name, tuple(meshes), tuple(recipes), style, sweep, tuple(views), light, zipped)
 
 
 def read_toml(path: Path, kind: str) -> dict:
@@ -270,8 +344,10 @@ def _apply_override(data: dict, text: str, where: str) -> None:
         parsed = value
     node = data
     parts = key.strip().split(".")
-    for p in parts[:-1]:
+    for i, p in enumerate(parts[:-1]):
         node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise _fail(f"{where}: --set {text}", f"{'.'.join(parts[:i + 1])} is a value, not a table")
     node[parts[-1]] = parsed
 
 
@@ -295,12 +371,16 @@ def _experiment(data: dict, path: Path) -> Experiment:
         if m not in METRIC_GROUPS:
             raise _fail("evaluation.metrics", f"unknown metric group {m!r} (known: {', '.join(METRIC_GROUPS)})")
     report = _dataclass_from(ReportConfig, data.get("report", {}), "report")
+    if not 0 <= report.thumbnail <= 8192:
+        raise _fail("report.thumbnail", f"{report.thumbnail} px not in 0..8192 (0 = no thumbnails)")
     seed = data.get("seed", 0)
-    if not isinstance(seed, int):
-        raise _fail("seed", f"expected int, got {seed!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2 ** 32:
+        raise _fail("seed", f"expected an int in 0..2^32-1, got {seed!r}")
+    name = _check_name(data.get("name", path.stem), "name")
+    _check_cell_count(sum(p.cell_count() for p in parts), "config")
     import tomli_w
 
-    return Experiment(str(data.get("name", path.stem)), seed, parts, render, evaluation, report, tomli_w.dumps(data))
+    return Experiment(name, seed, parts, render, evaluation, report, tomli_w.dumps(data))
 
 
 def expand(experiment: Experiment) -> list[Cell]:

@@ -23,7 +23,7 @@ import numpy as np
 from toolkit.camera import Camera, Light, rotation_y
 from toolkit.config import Cell, Experiment, expand
 from toolkit.errors import ToolkitError
-from toolkit.files import write_text_atomic
+from toolkit.files import run_lock, write_text_atomic
 from toolkit.preprocess import Step
 
 _WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes and reference profile
@@ -55,6 +55,10 @@ def _renderer(experiment: Experiment):
 
     key = (experiment.render.width, experiment.render.height, experiment.seed)
     if _WORKER.get("key") != key:
+        for _, _, gpu in _WORKER.get("gpus", {}).values():  # the old renderer's meshes and targets
+            gpu.release()
+        if "renderer" in _WORKER:
+            _WORKER["renderer"].release()
         ctx = _WORKER.get("ctx") or create_context()
         _WORKER.update(ctx=ctx, key=key, renderer=Renderer(ctx, *key[:2], seed=experiment.seed), gpus={},
                        info=renderer_info(ctx))
@@ -98,7 +102,7 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
     """Preprocess, render, time and evaluate one cell; returns its row."""
     from toolkit.bench import median_frame_ms
     from toolkit.catalog import TABLE_4_1
-    from toolkit.textures import write_png
+    from toolkit.images import write_png
 
     renderer = _renderer(experiment)
     camera, light = cell_camera(cell), cell_light(cell)
@@ -151,6 +155,28 @@ def cell_file(out: Path, key: str) -> Path:
     return out / "cells" / f"{key}.json"
 
 
+def _in_processes(jobs: list[tuple[Experiment, Cell, str]], workers: int):
+    """Rows of `jobs` from `workers` spawned processes, as they finish. A worker that dies
+    (killed, out of memory) is one error naming its cell: rows finished before it are kept."""
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        pending = {pool.submit(_worker_run, job): job[1] for job in jobs}
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                cell = pending.pop(future)
+                try:
+                    yield future.result()
+                except BrokenProcessPool:
+                    for other in pending:
+                        other.cancel()
+                    raise ToolkitError(f"cell {cell.key} ({cell.mesh}, {cell.part})",
+                                       "a worker process died (killed or out of memory); finished cells are "
+                                       "kept, run again to resume") from None
+
+
 def _write_json(path: Path, data: Any) -> None:
     write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True, default=str))
 
@@ -167,12 +193,24 @@ def _progress(done: int, total: int, start: float, quiet: bool) -> None:
 
 def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet: bool = False,
                    limit: int | None = None) -> list[dict]:
-    """Run every unfinished cell (at most `limit` this call), then rebuild the tables and charts."""
+    """Run every unfinished cell (at most `limit` this call), then rebuild the tables and charts.
+    One run at a time writes into `out` (a lock file refuses a second)."""
+    if out.exists() and not out.is_dir():
+        raise ToolkitError(str(out), "--out is a file, not a folder")
+    cells = expand(experiment)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ToolkitError(str(out), f"cannot create the output folder ({exc.strerror or exc})") from None
+    with run_lock(out):
+        return _run_locked(experiment, cells, out, workers=workers, quiet=quiet, limit=limit)
+
+
+def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, workers: int, quiet: bool,
+                limit: int | None) -> list[dict]:
     from toolkit.report import build_report
 
-    cells = expand(experiment)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.toml").write_text(experiment.source)
+    write_text_atomic(out / "config.toml", experiment.source)
     unfinished = [c for c in cells if not cell_file(out, c.key).is_file()]
     todo = unfinished if limit is None else unfinished[:limit]
     start, stage = time.perf_counter(), {"cells_run": len(todo), "cells_total": len(cells)}
@@ -180,9 +218,7 @@ def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet
     _progress(done, len(cells), start, quiet)
     jobs = [(experiment, c, str(out)) for c in todo]
     if workers > 1 and len(jobs) > 1:
-        with mp.get_context("spawn").Pool(workers) as pool:
-            results = pool.imap(_worker_run, jobs)
-            done = _collect(results, out, done, len(cells), start, quiet)
+        done = _collect(_in_processes(jobs, workers), out, done, len(cells), start, quiet)
     else:
         done = _collect(map(_worker_run, jobs), out, done, len(cells), start, quiet)
     if not quiet:

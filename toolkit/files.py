@@ -1,28 +1,90 @@
-"""Atomic writes: an output file is either complete or absent, never half-written (an interrupted
-run or a failed write leaves the previous file, or none, and no temporary behind)."""
+"""Atomic writes and run locks: an output file is either complete or absent, never half-written
+(an interrupted run or a failed write leaves the previous file, or none, and no temporary behind),
+and two runs never write into one folder at once."""
 
 from __future__ import annotations
 
+import os
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from toolkit.errors import ToolkitError
+
 
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """A temporary sibling of `path` (same suffix, so format-sniffing writers work) that is
-    renamed onto `path` when the block succeeds and removed when it fails."""
+    """A uniquely named temporary sibling of `path` (same suffix, so format-sniffing writers
+    work; unique, so concurrent writers never share it) renamed onto `path` when the block
+    succeeds and removed when it fails. File-system failures are one ToolkitError naming `path`."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    if path.is_dir():
+        raise ToolkitError(str(path), "is a directory, not a file to write")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    except OSError as exc:
+        raise ToolkitError(str(path), f"cannot write ({exc.strerror or exc})") from None
+    os.close(fd)
+    tmp = Path(name)
     try:
         yield tmp
         tmp.replace(path)
+    except OSError as exc:
+        raise ToolkitError(str(path), f"cannot write ({exc.strerror or exc})") from None
     finally:
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:  # the folder became unwritable: the error above is the one to report
+            pass
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
     """Write a text file atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+@contextmanager
+def run_lock(folder: Path) -> Iterator[None]:
+    """Hold `folder/.lock` (created exclusively, holding our pid) while a run writes there; a second
+    run is refused with one line. A lock whose process is gone is stale and taken over."""
+    lock = folder / ".lock"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            break
+        except FileExistsError:
+            owner = _lock_owner(lock)
+            if owner and _alive(owner):
+                raise ToolkitError(str(folder), f"another run (pid {owner}) is writing here; wait for it "
+                                   f"or use another --out") from None
+            lock.unlink(missing_ok=True)
+        except OSError as exc:
+            raise ToolkitError(str(folder), f"cannot write ({exc.strerror or exc})") from None
+    else:
+        raise ToolkitError(str(folder), "cannot take the run lock")
+    try:
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _lock_owner(lock: Path) -> int:
+    try:
+        return int(lock.read_text().strip() or 0)
+    except (OSError, ValueError):
+        return 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -12,8 +12,15 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 
-PYMESHLAB_SUFFIXES = {".obj", ".ply", ".stl", ".off"}
-MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (sumie preprocess)
+PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
+MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (SUMIE_MAX_FACES raises it)
+
+
+def max_faces() -> int:
+    """The face limit in force: MAX_FACES, or the SUMIE_MAX_FACES environment variable."""
+    import os
+
+    return int(os.environ.get("SUMIE_MAX_FACES", MAX_FACES))
 OPEN3D_SUFFIXES = {".gltf", ".glb"}
 
 
@@ -33,6 +40,8 @@ class Mesh:
     uvs: np.ndarray | None = None
     texture: np.ndarray | None = None
     source: str = ""
+    normals_from: str = "computed"  # "file" (its vn), "smoothing groups" (its s), "supplied", "computed"
+    frame: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)  # input coords = v * frame[3] + frame[:3]
 
     @property
     def vertex_count(self) -> int:
@@ -110,7 +119,7 @@ def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.n
 
 def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.ndarray | None = None,
               texture: np.ndarray | None = None, source: str = "",
-              normals: np.ndarray | None = None, where: str | None = None) -> Mesh:
+              normals: np.ndarray | None = None, normals_from: str = "supplied", where: str | None = None) -> Mesh:
     """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
     label = where or name
     vertices = np.asarray(vertices, dtype=np.float32)
@@ -119,8 +128,9 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
         raise ToolkitError(label, "mesh has no vertices")
     if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
         raise ToolkitError(label, "mesh has no triangle faces")
-    if len(faces) > MAX_FACES:
-        raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {MAX_FACES:,}); decimate it first")
+    if len(faces) > max_faces():
+        raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {max_faces():,}); decimate it "
+                           "first or raise SUMIE_MAX_FACES")
     if not np.isfinite(vertices).all():
         raise ToolkitError(label, f"{int((~np.isfinite(vertices)).any(axis=1).sum())} vertex position(s) are NaN or infinite")
     if faces.min() < 0 or faces.max() >= len(vertices):
@@ -131,8 +141,14 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
         if uvs.shape != (len(vertices), 2) or not np.isfinite(uvs).all():
             raise ToolkitError(label, "texture coordinates do not match the vertices or are NaN")
     if normals is None:
-        normals = angle_weighted_normals(vertices, faces)
-    return Mesh(name, vertices, faces, np.asarray(normals, dtype=np.float32), uvs, texture, source)
+        normals, normals_from = angle_weighted_normals(vertices, faces), "computed"
+    else:
+        normals = np.asarray(normals, dtype=np.float64)
+        if normals.shape != vertices.shape or not np.isfinite(normals).all():
+            raise ToolkitError(label, "normals do not match the vertices or are NaN")
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        normals = np.where(length > 1e-12, normals / np.maximum(length, 1e-30), angle_weighted_normals(vertices, faces))
+    return Mesh(name, vertices, faces, np.asarray(normals, dtype=np.float32), uvs, texture, source, normals_from)
 
 
 def normalise(mesh: Mesh) -> Mesh:
@@ -141,18 +157,37 @@ def normalise(mesh: Mesh) -> Mesh:
     extent = float((hi - lo).max())
     if extent <= 0:
         raise ToolkitError(mesh.name, "mesh has zero extent")
-    vertices = (mesh.vertices - (lo + hi) / 2) / extent
-    return replace(mesh, vertices=vertices.astype(np.float32))
+    centre = (lo + hi) / 2
+    vertices = (mesh.vertices - centre) / extent
+    return replace(mesh, vertices=vertices.astype(np.float32), frame=(*map(float, centre), extent))
+
+
+def denormalise(mesh: Mesh, frame: tuple[float, float, float, float]) -> Mesh:
+    """Back to the coordinates of the file a mesh came from (`frame` of its normalised input)."""
+    vertices = mesh.vertices.astype(np.float64) * frame[3] + np.asarray(frame[:3])
+    return replace(mesh, vertices=vertices.astype(np.float32), frame=(0.0, 0.0, 0.0, 1.0))
 
 
 def split_wedge_uvs(vertices: np.ndarray, faces: np.ndarray, wedge_uvs: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Turn per-corner UVs (M*3, 2) into per-vertex UVs by splitting vertices at seams."""
+    v, f, (uvs,) = split_corners(vertices, faces, wedge_uvs)
+    return v, f, uvs
+
+
+def split_corners(vertices: np.ndarray, faces: np.ndarray, *attributes: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Per-corner attributes (each (M*3, k)) to per-vertex ones: a vertex is split wherever its
+    corners disagree (UV seams, hard edges of a flat-shaded export)."""
     corners = faces.reshape(-1)
-    key = np.concatenate([corners[:, None].astype(np.float64), wedge_uvs.astype(np.float64)], axis=1)
+    key = np.concatenate([corners[:, None].astype(np.float64), *(a.astype(np.float64) for a in attributes)], axis=1)
     unique, inverse = np.unique(key, axis=0, return_inverse=True)
     new_faces = inverse.reshape(-1, 3).astype(np.int32)
-    return vertices[unique[:, 0].astype(np.int64)], new_faces, unique[:, 1:].astype(np.float32)
+    out, start = [], 1
+    for a in attributes:
+        out.append(unique[:, start:start + a.shape[1]].astype(np.float32))
+        start += a.shape[1]
+    return vertices[unique[:, 0].astype(np.int64)], new_faces, out
 
 
 def _texture_path(mesh_path: Path, name: str) -> Path:
@@ -167,61 +202,104 @@ def _texture_path(mesh_path: Path, name: str) -> Path:
 
 
 def _read_texture(path: Path) -> np.ndarray:
-    import cv2
+    from toolkit.images import read_rgb
 
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
-        raise ToolkitError(str(path), "texture is not a readable image")
-    return np.ascontiguousarray(image[:, :, ::-1])
-
-
-def _why_empty(path: Path) -> str:
-    """Explain an OBJ that pymeshlab read as empty: it silently drops NaN vertices and bad indices."""
-    if path.suffix.lower() != ".obj":
-        return "mesh is empty (no faces)"
-    vertex_count = 0
-    for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
-        parts = line.split()
-        if parts[:1] == ["v"]:
-            vertex_count += 1
-            if not all(np.isfinite(float(x)) for x in parts[1:4] if _is_float(x)):
-                return f"line {number}: vertex position is NaN or infinite"
-        elif parts[:1] == ["f"]:
-            indices = [int(p.split("/")[0]) for p in parts[1:] if p.split("/")[0].lstrip("-").isdigit()]
-            if any(i == 0 or abs(i) > vertex_count for i in indices):
-                return f"line {number}: face index out of range (1..{vertex_count})"
-    return "mesh is empty (no faces)"
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    return read_rgb(path, what="texture")
 
 
 def _load_pymeshlab(path: Path) -> Mesh:
+    """PLY, STL, OFF through pymeshlab (normals computed: these readers keep none per corner)."""
     import pymeshlab
 
+    _check_header(path)
     ms = pymeshlab.MeshSet()
     try:
         ms.load_new_mesh(str(path))
-    except pymeshlab.PyMeshLabException as exc:
-        raise ToolkitError(str(path), f"cannot be read as a mesh ({str(exc).strip().splitlines()[0]})") from None
+    except Exception as exc:  # pymeshlab raises its own type, and C++ errors (length_error) as others
+        detail = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ToolkitError(str(path), f"cannot be read as a mesh ({detail})") from None
     m = ms.current_mesh()
     if m.vertex_number() == 0 or m.face_number() == 0:
-        raise ToolkitError(str(path), _why_empty(path))
+        raise ToolkitError(str(path), "mesh is empty (no faces)")
     vertices, faces = m.vertex_matrix(), m.face_matrix()
-    uvs = texture = None
-    textures = m.textures() if hasattr(m, "textures") else {}
-    if m.has_wedge_tex_coord() and textures:
-        vertices, faces, uvs = split_wedge_uvs(vertices, faces, m.wedge_tex_coord_matrix())
-        texture = _read_texture(_texture_path(path, next(iter(textures))))
-    elif m.has_vertex_tex_coord() and textures:
-        uvs = m.vertex_tex_coord_matrix()
-        texture = _read_texture(_texture_path(path, next(iter(textures))))
-    return make_mesh(path.stem, vertices, faces, uvs=uvs, texture=texture, source=str(path), where=str(path))
+    if not np.isfinite(vertices).all():
+        raise ToolkitError(str(path), "vertex positions are NaN or infinite")
+    return make_mesh(path.stem, vertices, faces, source=str(path), where=str(path))
+
+
+def _check_header(path: Path) -> None:
+    """A PLY header that declares more elements than the file can hold is refused before the
+    reader allocates them (a lying header made pymeshlab throw from inside std::vector)."""
+    if path.suffix.lower() != ".ply":
+        return
+    head = path.read_bytes()[:65536]
+    end = head.find(b"end_header")
+    if not head.startswith(b"ply") or end < 0:
+        raise ToolkitError(str(path), "cannot be read as a PLY mesh (no 'ply' ... 'end_header' header)")
+    declared = 0
+    for line in head[:end].decode("ascii", "replace").splitlines():
+        parts = line.split()
+        if parts[:1] == ["element"] and len(parts) >= 3:
+            if not parts[2].isdigit():
+                raise ToolkitError(str(path), f"bad element count in header: {line.strip()!r}")
+            declared += int(parts[2])
+    body = path.stat().st_size - end
+    if declared > body:  # every element takes at least one byte, binary or ASCII
+        raise ToolkitError(str(path), f"header declares {declared:,} elements but only {body:,} bytes follow")
+
+
+def _load_obj(path: Path) -> Mesh:
+    """OBJ through toolkit.objfile: its normals (vn) or smoothing groups (s) are honoured, and
+    computed only where the file has neither; textures are checked before they are read.
+
+    A file whose every face is `s off` and that has no vn carries no shading choice (exporters
+    such as 3ds Max write it by default): its normals are computed smooth, as viewers do."""
+    from toolkit.objfile import map_kd_names, read_obj
+
+    data = read_obj(path)
+    if not len(data.corners):
+        raise ToolkitError(str(path), "mesh is empty (no faces)")
+    names = [n for lib in data.mtllibs for n in map_kd_names(_texture_path(path, lib))]
+    textures = [_texture_path(path, n) for n in names]
+    faces = data.corners[:, :, 0]
+    attributes, normals_from = [], "computed"
+    uv_index, normal_index = data.corners[:, :, 1].reshape(-1), data.corners[:, :, 2].reshape(-1)
+    texture = None
+    if textures and (uv_index >= 0).all():
+        texture = _read_texture(textures[0])
+        attributes.append(data.uvs[uv_index])
+    if (normal_index >= 0).all():
+        attributes.append(data.normals[normal_index])
+        normals_from = "file"
+    elif data.has_smoothing and data.smoothing.any():
+        attributes.append(smoothing_group_normals(data.positions, faces, data.smoothing))
+        normals_from = "smoothing groups"
+    vertices = data.positions
+    if attributes:
+        vertices, faces, split = split_corners(vertices, faces, *attributes)
+    else:
+        split = []
+    uvs = split[0] if texture is not None else None
+    normals = split[-1] if normals_from != "computed" else None
+    return make_mesh(path.stem, vertices, faces, uvs=uvs, texture=texture, source=str(path), normals=normals,
+                     normals_from=normals_from, where=str(path))
+
+
+def smoothing_group_normals(positions: np.ndarray, faces: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Per-corner normals (M*3, 3) as OBJ smoothing groups define them: faces of one group
+    average (angle-weighted) around a shared position; group 0 faces are flat."""
+    face_n, angles = face_normals(positions, faces), corner_angles(positions, faces)
+    corner_pos = faces.reshape(-1)
+    corner_group = np.repeat(groups, 3)
+    key = np.stack([corner_pos, corner_group], axis=1)
+    _, bucket = np.unique(key, axis=0, return_inverse=True)
+    bucket = bucket.reshape(-1)
+    weighted = np.repeat(face_n, 3, axis=0) * angles.reshape(-1, 1)
+    summed = np.zeros((bucket.max() + 1, 3))
+    np.add.at(summed, bucket, weighted)
+    smooth = summed[bucket]
+    smooth /= np.maximum(np.linalg.norm(smooth, axis=1, keepdims=True), 1e-30)
+    return np.where((corner_group == 0)[:, None], np.repeat(face_n, 3, axis=0), smooth)
 
 
 def _load_open3d(path: Path) -> Mesh:
@@ -230,31 +308,22 @@ def _load_open3d(path: Path) -> Mesh:
     tm = o3d.io.read_triangle_mesh(str(path))
     if len(tm.vertices) == 0 or len(tm.triangles) == 0:
         raise ToolkitError(str(path), "mesh is empty or cannot be read")
-    return make_mesh(path.stem, np.asarray(tm.vertices), np.asarray(tm.triangles), source=str(path), where=str(path))
-
-
-def _check_texture_refs(path: Path) -> None:
-    """Reject an OBJ whose material library points outside its folder or at missing textures."""
-    if path.suffix.lower() != ".obj":
-        return
-    for line in path.read_text(errors="replace").splitlines():
-        if line.startswith("mtllib "):
-            mtl = _texture_path(path, line.split(maxsplit=1)[1].strip())
-            for mline in mtl.read_text(errors="replace").splitlines():
-                if mline.strip().startswith("map_Kd "):
-                    _texture_path(path, mline.strip().split(maxsplit=1)[1])
+    normals = np.asarray(tm.vertex_normals) if tm.has_vertex_normals() else None
+    return make_mesh(path.stem, np.asarray(tm.vertices), np.asarray(tm.triangles), source=str(path),
+                     normals=normals, where=str(path))
 
 
 def load_mesh(path: str | Path) -> Mesh:
-    """Load OBJ/PLY/STL/OFF (pymeshlab, which triangulates polygons) or glTF (open3d), normalised."""
+    """Load OBJ (toolkit.objfile), PLY/STL/OFF (pymeshlab) or glTF (open3d), normalised."""
     path = Path(path)
     if not path.exists():
         raise ToolkitError(str(path), "file not found")
     if not path.is_file() or path.stat().st_size == 0:
         raise ToolkitError(str(path), "file is empty")
     suffix = path.suffix.lower()
-    if suffix in PYMESHLAB_SUFFIXES:
-        _check_texture_refs(path)
+    if suffix == ".obj":
+        mesh = _load_obj(path)
+    elif suffix in PYMESHLAB_SUFFIXES:
         mesh = _load_pymeshlab(path)
     elif suffix in OPEN3D_SUFFIXES:
         mesh = _load_open3d(path)

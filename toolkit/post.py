@@ -63,6 +63,16 @@ class PostPasses:
         self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
+    def release(self) -> None:
+        """Free the intermediate targets and vertex arrays (programs belong to the cache)."""
+        for fbo in (self.edge_fbo, self.h_fbo, self.ink_fbo, self.out_fbo):
+            for tex in fbo.color_attachments:
+                tex.release()
+            fbo.release()
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+
     def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissor: tuple[int, int, int, int],
               uniforms: dict, textures: dict) -> None:
         program = self.programs.get("post.vert", frag)

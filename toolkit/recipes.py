@@ -86,6 +86,39 @@ def validate_steps(steps: list[Step]) -> None:
                                f"(takes: {', '.join(sorted(PARAMS[step.op])) or 'none'})")
 
 
+MAX_SMOOTH_STEPS = 10_000
+
+
+def check_budget(mesh: Mesh, steps: list[Step]) -> None:
+    """Refuse, before any work, steps whose estimated output exceeds the face limit (or a smoothing
+    run longer than MAX_SMOOTH_STEPS): one error naming the step, the estimate and the way out."""
+    from toolkit.camera import px_per_unit
+    from toolkit.mesh import max_faces
+
+    faces, area, limit = float(mesh.face_count), surface_area(mesh), max_faces()
+    for step in steps:
+        p = step.params
+        try:
+            if step.op == "subdivide" or step.op == "lowpoly_shading":
+                faces *= 4.0 ** int(p.get("iterations", 1 if step.op == "subdivide" else 2))
+            elif step.op == "resample":
+                faces = float(p["faces"])
+            elif step.op == "decimate" and "faces" in p:
+                faces = min(faces, float(p["faces"]))
+            elif step.op == "remesh" or (step.op == "budget" and p.get("mode") == "match"):
+                view = {k: p[k] for k in ("height", "distance", "fov") if k in p}
+                edge = float(p["edge"]) if "edge" in p else float(p.get("edge_px", 8.0)) / px_per_unit(**view)
+                faces = max(faces, area / (math.sqrt(3) / 4 * max(edge, 1e-9) ** 2))
+            elif step.op == "smooth" and int(p.get("steps", 10)) > MAX_SMOOTH_STEPS:
+                raise ToolkitError("step smooth", f"steps={int(p['steps']):,} exceeds {MAX_SMOOTH_STEPS:,} "
+                                   "(more changes nothing visible; run the step again to go further)")
+        except (KeyError, ValueError, TypeError, OverflowError) as exc:
+            raise ToolkitError(f"step {step.op}", f"bad parameter ({exc})") from None
+        if faces > limit:
+            raise ToolkitError(f"step {step.op}", f"would make about {faces:,.0f} faces, over the limit of "
+                               f"{limit:,} (lower its parameters, or raise SUMIE_MAX_FACES)")
+
+
 def parse_step(text: str) -> Step:
     """`op:key=value,key=value` -> Step, values parsed as JSON where possible."""
     op, _, rest = text.partition(":")
@@ -133,6 +166,7 @@ def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: floa
 def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple[Mesh, list[StepReport]]:
     """Apply steps in order, reporting each; results are cached by input content and steps."""
     validate_steps(steps)
+    check_budget(mesh, steps)
     payload = source_hash("preprocess", "recipes", "quality", "mesh") + mesh.content_hash() + "".join(
         s.key() for s in steps)
     key = hashlib.sha256(payload.encode()).hexdigest()[:20]

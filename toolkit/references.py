@@ -22,15 +22,16 @@ BORDER = 0.03   # trimmed from each side of a painting photograph (mounting, scr
 
 
 def read_image(path: Path) -> np.ndarray:
+    """An image to score, RGB, scaled to at most MAX_SIDE on its longest side."""
     import cv2
 
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
-        raise ToolkitError(str(path), "not a readable image")
+    from toolkit.images import read_rgb
+
+    image = read_rgb(path)
     scale = MAX_SIDE / max(image.shape[:2])
     if scale < 1:
         image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
-    return image[:, :, ::-1].copy()
+    return image
 
 
 def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.ndarray, np.ndarray]:

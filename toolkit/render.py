@@ -82,6 +82,22 @@ class SceneObject:
     model: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
+def fit_texture(image: np.ndarray, limit: int) -> np.ndarray:
+    """`image` scaled (area filter) so neither side exceeds `limit` texels."""
+    import warnings
+
+    import cv2
+
+    side = max(image.shape[:2])
+    if side <= limit:
+        return image
+    warnings.warn(f"texture of {image.shape[1]}x{image.shape[0]} exceeds the GL limit of {limit}: scaled down",
+                  stacklevel=3)
+    scale = limit / side
+    size = (max(1, min(limit, round(image.shape[1] * scale))), max(1, min(limit, round(image.shape[0] * scale))))
+    return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+
+
 def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
     """The compile-time switches of sumie.frag for a style."""
     return {
@@ -137,7 +153,9 @@ class Renderer:
         self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
 
     def _texture(self, image: np.ndarray) -> moderngl.Texture:
-        """Upload an RGB uint8 image (top row first) as a repeating, mipmapped texture."""
+        """Upload an RGB uint8 image (top row first) as a repeating, mipmapped texture; one larger
+        than the driver's limit is scaled down to it (with a warning), never left black."""
+        image = fit_texture(image, int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
         image = np.ascontiguousarray(image[::-1])
         t = self.ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
         t.repeat_x = t.repeat_y = True
@@ -357,3 +375,27 @@ class Renderer:
     def finish(self) -> None:
         """Wait for the GPU (frame timing synchronises here)."""
         self.ctx.finish()
+
+    @current
+    def release(self) -> None:
+        """Free every GL object this renderer made (textures, framebuffers, programs, passes);
+        meshes it uploaded are the caller's (GpuMesh.release). The context stays."""
+        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.depth, self.fbo, self._sky_vao,
+                    *self.fbo.color_attachments]:
+            obj.release()
+        for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo):
+            if fbo is not None:
+                for attachment in [*fbo.color_attachments, fbo.depth_attachment]:
+                    if attachment is not None and attachment is not self.depth:
+                        attachment.release()
+                fbo.release()
+        if self._post is not None:
+            self._post.release()
+        self.programs.release()
+        self._gbuffer_fbo = self._scene_gbuffer = self._lines_fbo = self._post = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()

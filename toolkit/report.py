@@ -185,7 +185,7 @@ def write_sheets(out: Path, rows: list[dict]) -> None:
     """One contact sheet per part: thumbnails in cell order, each labelled with its metrics."""
     import cv2
 
-    from toolkit.textures import write_png
+    from toolkit.images import read_rgb, write_png
 
     for (part,), group in _groups(rows, ("part",)).items():
         tiles = []
@@ -193,7 +193,7 @@ def write_sheets(out: Path, rows: list[dict]) -> None:
             path = out / "renders" / f"{r['key']}.png"
             if not path.is_file():
                 continue
-            img = cv2.imread(str(path))[:, :, ::-1].copy()
+            img = read_rgb(path)
             label = [f"{r['mesh']} {r['recipe']}"[:34]]
             label += [f"{k.replace('sweep:', '').split('.')[-1]}={_fmt(v)}" for k, v in r.items()
                       if k.startswith("sweep:") and v != ""][:3]

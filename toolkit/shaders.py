@@ -75,6 +75,12 @@ class ProgramCache:
         except moderngl.Error as exc:
             raise ToolkitError(*_locate(str(exc), vpath, fpath)) from None
 
+    def release(self) -> None:
+        """Free every compiled program."""
+        for program in self._programs.values():
+            program.release()
+        self._programs.clear()
+
     def reload(self) -> str | None:
         """Recompile every cached program from its files. All succeed and replace the old ones,
         or none does: the old programs stay and the first error (file:line) is returned."""

@@ -12,8 +12,7 @@ import cv2
 import numpy as np
 from skimage.filters import gaussian
 
-from toolkit.errors import ToolkitError
-from toolkit.files import atomic_path
+from toolkit.images import read_rgb
 
 
 def _periodic_noise(rng: np.random.Generator, size: int, sigma: float) -> np.ndarray:
@@ -126,18 +125,4 @@ def catalogue(seed: int = 0) -> dict[str, Callable[[], np.ndarray]]:
 
 def load_texture(path: str | Path) -> np.ndarray:
     """A user-supplied PNG/JPEG as uint8 RGB; one clear error if it is missing or unreadable."""
-    path = Path(path)
-    if not path.is_file():
-        raise ToolkitError(str(path), "texture file not found")
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
-        raise ToolkitError(str(path), "texture is not a readable image")
-    return np.ascontiguousarray(image[:, :, ::-1])
-
-
-def write_png(path: str | Path, image: np.ndarray) -> None:
-    """Write an RGB(A) uint8 image atomically (the extension picks the format)."""
-    bgr = image[..., ::-1] if image.ndim == 3 else image
-    with atomic_path(path) as tmp:
-        if not cv2.imwrite(str(tmp), np.ascontiguousarray(bgr)):
-            raise ToolkitError(str(path), "could not write image")
+    return read_rgb(path, what="texture")

@@ -40,7 +40,7 @@ def build_config_class(options: argparse.Namespace):
     from toolkit.render import Renderer, SceneObject
     from toolkit.shaders import SHADER_DIR
     from toolkit.style import STYLE_FIELDS, Style
-    from toolkit.textures import write_png
+    from toolkit.images import write_png
     from toolkit.viewstate import ViewState
 
     class SumieViewer(mglw.WindowConfig):
