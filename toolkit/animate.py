@@ -58,6 +58,8 @@ def cmd_animate(args: argparse.Namespace) -> None:
 
     if args.frames < 2:
         raise ToolkitError("--frames", "an animation needs at least 2 frames")
+    if Path(args.output).suffix.lower() not in {".gif", ".mp4"}:
+        raise ToolkitError(args.output, "animation output must be .gif or .mp4")
     camera, light = _camera(args)
     base = style_from_pairs(args.set)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
@@ -78,13 +80,13 @@ def cmd_animate(args: argparse.Namespace) -> None:
 
 
 def register(sub) -> None:
-    from toolkit.cli import _add_view_args
+    from toolkit.cli import _add_view_args, count
 
     p = sub.add_parser("animate", help="render a turntable, camera path or moving light to GIF/MP4")
     p.add_argument("mesh", help="catalogue name, mesh file or scene .toml")
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--mode", default="turntable", choices=MODES)
-    p.add_argument("--frames", type=int, default=36)
-    p.add_argument("--fps", type=int, default=12)
+    p.add_argument("--frames", type=count(2), default=36)
+    p.add_argument("--fps", type=count(1), default=12)
     _add_view_args(p)
     p.set_defaults(func=cmd_animate, width=480, height=360)

@@ -11,6 +11,26 @@ from pathlib import Path
 from toolkit.errors import ToolkitError
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with the toolkit's error form: one line `sumie: error: WHERE: PROBLEM`, exit 2."""
+
+    def error(self, message: str) -> None:  # argparse's own prints the usage block first
+        self.exit(2, f"sumie: error: {message}\n")
+
+
+def count(minimum: int):
+    """An argparse type: an int of at least `minimum`."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+    return parse
+
+
 def _vec3(text: str) -> tuple[float, float, float]:
     try:
         x, y, z = (float(p) for p in text.split(","))
@@ -23,8 +43,8 @@ def _add_view_args(p: argparse.ArgumentParser) -> None:
     from toolkit.camera import Camera, Light
 
     cam, light = Camera(), Light()
-    p.add_argument("--width", type=int, default=1024)
-    p.add_argument("--height", type=int, default=768)
+    p.add_argument("--width", type=count(1), default=1024)
+    p.add_argument("--height", type=count(1), default=768)
     p.add_argument("--yaw", type=float, default=cam.yaw, help="degrees about the vertical axis")
     p.add_argument("--pitch", type=float, default=cam.pitch, help="degrees above the horizon")
     p.add_argument("--distance", type=float, default=cam.distance, help="in unit-box sizes")
@@ -88,11 +108,12 @@ def cmd_textures(args: argparse.Namespace) -> None:
 def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.catalog import get_mesh
     from toolkit.gl import create_context
+    from toolkit.images import check_output, write_png
     from toolkit.render import Renderer, SceneObject
     from toolkit.scene import load_scene
     from toolkit.style import style_from_pairs
-    from toolkit.images import write_png
 
+    check_output(args.output)
     style = style_from_pairs(args.set)
     camera, light = _camera(args)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
@@ -121,7 +142,7 @@ def cmd_bench(args: argparse.Namespace) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sumie", description="Real-time sumi-e rendering toolkit")
+    parser = Parser(prog="sumie", description="Real-time sumi-e rendering toolkit")
     sub = parser.add_subparsers(dest="command", required=True)
 
     sub.add_parser("meshes", help="list the mesh catalogue").set_defaults(func=cmd_meshes)
@@ -138,8 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="median GPU-synchronised frame time per mesh")
     p.add_argument("meshes", nargs="+")
-    p.add_argument("--frames", type=int, default=60)
-    p.add_argument("--warmup", type=int, default=5)
+    p.add_argument("--frames", type=count(1), default=60)
+    p.add_argument("--warmup", type=count(0), default=5)
     _add_view_args(p)
     p.set_defaults(func=cmd_bench)
 

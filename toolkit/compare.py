@@ -45,10 +45,22 @@ def format_report(reports: list[StepReport]) -> str:
     return "\n".join(lines)
 
 
+MESH_OUTPUTS = {".obj", ".ply", ".stl", ".off"}
+
+
+def check_mesh_output(path: Path) -> None:
+    """A mesh path pymeshlab can write, checked before any work."""
+    if path.is_dir():
+        raise ToolkitError(str(path), "is a directory, not a mesh file to write")
+    if path.suffix.lower() not in MESH_OUTPUTS:
+        raise ToolkitError(str(path), f"unknown mesh extension '{path.suffix}' (use {', '.join(sorted(MESH_OUTPUTS))})")
+
+
 def write_mesh(path: Path, mesh) -> None:
     """Write a mesh atomically with pymeshlab (the extension picks the format)."""
     from toolkit.preprocess import to_meshset
 
+    check_mesh_output(path)
     ms = to_meshset(mesh)
     with atomic_path(path) as tmp:
         try:
@@ -60,6 +72,7 @@ def write_mesh(path: Path, mesh) -> None:
 def cmd_preprocess(args: argparse.Namespace) -> None:
     from toolkit.mesh import denormalise
 
+    check_mesh_output(Path(args.output))
     mesh = get_mesh(args.input)
     result, reports = run_steps(mesh, steps_from_args(args), use_cache=not args.no_cache)
     write_mesh(Path(args.output), denormalise(result, mesh.frame))  # the input's coordinates, not the unit box
@@ -75,6 +88,9 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from toolkit.style import style_from_pairs
     from toolkit.images import write_png
 
+    from toolkit.cli import check_size
+
+    check_size(args.width, args.height)
     style = style_from_pairs(args.set)
     mesh = get_mesh(args.mesh)
     result, reports = run_steps(mesh, steps_from_args(args))
@@ -112,6 +128,8 @@ def cmd_compare(args: argparse.Namespace) -> None:
 
 def register(sub) -> None:
     """Add `preprocess` and `compare` to the sumie command."""
+    from toolkit.cli import count
+
     p = sub.add_parser("preprocess", help="run preprocessing steps on a mesh and write it")
     p.add_argument("input")
     p.add_argument("output")
@@ -125,9 +143,9 @@ def register(sub) -> None:
     p.add_argument("--recipe")
     p.add_argument("--step", action="append", default=[], metavar="OP:KEY=VALUE,...")
     p.add_argument("-o", "--output", required=True)
-    p.add_argument("--width", type=int, default=1024)
-    p.add_argument("--height", type=int, default=768)
-    p.add_argument("--frames", type=int, default=30)
+    p.add_argument("--width", type=count(1), default=1024)
+    p.add_argument("--height", type=count(1), default=768)
+    p.add_argument("--frames", type=count(1), default=30)
     p.add_argument("--truth", help="mesh rendered as ground truth (default: the input mesh)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(func=cmd_compare)

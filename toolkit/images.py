@@ -29,13 +29,21 @@ def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
     return np.ascontiguousarray(image[:, :, ::-1])
 
 
+def check_output(path: str | Path) -> Path:
+    """An image path we can write: a known extension, not a folder (checked before any work)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ToolkitError(str(path), "is a directory, not an image file to write")
+    if path.suffix.lower() not in WRITABLE:
+        raise ToolkitError(str(path), f"unknown image extension '{path.suffix}' (use {', '.join(sorted(WRITABLE))})")
+    return path
+
+
 def write_png(path: str | Path, image: np.ndarray) -> None:
     """Write an RGB(A) uint8 image atomically; the extension (.png, .jpg) picks the format."""
     import cv2
 
-    path = Path(path)
-    if path.suffix.lower() not in WRITABLE:
-        raise ToolkitError(str(path), f"unknown image extension '{path.suffix}' (use {', '.join(sorted(WRITABLE))})")
+    path = check_output(path)
     bgr = image[..., ::-1] if image.ndim == 3 else image
     with atomic_path(path) as tmp:
         if not cv2.imwrite(str(tmp), np.ascontiguousarray(bgr)):

@@ -103,6 +103,8 @@ def score(tone: dict, profile: dict, *, exclude: str | None = None) -> dict[str,
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
+    if not 0.0 <= args.border < 0.45:
+        raise ToolkitError("--border", f"{args.border:g} not in 0..0.45 (a fraction trimmed from each side)")
     profile = load_profile(args.references)
     rows = {}
     for name in args.images:

@@ -380,6 +380,9 @@ class Renderer:
     def release(self) -> None:
         """Free every GL object this renderer made (textures, framebuffers, programs, passes);
         meshes it uploaded are the caller's (GpuMesh.release). The context stays."""
+        # moderngl rebinds the last bound framebuffer when it makes a new one: bind framebuffer 0
+        # first, or the next renderer on this context would rebind a deleted one (GL error).
+        self.ctx.detect_framebuffer(0).use()
         for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.depth, self.fbo, self._sky_vao,
                     *self.fbo.color_attachments]:
             obj.release()

@@ -13,6 +13,8 @@ read from a TOML file:
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -61,12 +63,27 @@ def load_scene(path: str | Path, base: Style | None = None) -> tuple[list[Placem
             raise ToolkitError(f"{where}.{sorted(bad)[0]}", "unknown key (known: mesh, position, yaw, scale, style)")
         if "mesh" not in obj:
             raise ToolkitError(where, "needs a mesh")
+        if not isinstance(obj["mesh"], str):
+            raise ToolkitError(f"{where}.mesh", f"expected a catalogue name or path, got {obj['mesh']!r}")
         style = _style(effects, obj.get("style", {}), f"{where}.style")
-        objects.append(Placement(obj["mesh"], model_matrix(tuple(obj.get("position", (0, 0, 0))),
-                                                           float(obj.get("yaw", 0.0)), float(obj.get("scale", 1.0))), style))
+        position = obj.get("position", [0.0, 0.0, 0.0])
+        if not (isinstance(position, list) and len(position) == 3 and all(_finite(x) for x in position)):
+            raise ToolkitError(f"{where}.position", f"expected [x, y, z], three finite numbers, got {position!r}")
+        for key, default in (("yaw", 0.0), ("scale", 1.0)):
+            if not _finite(obj.get(key, default)):
+                raise ToolkitError(f"{where}.{key}", f"expected a finite number, got {obj[key]!r}")
+        try:
+            model = model_matrix(tuple(map(float, position)), float(obj.get("yaw", 0.0)), float(obj.get("scale", 1.0)))
+        except ToolkitError as exc:
+            raise ToolkitError(f"{where}.{exc.where}", exc.problem) from None
+        objects.append(Placement(obj["mesh"], model, style))
     if not objects:
         raise ToolkitError(str(path), "a scene needs at least one [[object]]")
     return objects, effects
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _style(base: Style, table: dict[str, Any], where: str) -> Style:

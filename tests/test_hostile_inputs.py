@@ -1,0 +1,127 @@
+"""The hostile-input corpus: every command over broken files, bad arguments and bad configs.
+
+Each case must end with exit status 2 and one line `sumie: error: WHERE: PROBLEM` naming the
+problem, no traceback, nothing written, within a time bound. The files are in
+tests/fixtures/hostile/ (each says in its name what is wrong with it).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from toolkit.cli import main
+
+HOSTILE = Path(__file__).resolve().parent / "fixtures" / "hostile"
+SECONDS = 60  # generous on a loaded 2-core machine: every case fails before any real work
+
+CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the error must contain)
+    ("render {H}/header_lies.ply -o {T}/x.png", "header declares 100,000,001 elements"),
+    ("render {H}/garbage.ply -o {T}/x.png", "cannot be read"),
+    ("render {H}/tab_escape.obj -o {T}/x.png", "leaves the mesh's folder"),
+    ("render {H}/option_escape.obj -o {T}/x.png", "'../../escape.png' leaves the mesh's folder"),
+    ("render {H}/nan.obj -o {T}/x.png", "line 3: vertex position is NaN"),
+    ("render {H}/index.obj -o {T}/x.png", "line 4: face index out of range (1..3): 9"),
+    ("render {H}/no_faces.obj -o {T}/x.png", "no faces"),
+    ("render {H}/bad_number.obj -o {T}/x.png", "line 1: expected 3 numbers"),
+    ("render sphere-482 -o {T}", "is a directory"),
+    ("render sphere-482 -o {T}/x.xyz", "unknown image extension '.xyz'"),
+    ("render sphere-482 -o /proc/sumie-nowhere/x.png", "cannot write"),
+    ("render sphere-482 -o {T}/x.png --yaw nan", "--yaw: expected a finite number"),
+    ("render sphere-482 -o {T}/x.png --distance inf", "--distance: expected a finite number"),
+    ("render sphere-482 -o {T}/x.png --distance 0", "--distance: 0 outside"),
+    ("render sphere-482 -o {T}/x.png --fov 500", "--fov: 500 outside 1..170"),
+    ("render sphere-482 -o {T}/x.png --light nan,0,0", "--light: expected three finite numbers"),
+    ("render sphere-482 -o {T}/x.png --light abc", "argument --light: expected x,y,z"),
+    ("render sphere-482 -o {T}/x.png --width 0", "argument --width: must be >= 1"),
+    ("render sphere-482 -o {T}/x.png --width 20000", "20000x768 not within 16..8192"),
+    ("render {H}/scene_position.toml -o {T}/x.png", "object[0].position: expected [x, y, z]"),
+    ("render sphere-482 -o {T}/x.png --texture paper={T}/missing.png", "texture file not found"),
+    ("bench sphere-482 --frames 0", "argument --frames: must be >= 1"),
+    ("compare sphere-482 --recipe lod -o {T}/c --frames 0", "argument --frames: must be >= 1"),
+    ("compare sphere-482 --recipe lod -o {T}/c --width 20000", "not within 16..8192"),
+    ("animate sphere-482 -o {T}/x.xyz", "must be .gif or .mp4"),
+    ("animate sphere-482 -o {T}/x.gif --frames 1", "argument --frames: must be >= 2"),
+    ("preprocess sphere-482 {T}/x.xyz --recipe lod", "unknown mesh extension '.xyz'"),
+    ("preprocess sphere-482 {T}/x.ply --step resample:faces=1e8", "over the limit of 20,000,000"),
+    ("preprocess sphere-482 {T}/x.ply --step subdivide:iterations=12", "over the limit of 20,000,000"),
+    ("preprocess sphere-482 {T}/x.ply --step smooth:steps=1e8", "steps=100,000,000 exceeds 10,000"),
+    ("preprocess {H}/header_lies.ply {T}/x.ply --recipe lod", "header declares"),
+    ("run {H}/tiny.toml --out {T}/a-file", "--out is a file"),
+    ("run {H}/tiny.toml --out {T}/r --set seed.x=1", "seed: expected an int"),
+    ("run {H}/seed_negative.toml --out {T}/r --set seed.x=1", "--set seed.x=1: seed is a value, not a table"),
+    ("run {H}/tiny.toml --out {T}/r --workers 0", "argument --workers: must be >= 1"),
+    ("run {H}/seed_negative.toml --out {T}/r", "seed: expected an int in 0..2^32-1, got -1"),
+    ("run {H}/views_int.toml --out {T}/r", "views[0]: expected a table"),
+    ("run {H}/light_abc.toml --out {T}/r", "light.position: expected three finite numbers"),
+    ("run {H}/meshes_int.toml --out {T}/r", "meshes: expected catalogue names or paths (strings), got 1"),
+    ("run {H}/thumbnail_negative.toml --out {T}/r", "report.thumbnail: -5 px not in 0..8192"),
+    ("run {H}/name_dotdot.toml", "name: '../../escaped' is not a plain name"),
+    ("run {H}/name_absolute.toml", "name: '/tmp/absolute' is not a plain name"),
+    ("run {H}/view_distance_zero.toml --out {T}/r", "views[0].distance: 0 outside"),
+    ("run {H}/view_fov_500.toml --out {T}/r", "views[0].fov: 500 outside"),
+    ("run {H}/view_yaw_nan.toml --out {T}/r", "views[0].yaw: expected a finite number"),
+    ("run {H}/sweep_faces_huge.toml --out {T}/r", "preprocess sweeps take faces"),
+    ("run {T}/million.toml --out {T}/r", "1,000,000 cells exceed the limit of 20,000"),
+    ("evaluate {T}/paper.png --border 0.5", "--border: 0.5 not in 0..0.45"),
+]
+
+
+@pytest.fixture()
+def scratch(tmp_path: Path) -> Path:
+    (tmp_path / "a-file").write_text("not a folder")
+    cv2.imwrite(str(tmp_path / "paper.png"), np.full((32, 32, 3), 230, np.uint8))
+    values = ", ".join(str(i % 100 / 100) for i in range(1_000_000))
+    (tmp_path / "million.toml").write_text(f'meshes = ["sphere-482"]\n[sweep]\n"style.wobble" = [{values}]\n')
+    return tmp_path
+
+
+def _tree(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize("argv, expected", CASES, ids=[c[0].split("{T}")[0][:60] + str(i) for i, c in enumerate(CASES)])
+def test_hostile_input_is_one_error_line(capsys, monkeypatch, scratch, argv, expected):
+    monkeypatch.chdir(scratch)  # a relative results/ folder, if any were made, would land here
+    before = _tree(scratch)
+    args = argv.format(H=HOSTILE, T=scratch).split()
+    start = time.perf_counter()
+    try:
+        code = main(args)
+    except SystemExit as exc:  # argparse's own errors leave through exit()
+        code = exc.code
+    elapsed = time.perf_counter() - start
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert code == 2, err
+    assert len(err) == 1 and err[0].startswith("sumie: error: "), err
+    assert expected in err[0], err[0]
+    assert "Traceback" not in err[0]
+    assert _tree(scratch) == before  # nothing written, not even a temporary or an empty folder
+    assert elapsed < SECONDS
+
+
+def test_valid_mtl_forms_are_accepted(tmp_path):
+    # Several libraries on one mtllib line, and map_Kd options before the name, are valid OBJ/MTL.
+    from toolkit.mesh import load_mesh
+
+    cv2.imwrite(str(tmp_path / "ok.png"), np.full((8, 8, 3), 128, np.uint8))
+    (tmp_path / "a.mtl").write_text("newmtl a\nKd 1 1 1\n")
+    (tmp_path / "b.mtl").write_text("newmtl b\nmap_Kd -s 1 1 1 -o 0 0 ok.png\n")
+    (tmp_path / "m.obj").write_text("mtllib a.mtl b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                    "usemtl b\nf 1/1 2/2 3/3\n")
+    mesh = load_mesh(tmp_path / "m.obj")
+    assert mesh.texture is not None and mesh.texture.shape == (8, 8, 3)
+
+
+def test_a_truncated_jpeg_is_scored_with_a_warning(tmp_path):
+    from toolkit.references import read_image
+
+    noise = np.random.default_rng(0).integers(0, 255, (256, 256, 3), dtype=np.uint8)
+    ok, data = cv2.imencode(".jpg", noise)
+    (tmp_path / "cut.jpg").write_bytes(data.tobytes()[: int(len(data) * 0.7)])  # headers intact, rows missing
+    with pytest.warns(UserWarning, match="truncated JPEG"):
+        read_image(tmp_path / "cut.jpg")
