@@ -44,7 +44,7 @@ def gl(ctx):
 
 @pytest.fixture(scope="session")
 def small_renderer(ctx):
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
 
     return Renderer(ctx, 160, 120)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit.references import read_image
 
 
@@ -115,7 +115,7 @@ def test_high_wobble_scores_as_more_broken(gl, ctx, name):
     from toolkit.camera import Camera, Light
     from toolkit.catalog import get_mesh
     from toolkit.measure import measure_render
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
     from toolkit.style import Style
 
     renderer = Renderer(ctx, 256, 192)

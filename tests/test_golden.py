@@ -15,7 +15,7 @@ import pytest
 
 from toolkit.camera import Camera
 from toolkit.catalog import get_mesh
-from toolkit.render import Renderer
+from toolkit.renderer import Renderer
 from toolkit.style import Style
 from toolkit.images import write_png
 

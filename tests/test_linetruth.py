@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit import linetruth as lt
 from toolkit.camera import Camera
 from toolkit.catalog import ENTRIES, get_mesh
@@ -28,7 +28,7 @@ def _both(renderer, mesh, camera, crease_angle=60.0):
 
 @pytest.fixture(scope="module")
 def full_renderer(ctx):
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
 
     return Renderer(ctx, 1024, 768)
 

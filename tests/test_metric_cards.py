@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit import likeness as lk
 from toolkit.references import describe_tone, load_profile, read_image, score
 

@@ -9,7 +9,7 @@ from toolkit import quality
 from toolkit.catalog import get_mesh
 from toolkit.errors import ToolkitError
 from toolkit.mesh import make_mesh
-from toolkit.preprocess import Step, op_decimate, op_remesh, op_repair
+from toolkit.operations import Step, op_decimate, op_remesh, op_repair
 from toolkit.recipes import budget_faces, parse_step, recipe_steps, run_steps
 
 

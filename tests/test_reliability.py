@@ -67,7 +67,7 @@ def test_resume_reruns_cells_whose_mesh_file_changed(tmp_path):
 def test_repair_keeps_the_roof_of_a_box_house_with_an_inner_ceiling():
     # 18 faces; the ceiling shares the roof's edges (non-manifold). Removing faces there took the
     # four roof faces away (Hausdorff 10% of the diagonal); splitting keeps every face in place.
-    from toolkit.preprocess import op_repair
+    from toolkit.operations import op_repair
     from toolkit.quality import hausdorff_pct
 
     house = load_mesh(FIXTURES / "box_house.obj")
@@ -80,7 +80,7 @@ def test_repair_refuses_to_remove_visible_surface(monkeypatch):
     # Forced back to the old face-removing filter, the bound catches the lost roof.
     import pymeshlab
 
-    from toolkit.preprocess import op_repair
+    from toolkit.operations import op_repair
 
     original = pymeshlab.MeshSet.meshing_repair_non_manifold_edges
     monkeypatch.setattr(pymeshlab.MeshSet, "meshing_repair_non_manifold_edges",
@@ -164,7 +164,7 @@ def test_preprocess_writes_the_input_coordinates(tmp_path):
 
 
 def test_a_texture_over_the_gl_limit_is_scaled_not_black(gl, small_renderer):
-    from toolkit.render import fit_texture
+    from toolkit.renderer import fit_texture
 
     wide = np.zeros((4, 40, 3), np.uint8)
     wide[:, 20:] = 255
@@ -247,7 +247,7 @@ def test_concurrent_atomic_writes_use_distinct_temporaries(tmp_path):
 def test_released_renderers_do_not_accumulate_memory(gl, ctx):
     from toolkit.camera import Camera
     from toolkit.catalog import get_mesh
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
     from toolkit.style import Style
 
     def rss_mib() -> float:

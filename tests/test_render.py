@@ -12,7 +12,7 @@ import pytest
 from toolkit.camera import Camera, Light
 from toolkit.catalog import get_mesh
 from toolkit.errors import ToolkitError
-from toolkit.render import style_defines
+from toolkit.renderer import style_defines
 from toolkit.shaders import SHADER_DIR, with_defines
 from toolkit.style import STYLE_FIELDS, Style
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from skimage.morphology import skeletonize
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit.camera import Camera, Light
 from toolkit.catalog import get_mesh, sample_meshes_dir
 from toolkit.linetruth import image_lines
 from toolkit.mesh import load_mesh, make_mesh
-from toolkit.preprocess import op_normals
-from toolkit.render import SceneObject
+from toolkit.operations import op_normals
+from toolkit.renderer import SceneObject
 from toolkit.scene import model_matrix
 from toolkit.style import Style
 
@@ -57,7 +57,7 @@ def _line_pixels(renderer, gpu, camera, style):
 
 @pytest.mark.parametrize("name", ["box", "sphere-482"])
 def test_screen_space_contours_match_ground_truth(gl, ctx, name):
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
 
     renderer = Renderer(ctx, 256, 192)
     # The box with flat faces (crease-split normals), so its edges are creases in the normal buffer.

@@ -56,7 +56,7 @@ def test_saved_settings_round_trip_into_cli_and_config(tmp_path):
 def test_hot_reload_keeps_old_program_on_error(gl, tmp_path):
     from toolkit.camera import Camera
     from toolkit.catalog import get_mesh
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
     from toolkit.shaders import SHADER_DIR
 
     shaders = tmp_path / "shaders"
@@ -111,7 +111,7 @@ def test_window_opens_and_keys_move_the_camera(display, tmp_path):
 
 def test_window_scene_equals_offscreen_render(display, tmp_path, ctx):
     from toolkit.catalog import get_mesh
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
     from toolkit.viewer import PANEL_WIDTH
 
     state = _session(display, tmp_path, "dd", frames=3)
@@ -136,7 +136,7 @@ def test_cli_screenshot_after_frames(display, tmp_path):
 
 
 def test_toolkit_imports_without_the_viewer_extra():
-    code = ("import sys, toolkit.cli, toolkit.render, toolkit.experiment, toolkit.report; "
+    code = ("import sys, toolkit.cli, toolkit.renderer, toolkit.experiment, toolkit.report; "
             "sys.exit(1 if 'moderngl_window' in sys.modules or 'imgui_bundle' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 

@@ -52,7 +52,7 @@ def cmd_animate(args: argparse.Namespace) -> None:
     from toolkit.catalog import get_mesh
     from toolkit.cli import _camera, texture_overrides
     from toolkit.gl import create_context
-    from toolkit.render import Renderer, SceneObject
+    from toolkit.renderer import Renderer, SceneObject
     from toolkit.scene import load_scene
     from toolkit.style import style_from_pairs
 

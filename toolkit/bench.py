@@ -8,7 +8,7 @@ import time
 from toolkit.camera import Camera, Light
 from toolkit.catalog import get_mesh
 from toolkit.gl import create_context, renderer_info
-from toolkit.render import GpuMesh, Renderer
+from toolkit.renderer import GpuMesh, Renderer
 from toolkit.style import Style, style_from_pairs
 
 

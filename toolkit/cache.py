@@ -29,8 +29,10 @@ def source_hash(*modules: str) -> str:
 def code_hash() -> str:
     """Short hash of every toolkit module and shader: part of each experiment cell's key, so a
     result made by other code is never reused."""
+    from toolkit.shaders import SHADER_DIR
+
     h = hashlib.sha256()
-    for path in sorted([*PACKAGE.rglob("*.py"), *(PACKAGE.parent / "shaders").glob("*.*")]):
+    for path in sorted([*PACKAGE.rglob("*.py"), *SHADER_DIR.glob("*.[vf][er]*")]):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:12]

@@ -118,11 +118,14 @@ def _load(path: Path, name: str) -> Mesh:
                     str(data["source"]))
 
 
+CATALOG_CODE = ("catalog", "procedural", "textures", "mesh", "objfile", "images")  # what builds a catalogue mesh
+
+
 def mesh_fingerprint(name_or_path: str) -> str:
     """What a mesh is made from, without building it: the catalogue code and the sample file it
     reads for a name, the file's bytes for a path (a changed file is another mesh)."""
     entry = ENTRIES.get(name_or_path)
-    code = source_hash("catalog", "procedural", "textures", "mesh")
+    code = source_hash(*CATALOG_CODE)
     if entry is None:
         path = Path(name_or_path)
         if not path.is_file():
@@ -140,7 +143,7 @@ def get_mesh(name_or_path: str) -> Mesh:
         raise ToolkitError(name_or_path, f"unknown catalogue mesh (known: {', '.join(ENTRIES)})")
     if not entry.cached:
         return entry.build()
-    path = cache_dir() / "meshes" / f"{entry.name}-{source_hash('catalog', 'procedural', 'textures', 'mesh')}.npz"
+    path = cache_dir() / "meshes" / f"{entry.name}-{source_hash(*CATALOG_CODE)}.npz"
     if path.is_file():
         return _load(path, entry.name)
     mesh = entry.build()

@@ -109,7 +109,7 @@ def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.catalog import get_mesh
     from toolkit.gl import create_context
     from toolkit.images import check_output, write_png
-    from toolkit.render import Renderer, SceneObject
+    from toolkit.renderer import Renderer, SceneObject
     from toolkit.scene import load_scene
     from toolkit.style import style_from_pairs
 
@@ -142,7 +142,13 @@ def cmd_bench(args: argparse.Namespace) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from toolkit import __version__
+
     parser = Parser(prog="sumie", description="Real-time sumi-e rendering toolkit")
+    parser.add_argument("--version", action="version", version=f"sumie {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, dest="log_verbose",
+                        help="more messages (-v: each step, -vv: debug)")
+    parser.add_argument("-q", action="store_true", dest="log_quiet", help="errors only")
     sub = parser.add_subparsers(dest="command", required=True)
 
     sub.add_parser("meshes", help="list the mesh catalogue").set_defaults(func=cmd_meshes)
@@ -174,10 +180,26 @@ def build_parser() -> argparse.ArgumentParser:
 COMMAND_MODULES = ("compare", "references", "likeness_validation", "runcli", "animate", "viewer")
 
 
+def configure_logging(verbose: int, quiet: bool) -> None:
+    """The toolkit's loggers ("sumie.*") to stderr: warnings by default, -v info, -vv debug, -q errors."""
+    import logging
+
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    logger = logging.getLogger("sumie")
+    logger.setLevel(level)
+    if not logger.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("sumie: %(message)s"))
+        logger.addHandler(handler)
+    if quiet:
+        warnings.simplefilter("ignore")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run a subcommand; a ToolkitError is one line on stderr and exit status 2."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    configure_logging(args.log_verbose, args.log_quiet)
     warnings.formatwarning = lambda msg, *a, **k: f"warning: {msg}\n"
     try:
         args.func(args)

@@ -15,7 +15,7 @@ from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path, write_text_atomic
 from toolkit.measure import measure_render
 from toolkit.references import load_profile
-from toolkit.preprocess import Step, StepReport
+from toolkit.operations import Step, StepReport
 from toolkit.recipes import parse_step, recipe_steps, run_steps
 
 COMPARE_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
@@ -58,7 +58,7 @@ def check_mesh_output(path: Path) -> None:
 
 def write_mesh(path: Path, mesh) -> None:
     """Write a mesh atomically with pymeshlab (the extension picks the format)."""
-    from toolkit.preprocess import to_meshset
+    from toolkit.operations import to_meshset
 
     check_mesh_output(path)
     ms = to_meshset(mesh)
@@ -84,7 +84,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from toolkit.bench import median_frame_ms
     from toolkit.camera import Camera, Light
     from toolkit.gl import create_context
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
     from toolkit.style import style_from_pairs
     from toolkit.images import write_png
 
@@ -158,7 +158,7 @@ def cmd_bench_ops(args: argparse.Namespace) -> None:
 
     from toolkit.mesh import make_mesh
     from toolkit.procedural import uv_sphere
-    from toolkit.preprocess import OPS
+    from toolkit.operations import OPS
 
     plan = {"repair": {}, "decimate": {"ratio": 0.5}, "smooth": {"method": "taubin", "steps": 5},
             "smooth_normals": {"steps": 5}, "normals": {"crease": 35.0}, "subdivide": {"scheme": "midpoint"}}

@@ -24,7 +24,7 @@ from toolkit.camera import Camera, Light, rotation_y
 from toolkit.config import Cell, Experiment, expand
 from toolkit.errors import ToolkitError
 from toolkit.files import run_lock, write_text_atomic
-from toolkit.preprocess import Step
+from toolkit.operations import Step
 
 _WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes and reference profile
 
@@ -51,7 +51,7 @@ def cell_light(cell: Cell) -> Light:
 
 def _renderer(experiment: Experiment):
     from toolkit.gl import create_context, renderer_info
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
 
     key = (experiment.render.width, experiment.render.height, experiment.seed)
     if _WORKER.get("key") != key:
@@ -271,9 +271,12 @@ def write_manifest(experiment: Experiment, out: Path, stage: dict, workers: int)
     from toolkit.gl import create_context, renderer_info
 
     def commit() -> str:
+        checkout = Path(__file__).resolve().parent.parent
+        if not (checkout / ".git").exists():
+            return "installed package (not a git checkout)"
         try:
             return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                  cwd=Path(__file__).parent, check=True).stdout.strip()
+                                  cwd=checkout, check=True).stdout.strip()
         except (OSError, subprocess.CalledProcessError):
             return "unknown"
 

@@ -13,7 +13,7 @@ import numpy as np
 from scipy import ndimage
 from skimage import feature, morphology
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 
 FEATURE_SIDE = 512
 K = 3                 # nearest references averaged into a distance

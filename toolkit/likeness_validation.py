@@ -51,7 +51,7 @@ def render_rows(profile: dict, width: int, height: int) -> list[dict]:
     from toolkit.catalog import ENTRIES, get_mesh
     from toolkit.gl import create_context
     from toolkit.references import describe_tone, score
-    from toolkit.render import Renderer
+    from toolkit.renderer import Renderer
     from toolkit.style import Style
 
     renderer = Renderer(create_context(), width, height)

@@ -1,5 +1,5 @@
 """All metric groups for one render, given its renderer and a ground-truth mesh: shared by the
-experiment runner and `sumie compare`. The metrics themselves (toolkit.evaluate) need no GL;
+experiment runner and `sumie compare`. The metrics themselves (toolkit.metrics) need no GL;
 this module gathers their inputs: buffers of the reference pass and reference renders."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit.camera import Camera, Light
 from toolkit.linetruth import image_lines
 from toolkit.style import Style

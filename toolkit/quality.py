@@ -50,7 +50,7 @@ def mean_edge_length(mesh: Mesh) -> float:
 
 def topology(mesh: Mesh) -> tuple[bool, bool]:
     """(two-manifold, watertight) from pymeshlab's topological measures, on welded positions."""
-    from toolkit.preprocess import to_meshset
+    from toolkit.operations import to_meshset
 
     ms = to_meshset(mesh)
     ms.meshing_remove_duplicate_vertices()

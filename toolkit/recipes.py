@@ -19,7 +19,7 @@ from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path
 from toolkit.mesh import Mesh
-from toolkit.preprocess import OPS, PARAMS, Step, StepReport
+from toolkit.operations import OPS, PARAMS, Step, StepReport
 
 log = logging.getLogger("sumie.preprocess")
 
@@ -60,7 +60,7 @@ def op_budget(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
     """Bring the mesh to the screen-space budget. mode=ceiling (default): decimate a mesh above
     it, leave one below it alone. mode=match: also remesh a coarser mesh (without UVs) up to the
     budget's edge length."""
-    from toolkit.preprocess import op_decimate, op_remesh
+    from toolkit.operations import op_decimate, op_remesh
 
     mode = params.get("mode", "ceiling")
     if mode not in ("ceiling", "match"):
@@ -167,7 +167,7 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
     """Apply steps in order, reporting each; results are cached by input content and steps."""
     validate_steps(steps)
     check_budget(mesh, steps)
-    payload = source_hash("preprocess", "recipes", "quality", "mesh") + mesh.content_hash() + "".join(
+    payload = source_hash("operations", "recipes", "quality", "mesh", "objfile") + mesh.content_hash() + "".join(
         s.key() for s in steps)
     key = hashlib.sha256(payload.encode()).hexdigest()[:20]
     path = cache_dir() / "preprocessed" / f"{key}.npz"

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit import likeness as lk
 from toolkit.errors import ToolkitError
 from toolkit.files import write_text_atomic

@@ -14,7 +14,18 @@ import moderngl
 from toolkit.errors import ToolkitError
 from toolkit.gl import make_current
 
-SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
+def shader_dir() -> Path:
+    """Where the GLSL files are: inside the installed package (toolkit/_glsl, from a wheel), else
+    the checkout's shaders/ (an editable install or a source tree, where hot reload edits them)."""
+    from importlib.resources import files
+
+    installed = files("toolkit") / "_glsl"
+    if installed.is_dir():
+        return Path(str(installed))
+    return Path(__file__).resolve().parent.parent / "shaders"
+
+
+SHADER_DIR = shader_dir()
 _SWITCH = re.compile(r"^\s*#\s*(?:if|ifdef|ifndef|elif)\s+(\w+)", re.MULTILINE)
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import itertools
 
-from toolkit import evaluate as ev
+from toolkit import metrics as ev
 from toolkit.config import Experiment, expand
 from toolkit.motion import pixel_flow
 from toolkit.style import Style

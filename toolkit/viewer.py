@@ -37,7 +37,7 @@ def build_config_class(options: argparse.Namespace):
 
     from toolkit.catalog import ENTRIES, get_mesh
     from toolkit.recipes import RECIPES, recipe_steps, run_steps
-    from toolkit.render import Renderer, SceneObject
+    from toolkit.renderer import Renderer, SceneObject
     from toolkit.shaders import SHADER_DIR
     from toolkit.style import STYLE_FIELDS, Style
     from toolkit.images import write_png

@@ -1,0 +1,189 @@
+"""The short path: render, preprocess, evaluate and run in one call each, on the objects users hold.
+
+``toolkit.renderer("bunny").image`` is a (768, 1024, 3) uint8 array; the long path (a `Renderer`
+for many frames) is the same implementation, so both give the same pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from toolkit.camera import Camera, Light
+from toolkit.errors import ToolkitError
+from toolkit.mesh import Mesh, make_mesh, normalise
+from toolkit.style import Style, style_from_dict
+
+_RENDERERS: dict[tuple[int, int, int], Any] = {}  # one headless renderer per size and seed, reused
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    """A rendered frame. `image` (H, W, 3) uint8 RGB, top row first; shows itself in Jupyter."""
+
+    image: np.ndarray
+    mesh: Mesh
+    style: Style
+    camera: Camera
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return self.image if dtype is None else self.image.astype(dtype)
+
+    def _repr_png_(self) -> bytes:
+        import cv2
+
+        ok, data = cv2.imencode(".png", np.ascontiguousarray(self.image[..., ::-1]))
+        return data.tobytes()
+
+
+def as_mesh(mesh: Any) -> Mesh:
+    """A toolkit Mesh from what a user holds.
+
+    Parameters
+    ----------
+    mesh : str, Path, Mesh, trimesh.Trimesh, open3d.geometry.TriangleMesh or (vertices, faces)
+        A catalogue name or a mesh file; a toolkit Mesh (returned as is); a trimesh or open3d
+        mesh (its vertex normals are kept); or arrays, vertices (N, 3) float and faces (M, 3) int.
+
+    Returns
+    -------
+    Mesh
+        Normalised to the unit box at the origin, as every loaded mesh is.
+    """
+    from toolkit.catalog import get_mesh
+
+    if isinstance(mesh, Mesh):
+        return mesh
+    if isinstance(mesh, (str, Path)):
+        return get_mesh(str(mesh))
+    if isinstance(mesh, tuple) and len(mesh) == 2:
+        return normalise(make_mesh("arrays", np.asarray(mesh[0]), np.asarray(mesh[1]), where="(vertices, faces)"))
+    module = type(mesh).__module__
+    if module.startswith("trimesh"):
+        return normalise(make_mesh("trimesh", np.asarray(mesh.vertices), np.asarray(mesh.faces),
+                                   normals=np.asarray(mesh.vertex_normals), where="trimesh.Trimesh"))
+    if module.startswith("open3d") and hasattr(mesh, "triangles"):
+        normals = np.asarray(mesh.vertex_normals) if mesh.has_vertex_normals() else None
+        return normalise(make_mesh("open3d", np.asarray(mesh.vertices), np.asarray(mesh.triangles),
+                                   normals=normals, where="open3d TriangleMesh"))
+    raise ToolkitError("mesh", f"cannot use a {type(mesh).__name__} (give a catalogue name, a path, a trimesh or "
+                       "open3d mesh, or (vertices, faces) arrays)")
+
+
+def _style(style: Style | dict | None) -> Style:
+    if style is None:
+        return Style()
+    return style if isinstance(style, Style) else style_from_dict(dict(style))
+
+
+def _camera(camera: Camera | dict | None) -> Camera:
+    if camera is None:
+        return Camera()
+    return camera if isinstance(camera, Camera) else Camera(**camera)
+
+
+def _renderer(width: int, height: int, seed: int):
+    from toolkit.gl import create_context
+    from toolkit.renderer import Renderer
+
+    key = (width, height, seed)
+    if key not in _RENDERERS:
+        from toolkit.cli import check_size
+
+        check_size(width, height)
+        _RENDERERS[key] = Renderer(create_context(), width, height, seed=seed)
+    return _RENDERERS[key]
+
+
+def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dict | None = None,
+           light: tuple[float, float, float] | None = None, width: int = 1024, height: int = 768,
+           seed: int = 0) -> RenderResult:
+    """Render a mesh once, with the CLI's defaults.
+
+    Parameters
+    ----------
+    mesh : see `as_mesh`
+    style : Style or dict, optional
+        Style keys (`toolkit/style.py`), e.g. ``{"screen_edges": True}``; default the faithful style.
+    camera : Camera or dict, optional
+        Orbit camera keys yaw, pitch, distance, fov; default ``Camera()``.
+    light : (x, y, z), optional
+        World position of the point light; default ``Light().position``.
+    width, height : int
+        Image size in pixels, 16..8192.
+    seed : int
+        Seed of the procedural paper and brush textures.
+
+    Returns
+    -------
+    RenderResult
+        ``.image`` of shape (height, width, 3), uint8 RGB.
+
+    Examples
+    --------
+    >>> import toolkit
+    >>> toolkit.renderer("sphere-482", width=64, height=48).image.shape
+    (48, 64, 3)
+    """
+    m, st, cam = as_mesh(mesh), _style(style), _camera(camera)
+    renderer = _renderer(width, height, seed)
+    gpu = renderer.upload(m)
+    try:
+        image = renderer.render(gpu, st, cam, Light(tuple(light)) if light is not None else Light())
+    finally:
+        gpu.release()
+    return RenderResult(image, m, st, cam)
+
+
+def preprocess(mesh: Any, recipe: str | None = None, steps: list[str] | None = None):
+    """Run a recipe (``"lowpoly-fix"``, ``"lod"``) or steps (``["decimate:faces=5000"]``).
+
+    Returns
+    -------
+    (Mesh, list[StepReport])
+        The result and one report per step (time, counts, Hausdorff %, triangle quality).
+    """
+    from toolkit.recipes import parse_step, recipe_steps, run_steps
+
+    if (recipe is None) == (steps is None):
+        raise ToolkitError("preprocess", "give a recipe or steps, not both or neither")
+    chosen = recipe_steps(recipe) if recipe is not None else [parse_step(s) for s in steps]
+    return run_steps(as_mesh(mesh), chosen)
+
+
+def evaluate(image: np.ndarray | RenderResult | str | Path, *, references: str | Path | None = None) -> dict[str, float]:
+    """Image-only metrics: coverage, tone distances, style features and painting-likeness.
+
+    Parameters
+    ----------
+    image : (H, W, 3) uint8 or float in [0, 1], a RenderResult, or an image file
+    references : folder of reference paintings, optional (default: the shipped profile)
+
+    Returns
+    -------
+    dict[str, float]
+        The metric cards' names (README, "Metric cards") to values.
+    """
+    from toolkit.references import describe, load_profile, read_image, score
+
+    if isinstance(image, (str, Path)):
+        image = read_image(Path(image))
+    pixels = np.asarray(image)
+    if pixels.dtype != np.uint8:
+        pixels = (np.clip(pixels, 0.0, 1.0) * 255).round().astype(np.uint8)
+    desc = describe(pixels)
+    flat = {k: v for k, v in desc.items() if k not in ("hist", "features")}
+    return {**flat, **desc["features"], **score(desc, load_profile(str(references) if references else None))}
+
+
+def run(config: str | Path, out: str | Path | None = None, *, overrides: list[str] | None = None,
+        workers: int = 1) -> list[dict]:
+    """Run an experiment config (resumable) into `out` (default ``results/<name>``); its rows."""
+    from toolkit.config import load_experiment
+    from toolkit.experiment import run_experiment
+
+    experiment = load_experiment(config, list(overrides or []))
+    return run_experiment(experiment, Path(out or Path("results") / experiment.name), workers=workers, quiet=True)
