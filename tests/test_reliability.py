@@ -267,3 +267,16 @@ def test_released_renderers_do_not_accumulate_memory(gl, ctx):
             gpu.release()
     # Unreleased, each cost about 31 MiB here (12 -> about 370 MiB); released, a few MiB in all.
     assert rss_mib() - start < 80
+
+
+def test_the_budget_check_counts_the_subdivisions_an_operation_will_make():
+    # lowpoly-fix leaves the 1.7M-face airplane alone (its edges are already under 8 px), so it is
+    # not refused; subdividing it three times would make 109M faces and is.
+    from toolkit.catalog import get_mesh
+    from toolkit.operations import Step
+    from toolkit.recipes import check_budget, recipe_steps
+
+    dense = get_mesh("cartoon-airplane-855k")
+    check_budget(dense, recipe_steps("lowpoly-fix"))
+    with pytest.raises(ToolkitError, match="step subdivide: would make about 109"):
+        check_budget(dense, [Step("subdivide", {"iterations": 3})])

@@ -317,6 +317,13 @@ def _crease_aware_subdivision(mesh: Mesh, crease_deg: float) -> Mesh:
     return make_mesh(mesh.name, vertices, mid.faces, source=mesh.source)
 
 
+def lowpoly_iterations(edge_px: float, params: dict) -> int:
+    """Subdivisions lowpoly_shading makes for a mean edge of `edge_px` pixels: until the edge is
+    under params' edge_px (8), at most params' iterations (2)."""
+    wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
+    return min(int(params.get("iterations", 2)), wanted)
+
+
 def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
     """Give a low-poly mesh a normal field the shaders can use, keeping its shape, per edge.
 
@@ -335,8 +342,7 @@ def op_lowpoly_shading(mesh: Mesh, params: dict) -> tuple[Mesh, str]:
     crease = float(params.get("crease", 60.0))
     sharp = crease_vertices(mesh, crease)
     edge_px = mean_edge_length(mesh) * px_per_unit()
-    wanted = math.ceil(math.log2(max(edge_px / float(params.get("edge_px", 8.0)), 1.0)))
-    k = min(int(params.get("iterations", 2)), wanted) if not sharp.all() else 0
+    k = lowpoly_iterations(edge_px, params) if not sharp.all() else 0
     current = mesh
     for _ in range(k):
         current = _crease_aware_subdivision(current, crease)

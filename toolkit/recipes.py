@@ -94,13 +94,18 @@ def check_budget(mesh: Mesh, steps: list[Step]) -> None:
     run longer than MAX_SMOOTH_STEPS): one error naming the step, the estimate and the way out."""
     from toolkit.camera import px_per_unit
     from toolkit.mesh import max_faces
+    from toolkit.operations import lowpoly_iterations
+    from toolkit.quality import mean_edge_length
 
     faces, area, limit = float(mesh.face_count), surface_area(mesh), max_faces()
+    edge_px = mean_edge_length(mesh) * px_per_unit()  # scaled with the face count below
     for step in steps:
         p = step.params
         try:
-            if step.op == "subdivide" or step.op == "lowpoly_shading":
-                faces *= 4.0 ** int(p.get("iterations", 1 if step.op == "subdivide" else 2))
+            if step.op == "subdivide":
+                faces *= 4.0 ** int(p.get("iterations", 1))
+            elif step.op == "lowpoly_shading":  # as many splits as the operation itself will make
+                faces *= 4.0 ** lowpoly_iterations(edge_px * math.sqrt(mesh.face_count / faces), p)
             elif step.op == "resample":
                 faces = float(p["faces"])
             elif step.op == "decimate" and "faces" in p:
