@@ -23,7 +23,7 @@ def _cache(tmp_path_factory: pytest.TempPathFactory) -> None:
 
 @pytest.fixture(scope="session")
 def ctx():
-    from toolkit.gl import create_context
+    from toolkit.rendering.gl import create_context
 
     context = create_context()
     yield context
@@ -33,7 +33,7 @@ def ctx():
 @pytest.fixture()
 def gl(ctx):
     """The session context, with GL errors checked after the test."""
-    from toolkit.gl import make_current
+    from toolkit.rendering.gl import make_current
 
     make_current(ctx)
     _ = ctx.error
@@ -44,14 +44,14 @@ def gl(ctx):
 
 @pytest.fixture(scope="session")
 def small_renderer(ctx):
-    from toolkit.renderer import Renderer
+    from toolkit.rendering.renderer import Renderer
 
     return Renderer(ctx, 160, 120)
 
 
 @pytest.fixture(scope="session")
 def is_llvmpipe(ctx) -> bool:
-    from toolkit.gl import make_current
+    from toolkit.rendering.gl import make_current
 
     make_current(ctx)
     return "llvmpipe" in ctx.info["GL_RENDERER"]

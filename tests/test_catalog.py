@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit.catalog import ENTRIES, TABLE_4_1, get_mesh
+from toolkit.mesh.catalog import ENTRIES, TABLE_4_1, get_mesh
 
 # Expected distinct-position counts; the dissertation's where we reproduce it exactly.
 EXPECTED = {"bunny": 28088, "bunny-2503": 2503, "sphere-482": 482, "sphere-58082": 58082}

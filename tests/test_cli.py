@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit.cli import main
+from toolkit.cli.main import main
 
 
 def _run(capsys, *argv):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit import metrics as ev
-from toolkit.references import read_image
+from toolkit.evaluation import metrics as ev
+from toolkit.evaluation.references import read_image
 
 
 def test_identical_images_have_zero_distance_and_perfect_f1():
@@ -113,10 +113,10 @@ def test_high_wobble_scores_as_more_broken(gl, ctx, name):
     # (airplane), 3.55 -> 4.01 (bunny); endpoints per 100 skeleton px 12.2 -> 12.7, 19.2 -> 26.8,
     # 19.0 -> 19.8.
     from toolkit.camera import Camera, Light
-    from toolkit.catalog import get_mesh
-    from toolkit.measure import measure_render
-    from toolkit.renderer import Renderer
-    from toolkit.style import Style
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
 
     renderer = Renderer(ctx, 256, 192)
     gpu = renderer.upload(get_mesh(name))

@@ -9,10 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from toolkit.config import expand, load_experiment
+from toolkit.experiment.config import expand, load_experiment
 from toolkit.errors import ToolkitError
-from toolkit.experiment import run_experiment
-from toolkit.report import build_report
+from toolkit.experiment.runner import report_for, run_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 TINY = """
@@ -90,7 +89,7 @@ def test_report_rebuilds_from_metrics_csv_alone(tiny, tmp_path):
     run_experiment(load_experiment(tiny), out, quiet=True)
     shutil.rmtree(out / "cells")
     (out / "summary.md").unlink()
-    build_report(out)
+    report_for(load_experiment(out / "config.toml"), out)
     assert "| sphere-482 | lowpoly-fix |" in (out / "summary.md").read_text()
 
 
@@ -114,7 +113,7 @@ def test_bad_configs_fail_naming_file_and_key(tmp_path, text, message):
 
 
 def test_cli_run_reports_bad_config_in_one_line(tmp_path, capsys):
-    from toolkit.cli import main
+    from toolkit.cli.main import main
 
     path = tmp_path / "bad.toml"
     path.write_text('meshes = ["bunny"]\nbogus = 1')
@@ -138,8 +137,8 @@ def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):
 
 
 def test_face_sweep_records_the_budget_and_draws_the_pareto_chart(tmp_path):
-    from toolkit.catalog import get_mesh
-    from toolkit.experiment import lod_budget
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.experiment.runner import lod_budget
 
     path = tmp_path / "faces.toml"
     path.write_text('meshes = ["sphere-482"]\n[sweep]\n"preprocess.faces" = [200, 400]\n'

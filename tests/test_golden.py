@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from toolkit.camera import Camera
-from toolkit.catalog import get_mesh
-from toolkit.renderer import Renderer
-from toolkit.style import Style
+from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.renderer import Renderer
+from toolkit.rendering.style import Style
 from toolkit.images import write_png
 
 GOLDEN = Path(__file__).parent / "golden"

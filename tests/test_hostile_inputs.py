@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
-from toolkit.cli import main
+from toolkit.cli.main import main
 
 HOSTILE = Path(__file__).resolve().parent / "fixtures" / "hostile"
 SECONDS = 60  # generous on a loaded 2-core machine: every case fails before any real work
@@ -106,7 +106,7 @@ def test_hostile_input_is_one_error_line(capsys, monkeypatch, scratch, argv, exp
 
 def test_valid_mtl_forms_are_accepted(tmp_path):
     # Several libraries on one mtllib line, and map_Kd options before the name, are valid OBJ/MTL.
-    from toolkit.mesh import load_mesh
+    from toolkit.mesh.io import load_mesh
 
     cv2.imwrite(str(tmp_path / "ok.png"), np.full((8, 8, 3), 128, np.uint8))
     (tmp_path / "a.mtl").write_text("newmtl a\nKd 1 1 1\n")
@@ -118,7 +118,7 @@ def test_valid_mtl_forms_are_accepted(tmp_path):
 
 
 def test_a_truncated_jpeg_is_scored_with_a_warning(tmp_path):
-    from toolkit.references import read_image
+    from toolkit.evaluation.references import read_image
 
     noise = np.random.default_rng(0).integers(0, 255, (256, 256, 3), dtype=np.uint8)
     ok, data = cv2.imencode(".jpg", noise)

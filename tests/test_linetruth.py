@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit import metrics as ev
-from toolkit import linetruth as lt
+from toolkit.evaluation import metrics as ev
+from toolkit.evaluation import linetruth as lt
 from toolkit.camera import Camera
-from toolkit.catalog import ENTRIES, get_mesh
-from toolkit.measure import pixel_angle
-from toolkit.mesh import make_mesh, normalise
+from toolkit.mesh.catalog import ENTRIES, get_mesh
+from toolkit.evaluation.measure import pixel_angle
+from toolkit.mesh.core import make_mesh, normalise
 
 
 def _both(renderer, mesh, camera, crease_angle=60.0):
@@ -28,7 +28,7 @@ def _both(renderer, mesh, camera, crease_angle=60.0):
 
 @pytest.fixture(scope="module")
 def full_renderer(ctx):
-    from toolkit.renderer import Renderer
+    from toolkit.rendering.renderer import Renderer
 
     return Renderer(ctx, 1024, 768)
 

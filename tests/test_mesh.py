@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from toolkit.errors import ToolkitError
-from toolkit.mesh import angle_weighted_normals, load_mesh, make_mesh
+from toolkit.mesh.core import angle_weighted_normals, make_mesh
+from toolkit.mesh.io import load_mesh
 
 
 def test_quads_are_triangulated(tmp_path):
@@ -72,7 +73,7 @@ def test_garbage_gltf_is_an_error_not_an_empty_mesh(tmp_path):
 
 
 def test_huge_mesh_is_refused(monkeypatch):
-    import toolkit.mesh as mesh_module
+    import toolkit.mesh.core as mesh_module
 
     monkeypatch.setattr(mesh_module, "MAX_FACES", 10)
     v = np.random.default_rng(0).uniform(size=(30, 3))

@@ -13,9 +13,9 @@ import cv2
 import numpy as np
 import pytest
 
-from toolkit import metrics as ev
-from toolkit import likeness as lk
-from toolkit.references import describe_tone, load_profile, read_image, score
+from toolkit.evaluation import metrics as ev
+from toolkit.evaluation import likeness as lk
+from toolkit.evaluation.references import describe_tone, load_profile, read_image, score
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 PAPER = 0.9
@@ -54,9 +54,9 @@ def test_every_card_names_a_direction_test_that_exists():
 
 def test_every_reported_metric_has_a_card(gl, small_renderer):
     from toolkit.camera import Camera, Light
-    from toolkit.catalog import get_mesh
-    from toolkit.measure import measure_render
-    from toolkit.style import Style
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.rendering.style import Style
 
     gpu = small_renderer.upload(get_mesh("sphere-482"))
     image = small_renderer.render(gpu, Style(), Camera())
@@ -218,8 +218,8 @@ def references_dir():
 
 def test_a_held_out_painting_is_more_painting_like_than_a_render(gl, small_renderer, profile, references_dir):
     from toolkit.camera import Camera
-    from toolkit.catalog import get_mesh
-    from toolkit.style import Style
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.style import Style
 
     name = "31_muqi_attr_eight_views_xiaoxiang.jpg"
     tone, _, _ = describe_tone(read_image(references_dir / name), border=0.03)

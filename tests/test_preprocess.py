@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit import quality
-from toolkit.catalog import get_mesh
+from toolkit.preprocessing import quality
+from toolkit.mesh.catalog import get_mesh
 from toolkit.errors import ToolkitError
-from toolkit.mesh import make_mesh
-from toolkit.operations import Step, op_decimate, op_remesh, op_repair
-from toolkit.recipes import budget_faces, parse_step, recipe_steps, run_steps
+from toolkit.mesh.core import make_mesh
+from toolkit.preprocessing.operations import Step, op_decimate, op_remesh, op_repair
+from toolkit.preprocessing.recipes import budget_faces, parse_step, recipe_steps, run_steps
 
 
 def test_remesh_reaches_target_edge_length_within_15_percent():
@@ -112,7 +112,7 @@ def test_steps_that_cannot_keep_uvs_refuse():
 def test_cli_preprocess_and_compare_write_their_outputs(tmp_path, capsys):
     import cv2
 
-    from toolkit.cli import main
+    from toolkit.cli.main import main
 
     out = tmp_path / "cow.ply"
     assert main(["preprocess", "cow", str(out), "--step", "decimate:ratio=0.5"]) == 0

@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit.config import expand, load_experiment
+from toolkit.experiment.config import expand, load_experiment
 from toolkit.errors import ToolkitError
-from toolkit.experiment import run_experiment
-from toolkit.mesh import load_mesh, make_mesh, normalise
+from toolkit.experiment.runner import run_experiment
+from toolkit.mesh.io import load_mesh
+from toolkit.mesh.core import make_mesh, normalise
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 ONE_CELL = """
@@ -67,8 +68,8 @@ def test_resume_reruns_cells_whose_mesh_file_changed(tmp_path):
 def test_repair_keeps_the_roof_of_a_box_house_with_an_inner_ceiling():
     # 18 faces; the ceiling shares the roof's edges (non-manifold). Removing faces there took the
     # four roof faces away (Hausdorff 10% of the diagonal); splitting keeps every face in place.
-    from toolkit.operations import op_repair
-    from toolkit.quality import hausdorff_pct
+    from toolkit.preprocessing.operations import op_repair
+    from toolkit.preprocessing.quality import hausdorff_pct
 
     house = load_mesh(FIXTURES / "box_house.obj")
     repaired = op_repair(house, {})
@@ -80,7 +81,7 @@ def test_repair_refuses_to_remove_visible_surface(monkeypatch):
     # Forced back to the old face-removing filter, the bound catches the lost roof.
     import pymeshlab
 
-    from toolkit.operations import op_repair
+    from toolkit.preprocessing.operations import op_repair
 
     original = pymeshlab.MeshSet.meshing_repair_non_manifold_edges
     monkeypatch.setattr(pymeshlab.MeshSet, "meshing_repair_non_manifold_edges",
@@ -98,8 +99,8 @@ def torus_96():
 
 
 def test_one_lowpoly_recipe_smooths_curves_and_keeps_creases():
-    from toolkit.catalog import get_mesh
-    from toolkit.recipes import recipe_steps, run_steps
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.preprocessing.recipes import recipe_steps, run_steps
 
     fix = recipe_steps("lowpoly-fix")
     torus, torus_reports = run_steps(torus_96(), fix, use_cache=False)  # 45-degree bends: curvature
@@ -110,7 +111,7 @@ def test_one_lowpoly_recipe_smooths_curves_and_keeps_creases():
     assert house.face_count == 18 and np.allclose(np.unique(house.vertices, axis=0),
                                                   np.unique(house_in.vertices, axis=0))
     # Flat-shaded house: every corner's normal is its face's normal.
-    from toolkit.mesh import face_normals
+    from toolkit.mesh.core import face_normals
 
     fn = face_normals(house.vertices, house.faces)
     assert np.allclose(house.normals[house.faces], fn[:, None, :].astype(np.float32), atol=1e-5)
@@ -121,8 +122,8 @@ def test_one_lowpoly_recipe_smooths_curves_and_keeps_creases():
 
 def test_a_flat_shaded_export_keeps_its_normals_and_crease_lines(gl, small_renderer):
     from toolkit.camera import Camera, Light
-    from toolkit.measure import measure_render
-    from toolkit.style import Style
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.rendering.style import Style
 
     cube = load_mesh(FIXTURES / "flat_cube.obj")  # 8 v, one vn per face, quads, s 0
     assert cube.normals_from == "file" and cube.vertex_count == 24 and cube.face_count == 12
@@ -151,7 +152,7 @@ def test_smoothing_groups_split_normals_between_groups(tmp_path):
 
 
 def test_preprocess_writes_the_input_coordinates(tmp_path):
-    from toolkit.cli import main
+    from toolkit.cli.main import main
 
     out = tmp_path / "house.ply"
     assert main(["preprocess", str(FIXTURES / "box_house.obj"), str(out), "--step", "repair"]) == 0
@@ -164,7 +165,7 @@ def test_preprocess_writes_the_input_coordinates(tmp_path):
 
 
 def test_a_texture_over_the_gl_limit_is_scaled_not_black(gl, small_renderer):
-    from toolkit.renderer import fit_texture
+    from toolkit.rendering.renderer import fit_texture
 
     wide = np.zeros((4, 40, 3), np.uint8)
     wide[:, 20:] = 255
@@ -246,9 +247,9 @@ def test_concurrent_atomic_writes_use_distinct_temporaries(tmp_path):
 
 def test_released_renderers_do_not_accumulate_memory(gl, ctx):
     from toolkit.camera import Camera
-    from toolkit.catalog import get_mesh
-    from toolkit.renderer import Renderer
-    from toolkit.style import Style
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
 
     def rss_mib() -> float:
         return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
@@ -272,9 +273,9 @@ def test_released_renderers_do_not_accumulate_memory(gl, ctx):
 def test_the_budget_check_counts_the_subdivisions_an_operation_will_make():
     # lowpoly-fix leaves the 1.7M-face airplane alone (its edges are already under 8 px), so it is
     # not refused; subdividing it three times would make 109M faces and is.
-    from toolkit.catalog import get_mesh
-    from toolkit.operations import Step
-    from toolkit.recipes import check_budget, recipe_steps
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.preprocessing.operations import Step
+    from toolkit.preprocessing.recipes import check_budget, recipe_steps
 
     dense = get_mesh("cartoon-airplane-855k")
     check_budget(dense, recipe_steps("lowpoly-fix"))

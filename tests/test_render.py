@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from toolkit.camera import Camera, Light
-from toolkit.catalog import get_mesh
+from toolkit.mesh.catalog import get_mesh
 from toolkit.errors import ToolkitError
-from toolkit.renderer import style_defines
-from toolkit.shaders import SHADER_DIR, with_defines
-from toolkit.style import STYLE_FIELDS, Style
+from toolkit.rendering.renderer import style_defines
+from toolkit.rendering.shaders import SHADER_DIR, with_defines
+from toolkit.rendering.style import STYLE_FIELDS, Style
 
 TABLE_3_1 = [(0.6, 1.0), (0.525, 0.89), (0.475, 0.8), (0.4, 0.737), (0.325, 0.6235), (0.275, 0.43),
              (0.2, 0.321), (0.125, 0.2313), (0.075, 0.098), (-math.inf, 0.0)]

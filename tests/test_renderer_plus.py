@@ -6,15 +6,16 @@ import numpy as np
 import pytest
 from skimage.morphology import skeletonize
 
-from toolkit import metrics as ev
+from toolkit.evaluation import metrics as ev
 from toolkit.camera import Camera, Light
-from toolkit.catalog import get_mesh, sample_meshes_dir
-from toolkit.linetruth import image_lines
-from toolkit.mesh import load_mesh, make_mesh
-from toolkit.operations import op_normals
-from toolkit.renderer import SceneObject
-from toolkit.scene import model_matrix
-from toolkit.style import Style
+from toolkit.mesh.catalog import get_mesh, sample_meshes_dir
+from toolkit.evaluation.linetruth import image_lines
+from toolkit.mesh.io import load_mesh
+from toolkit.mesh.core import make_mesh
+from toolkit.preprocessing.operations import op_normals
+from toolkit.rendering.renderer import SceneObject
+from toolkit.rendering.scene import model_matrix
+from toolkit.rendering.style import Style
 
 ALPHA = Style(alpha=True, alpha_threshold=0.95, outline_texture=False, unlit_outline=0.0, lit_outline=0.0,
               cel_shader=False)
@@ -57,7 +58,7 @@ def _line_pixels(renderer, gpu, camera, style):
 
 @pytest.mark.parametrize("name", ["box", "sphere-482"])
 def test_screen_space_contours_match_ground_truth(gl, ctx, name):
-    from toolkit.renderer import Renderer
+    from toolkit.rendering.renderer import Renderer
 
     renderer = Renderer(ctx, 256, 192)
     # The box with flat faces (crease-split normals), so its edges are creases in the normal buffer.
@@ -125,7 +126,7 @@ def test_screen_paper_stays_put_world_paper_turns(gl, small_renderer):
 def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
     import imageio.v2 as imageio
 
-    from toolkit.cli import main
+    from toolkit.cli.main import main
 
     out = tmp_path / f"spin{suffix}"
     assert main(["animate", "sphere-482", "-o", str(out), "--frames", "5", "--width", "64", "--height", "48"]) == 0
@@ -138,7 +139,7 @@ def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
 
 
 def test_scene_file_renders_and_bad_scene_keys_are_named(tmp_path, capsys):
-    from toolkit.cli import main
+    from toolkit.cli.main import main
 
     out = tmp_path / "scene.png"
     scene = tmp_path.parent / "scene.toml"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit import textures
+from toolkit.mesh import textures
 
 
 def test_all_textures_deterministic():

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from toolkit.camera import Camera, Light
-from toolkit.style import Style
-from toolkit.viewstate import LIGHT_STEP_DEG, STEP_DEG, ViewState
+from toolkit.rendering.style import Style
+from toolkit.viewer.state import LIGHT_STEP_DEG, STEP_DEG, ViewState
 
 HERE = Path(__file__).parent
 
@@ -46,7 +46,7 @@ def test_saved_settings_round_trip_into_cli_and_config(tmp_path):
     snippet = state.toml()
     config = tmp_path / "from_viewer.toml"
     config.write_text('meshes = ["sphere-482"]\n' + snippet)
-    from toolkit.config import expand, load_experiment
+    from toolkit.experiment.config import expand, load_experiment
 
     cell = expand(load_experiment(config))[0]
     assert cell.style.wobble == 0.5 and cell.view["yaw"] == pytest.approx(Camera().yaw + STEP_DEG)
@@ -55,9 +55,9 @@ def test_saved_settings_round_trip_into_cli_and_config(tmp_path):
 
 def test_hot_reload_keeps_old_program_on_error(gl, tmp_path):
     from toolkit.camera import Camera
-    from toolkit.catalog import get_mesh
-    from toolkit.renderer import Renderer
-    from toolkit.shaders import SHADER_DIR
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.shaders import SHADER_DIR
 
     shaders = tmp_path / "shaders"
     shutil.copytree(SHADER_DIR, shaders)
@@ -110,9 +110,9 @@ def test_window_opens_and_keys_move_the_camera(display, tmp_path):
 
 
 def test_window_scene_equals_offscreen_render(display, tmp_path, ctx):
-    from toolkit.catalog import get_mesh
-    from toolkit.renderer import Renderer
-    from toolkit.viewer import PANEL_WIDTH
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.viewer.app import PANEL_WIDTH
 
     state = _session(display, tmp_path, "dd", frames=3)
     window = cv2.imread(str(tmp_path / "window.png"))[:, :, ::-1]
@@ -136,14 +136,14 @@ def test_cli_screenshot_after_frames(display, tmp_path):
 
 
 def test_toolkit_imports_without_the_viewer_extra():
-    code = ("import sys, toolkit.cli, toolkit.renderer, toolkit.experiment, toolkit.report; "
+    code = ("import sys, toolkit.cli, toolkit.rendering.renderer, toolkit.experiment.runner, toolkit.report.build; "
             "sys.exit(1 if 'moderngl_window' in sys.modules or 'imgui_bundle' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
 
 def test_view_without_a_display_is_one_clear_error(monkeypatch, capsys):
     pytest.importorskip("moderngl_window")
-    from toolkit.cli import main
+    from toolkit.cli.main import main
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

@@ -12,8 +12,8 @@ import moderngl_window as mglw
 from moderngl_window.context.base.keys import KeyModifiers
 
 from toolkit.camera import Camera, Light
-from toolkit.style import Style
-from toolkit.viewer import build_config_class
+from toolkit.rendering.style import Style
+from toolkit.viewer.app import build_config_class
 
 
 def main(out: Path, keys: str, frames: int) -> None:

@@ -19,8 +19,9 @@ __all__ = ["Camera", "Light", "Mesh", "RenderResult", "Renderer", "Style", "Tool
            "create_context", "evaluate", "load_mesh", "preprocess", "render", "run"]
 
 _WHERE = {"render": "api", "preprocess": "api", "evaluate": "api", "run": "api", "as_mesh": "api",
-          "RenderResult": "api", "Renderer": "renderer", "Style": "style", "Camera": "camera", "Light": "camera",
-          "Mesh": "mesh", "load_mesh": "mesh", "ToolkitError": "errors", "create_context": "gl"}
+          "RenderResult": "api", "Renderer": "rendering.renderer", "Style": "rendering.style",
+          "Camera": "camera", "Light": "camera", "Mesh": "mesh.core", "load_mesh": "mesh.io",
+          "ToolkitError": "errors", "create_context": "rendering.gl"}
 
 
 def __getattr__(name: str) -> Any:

@@ -14,8 +14,8 @@ import numpy as np
 
 from toolkit.camera import Camera, Light
 from toolkit.errors import ToolkitError
-from toolkit.mesh import Mesh, make_mesh, normalise
-from toolkit.style import Style, style_from_dict
+from toolkit.mesh.core import Mesh, make_mesh, normalise
+from toolkit.rendering.style import Style, style_from_dict
 
 _RENDERERS: dict[tuple[int, int, int], Any] = {}  # one headless renderer per size and seed, reused
 
@@ -53,7 +53,7 @@ def as_mesh(mesh: Any) -> Mesh:
     Mesh
         Normalised to the unit box at the origin, as every loaded mesh is.
     """
-    from toolkit.catalog import get_mesh
+    from toolkit.mesh.catalog import get_mesh
 
     if isinstance(mesh, Mesh):
         return mesh
@@ -86,12 +86,12 @@ def _camera(camera: Camera | dict | None) -> Camera:
 
 
 def _renderer(width: int, height: int, seed: int):
-    from toolkit.gl import create_context
-    from toolkit.renderer import Renderer
+    from toolkit.rendering.gl import create_context
+    from toolkit.rendering.renderer import Renderer
 
     key = (width, height, seed)
     if key not in _RENDERERS:
-        from toolkit.cli import check_size
+        from toolkit.cli.args import check_size
 
         check_size(width, height)
         _RENDERERS[key] = Renderer(create_context(), width, height, seed=seed)
@@ -146,7 +146,7 @@ def preprocess(mesh: Any, recipe: str | None = None, steps: list[str] | None = N
     (Mesh, list[StepReport])
         The result and one report per step (time, counts, Hausdorff %, triangle quality).
     """
-    from toolkit.recipes import parse_step, recipe_steps, run_steps
+    from toolkit.preprocessing.recipes import parse_step, recipe_steps, run_steps
 
     if (recipe is None) == (steps is None):
         raise ToolkitError("preprocess", "give a recipe or steps, not both or neither")
@@ -167,7 +167,7 @@ def evaluate(image: np.ndarray | RenderResult | str | Path, *, references: str |
     dict[str, float]
         The metric cards' names (README, "Metric cards") to values.
     """
-    from toolkit.references import describe, load_profile, read_image, score
+    from toolkit.evaluation.references import describe, load_profile, read_image, score
 
     if isinstance(image, (str, Path)):
         image = read_image(Path(image))
@@ -182,8 +182,8 @@ def evaluate(image: np.ndarray | RenderResult | str | Path, *, references: str |
 def run(config: str | Path, out: str | Path | None = None, *, overrides: list[str] | None = None,
         workers: int = 1) -> list[dict]:
     """Run an experiment config (resumable) into `out` (default ``results/<name>``); its rows."""
-    from toolkit.config import load_experiment
-    from toolkit.experiment import run_experiment
+    from toolkit.experiment.config import load_experiment
+    from toolkit.experiment.runner import run_experiment
 
     experiment = load_experiment(config, list(overrides or []))
     return run_experiment(experiment, Path(out or Path("results") / experiment.name), workers=workers, quiet=True)

@@ -29,7 +29,7 @@ def source_hash(*modules: str) -> str:
 def code_hash() -> str:
     """Short hash of every toolkit module and shader: part of each experiment cell's key, so a
     result made by other code is never reused."""
-    from toolkit.shaders import SHADER_DIR
+    from toolkit.resources import SHADER_DIR
 
     h = hashlib.sha256()
     for path in sorted([*PACKAGE.rglob("*.py"), *SHADER_DIR.glob("*.[vf][er]*")]):

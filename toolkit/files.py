@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -88,3 +89,13 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def read_toml(path: Path, kind: str) -> dict:
+    """A TOML file as a dict; a missing file or bad TOML is one error naming the file."""
+    if not path.is_file():
+        raise ToolkitError(str(path), f"{kind} file not found")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ToolkitError(str(path), f"invalid TOML ({exc})") from None

@@ -1,0 +1,52 @@
+"""(split from animate.py; see its docstring)"""
+
+from __future__ import annotations
+import argparse
+from pathlib import Path
+import numpy as np
+from toolkit.errors import ToolkitError
+from toolkit.rendering.animation import MODES, frame_params, write_video
+
+
+def cmd_animate(args: argparse.Namespace) -> None:
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.cli.args import camera_from_args, texture_overrides
+    from toolkit.rendering.gl import create_context
+    from toolkit.rendering.renderer import Renderer, SceneObject
+    from toolkit.rendering.scene import load_scene
+    from toolkit.rendering.style import style_from_pairs
+
+    if args.frames < 2:
+        raise ToolkitError("--frames", "an animation needs at least 2 frames")
+    if Path(args.output).suffix.lower() not in {".gif", ".mp4"}:
+        raise ToolkitError(args.output, "animation output must be .gif or .mp4")
+    camera, light = camera_from_args(args)
+    base = style_from_pairs(args.set)
+    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
+    if args.mesh.endswith(".toml"):
+        placements, effects = load_scene(args.mesh, base)
+    else:
+        from toolkit.rendering.scene import Placement
+
+        placements, effects = [Placement(args.mesh, np.eye(4), base)], base
+    gpus = [renderer.upload(get_mesh(p.mesh)) for p in placements]
+    frames = []
+    for cam, lit, spin in frame_params(args.mode, args.frames, camera, light):
+        objects = [SceneObject(g, p.style, spin @ p.model) for g, p in zip(gpus, placements)]
+        renderer.draw_scene(objects, cam, lit, effects)
+        frames.append(renderer.read())
+    write_video(Path(args.output), frames, args.fps)
+    print(f"{args.output}: {len(frames)} frames, {args.width}x{args.height}, {args.mode}")
+
+
+def register(sub) -> None:
+    from toolkit.cli.args import add_view_args, count
+
+    p = sub.add_parser("animate", help="render a turntable, camera path or moving light to GIF/MP4")
+    p.add_argument("mesh", help="catalogue name, mesh file or scene .toml")
+    p.add_argument("-o", "--output", required=True)
+    p.add_argument("--mode", default="turntable", choices=MODES)
+    p.add_argument("--frames", type=count(2), default=36)
+    p.add_argument("--fps", type=count(1), default=12)
+    add_view_args(p)
+    p.set_defaults(func=cmd_animate, width=480, height=360)

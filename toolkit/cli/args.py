@@ -1,0 +1,96 @@
+"""(split from cli.py; see its docstring)"""
+
+from __future__ import annotations
+import argparse
+import sys
+import warnings
+from toolkit.errors import ToolkitError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the toolkit's error form: one line `sumie: error: WHERE: PROBLEM`, exit 2."""
+
+    def error(self, message: str) -> None:  # argparse's own prints the usage block first
+        self.exit(2, f"sumie: error: {message}\n")
+
+
+def count(minimum: int):
+    """An argparse type: an int of at least `minimum`."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+    return parse
+
+
+def vec3(text: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected x,y,z, got {text!r}") from None
+    return x, y, z
+
+
+def add_view_args(p: argparse.ArgumentParser) -> None:
+    from toolkit.camera import Camera, Light
+
+    cam, light = Camera(), Light()
+    p.add_argument("--width", type=count(1), default=1024)
+    p.add_argument("--height", type=count(1), default=768)
+    p.add_argument("--yaw", type=float, default=cam.yaw, help="degrees about the vertical axis")
+    p.add_argument("--pitch", type=float, default=cam.pitch, help="degrees above the horizon")
+    p.add_argument("--distance", type=float, default=cam.distance, help="in unit-box sizes")
+    p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
+    p.add_argument("--light", type=vec3, default=light.position, help="world position x,y,z")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter")
+    p.add_argument("--texture", action="append", default=[], metavar="NAME=PNG",
+                   help="replace a procedural texture (paper, tone, brush-0..2) with an image file")
+
+
+def texture_overrides(pairs: list[str]) -> dict:
+    """`--texture NAME=PATH` pairs as {name: RGB array}; unknown names and unreadable files fail."""
+    from toolkit.mesh import textures
+
+    known = set(textures.RENDERER_TEXTURES)
+    out = {}
+    for pair in pairs:
+        name, _, path = pair.partition("=")
+        if name not in known or not path:
+            raise ToolkitError(f"--texture {pair}", f"expected NAME=PATH with NAME one of {', '.join(sorted(known))}")
+        out[name] = textures.load_texture(path)
+    return out
+
+
+def camera_from_args(args: argparse.Namespace):
+    from toolkit.camera import Camera, Light
+
+    check_size(args.width, args.height)
+    try:
+        return Camera(yaw=args.yaw, pitch=args.pitch, distance=args.distance, fov=args.fov), Light(args.light)
+    except ToolkitError as exc:
+        raise ToolkitError("--" + exc.where.split(".")[-1].replace("position", "light"), exc.problem) from None
+
+
+def check_size(width: int, height: int) -> None:
+    """Framebuffer sizes every command accepts (the GL limit of the drivers we run on)."""
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise ToolkitError("--width/--height", f"{width}x{height} not within 16..8192")
+
+
+def configure_logging(verbose: int, quiet: bool) -> None:
+    """The toolkit's loggers ("sumie.*") to stderr: warnings by default, -v info, -vv debug, -q errors."""
+    import logging
+
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    logger = logging.getLogger("sumie")
+    logger.setLevel(level)
+    if not logger.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("sumie: %(message)s"))
+        logger.addHandler(handler)
+    if quiet:
+        warnings.simplefilter("ignore")

@@ -1,0 +1,56 @@
+"""(split from references.py; see its docstring)"""
+
+from __future__ import annotations
+import argparse
+import json
+from pathlib import Path
+import numpy as np
+from toolkit.evaluation import likeness as lk
+from toolkit.errors import ToolkitError
+from toolkit.files import write_text_atomic
+from toolkit.evaluation.references import build_profile, describe, leave_one_out, load_profile, read_image, score
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    if not 0.0 <= args.border < 0.45:
+        raise ToolkitError("--border", f"{args.border:g} not in 0..0.45 (a fraction trimmed from each side)")
+    profile = load_profile(args.references)
+    rows = {}
+    for name in args.images:
+        path = Path(name)
+        if not path.is_file():
+            raise ToolkitError(name, "image not found")
+        desc = describe(read_image(path), border=args.border)
+        scores = score(desc, profile, exclude=path.name if args.references and path.name in profile["images"] else None)
+        rows[name] = {**{k: v for k, v in desc.items() if k not in ("hist", "features")}, **desc["features"], **scores}
+    if args.json:
+        print(json.dumps(rows, indent=2, sort_keys=True))
+        return
+    keys = ["painting_likeness", "inside_references", "coverage", "tone_emd_median", "stroke_width_median",
+            "edge_softness", "stroke_count", "endpoints_per_100px"]
+    print("| image | " + " | ".join(keys) + " |\n|---|" + "---:|" * len(keys))
+    for name, row in rows.items():
+        print(f"| {Path(name).name} | " + " | ".join(f"{row[k]:.4f}" for k in keys) + " |")
+
+
+def cmd_profile(args: argparse.Namespace) -> None:
+    profile = build_profile(Path(args.folder))
+    out = Path(args.output)
+    write_text_atomic(out, json.dumps(profile, indent=1, sort_keys=True))
+    loo = leave_one_out(profile)
+    spread, _ = lk.reference_spread(profile)
+    print(f"{out}: {len(profile['images'])} references; leave-one-out EMD median {np.median(loo):.4f}, "
+          f"range {loo.min():.4f}..{loo.max():.4f}; likeness distance median {np.median(spread):.3f}")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("evaluate", help="tone and stroke metrics of images against reference paintings")
+    p.add_argument("images", nargs="+")
+    p.add_argument("--references", help="folder of reference paintings (default: the shipped profile)")
+    p.add_argument("--border", type=float, default=0.0, help="fraction trimmed from each side")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_evaluate)
+    p = sub.add_parser("profile-references", help="write the derived profile of a reference folder")
+    p.add_argument("folder")
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(func=cmd_profile)

@@ -1,0 +1,66 @@
+"""The `sumie` command: one subcommand per stage; user errors print one line and exit 2."""
+
+from __future__ import annotations
+import argparse
+import importlib
+import sys
+import warnings
+from toolkit.errors import ToolkitError
+from toolkit.cli.args import Parser, add_view_args, configure_logging, count
+from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from toolkit import __version__
+
+    parser = Parser(prog="sumie", description="Real-time sumi-e rendering toolkit")
+    parser.add_argument("--version", action="version", version=f"sumie {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, dest="log_verbose",
+                        help="more messages (-v: each step, -vv: debug)")
+    parser.add_argument("-q", action="store_true", dest="log_quiet", help="errors only")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sub.add_parser("meshes", help="list the mesh catalogue").set_defaults(func=cmd_meshes)
+
+    p = sub.add_parser("textures", help="write the procedural textures as PNG")
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(func=cmd_textures)
+
+    p = sub.add_parser("render", help="render a catalogue mesh or a mesh file")
+    p.add_argument("mesh")
+    p.add_argument("-o", "--output", required=True)
+    add_view_args(p)
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("bench", help="median GPU-synchronised frame time per mesh")
+    p.add_argument("meshes", nargs="+")
+    p.add_argument("--frames", type=count(1), default=60)
+    p.add_argument("--warmup", type=count(0), default=5)
+    add_view_args(p)
+    p.set_defaults(func=cmd_bench)
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"toolkit.cli.{name}").register(sub)
+    return parser
+
+
+# Modules that add their own subcommands: each has register(subparsers), called as the parser
+# is built (the viewer's window libraries load only when `sumie view` runs).
+COMMAND_MODULES = ("preprocess", "evaluate", "validate", "run", "animate", "view")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run a subcommand; a ToolkitError is one line on stderr and exit status 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    configure_logging(args.log_verbose, args.log_quiet)
+    warnings.formatwarning = lambda msg, *a, **k: f"warning: {msg}\n"
+    try:
+        args.func(args)
+    except ToolkitError as exc:
+        print(f"sumie: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sumie: interrupted", file=sys.stderr)
+        return 130
+    return 0

@@ -1,0 +1,179 @@
+"""`sumie preprocess` and `sumie compare`: run a recipe, report it, render before and after."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.mesh.catalog import get_mesh
+from toolkit.errors import ToolkitError
+from toolkit.files import atomic_path, write_text_atomic
+from toolkit.evaluation.measure import measure_render
+from toolkit.evaluation.references import load_profile
+from toolkit.preprocessing.operations import Step, StepReport
+from toolkit.preprocessing.recipes import parse_step, recipe_steps, run_steps
+
+COMPARE_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
+                   "faceting_index", "back_face_leak", "tone_emd_median"]
+REPORT_COLUMNS = ["op", "seconds", "vertices_before", "vertices_after", "faces_before", "faces_after",
+                  "hausdorff_mean_pct", "hausdorff_max_pct", "min_angle_deg", "p5_angle_deg", "mean_aspect",
+                  "manifold", "watertight", "note"]
+
+
+def steps_from_args(args: argparse.Namespace) -> list[Step]:
+    if args.recipe and args.step:
+        raise ToolkitError("--recipe/--step", "give a recipe or steps, not both")
+    if args.recipe:
+        return recipe_steps(args.recipe)
+    if not args.step:
+        raise ToolkitError("--recipe/--step", "give --recipe NAME or at least one --step op:key=value")
+    return [parse_step(s) for s in args.step]
+
+
+def format_report(reports: list[StepReport]) -> str:
+    """The per-step report as a Markdown table."""
+    lines = ["| " + " | ".join(REPORT_COLUMNS) + " |", "|" + "---|" * len(REPORT_COLUMNS)]
+    for r in reports:
+        row = asdict(r)
+        cells = [f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in REPORT_COLUMNS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+MESH_OUTPUTS = {".obj", ".ply", ".stl", ".off"}
+
+
+def check_mesh_output(path: Path) -> None:
+    """A mesh path pymeshlab can write, checked before any work."""
+    if path.is_dir():
+        raise ToolkitError(str(path), "is a directory, not a mesh file to write")
+    if path.suffix.lower() not in MESH_OUTPUTS:
+        raise ToolkitError(str(path), f"unknown mesh extension '{path.suffix}' (use {', '.join(sorted(MESH_OUTPUTS))})")
+
+
+def write_mesh(path: Path, mesh) -> None:
+    """Write a mesh atomically with pymeshlab (the extension picks the format)."""
+    from toolkit.preprocessing.bridge import to_meshset
+
+    check_mesh_output(path)
+    ms = to_meshset(mesh)
+    with atomic_path(path) as tmp:
+        try:
+            ms.save_current_mesh(str(tmp))
+        except Exception as exc:  # pymeshlab raises its own exception type per format
+            raise ToolkitError(str(path), f"cannot write mesh ({exc})") from None
+
+
+def cmd_preprocess(args: argparse.Namespace) -> None:
+    from toolkit.mesh.core import denormalise
+
+    check_mesh_output(Path(args.output))
+    mesh = get_mesh(args.input)
+    result, reports = run_steps(mesh, steps_from_args(args), use_cache=not args.no_cache)
+    write_mesh(Path(args.output), denormalise(result, mesh.frame))  # the input's coordinates, not the unit box
+    print(format_report(reports))
+    print(f"{args.output}: {result.position_count} vertices, {result.face_count} faces")
+
+
+def cmd_compare(args: argparse.Namespace) -> None:
+    from toolkit.rendering.bench import median_frame_ms
+    from toolkit.camera import Camera, Light
+    from toolkit.rendering.gl import create_context
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import style_from_pairs
+    from toolkit.images import write_png
+
+    from toolkit.cli.args import check_size
+
+    check_size(args.width, args.height)
+    style = style_from_pairs(args.set)
+    mesh = get_mesh(args.mesh)
+    result, reports = run_steps(mesh, steps_from_args(args))
+    camera, light = Camera(), Light()
+    renderer = Renderer(create_context(), args.width, args.height)
+    out = Path(args.output)
+    truth = renderer.upload(get_mesh(args.truth) if args.truth else mesh)
+    profile = load_profile(None)
+    images, rows = [], []
+    for label, m in (("before", mesh), ("after", result)):
+        gpu = renderer.upload(m)
+        image = renderer.render(gpu, style, camera, light)
+        images.append(image)
+        metrics = measure_render(renderer, gpu, truth, image, style, camera, light, profile=profile)
+        rows.append({"mesh": label, "vertices": m.position_count, "faces": m.face_count,
+                     "median_ms": median_frame_ms(renderer, gpu, style, camera, light, frames=args.frames, warmup=3),
+                     **{k: metrics[k] for k in COMPARE_METRICS}})
+        gpu.release()
+    write_png(out / "sheet.png", np.hstack(images))
+    columns = ["mesh", "vertices", "faces", "median_ms", *COMPARE_METRICS]
+    table = "| " + " | ".join(columns) + " |\n|" + "---|" * len(columns) + "\n" + "\n".join(
+        "| " + " | ".join(f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in columns) + " |"
+        for r in rows)
+    text = (f"# {mesh.name}: {args.recipe or 'custom steps'}\n\n## Steps\n\n{format_report(reports)}\n\n"
+            f"## Render and metrics ({args.width}x{args.height}, {renderer.ctx.info['GL_RENDERER']}, "
+            f"median of {args.frames} frames; ground truth: {args.truth or mesh.name})\n\n{table}\n")
+    write_text_atomic(out / "compare.md", text)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text_atomic(out / "frames.csv", buf.getvalue())
+    print(text)
+
+
+def register(sub) -> None:
+    """Add `preprocess` and `compare` to the sumie command."""
+    from toolkit.cli.args import count
+
+    p = sub.add_parser("preprocess", help="run preprocessing steps on a mesh and write it")
+    p.add_argument("input")
+    p.add_argument("output")
+    p.add_argument("--recipe")
+    p.add_argument("--step", action="append", default=[], metavar="OP:KEY=VALUE,...")
+    p.add_argument("--no-cache", action="store_true")
+    p.set_defaults(func=cmd_preprocess)
+
+    p = sub.add_parser("compare", help="render a mesh before and after a recipe, with its report")
+    p.add_argument("mesh")
+    p.add_argument("--recipe")
+    p.add_argument("--step", action="append", default=[], metavar="OP:KEY=VALUE,...")
+    p.add_argument("-o", "--output", required=True)
+    p.add_argument("--width", type=count(1), default=1024)
+    p.add_argument("--height", type=count(1), default=768)
+    p.add_argument("--frames", type=count(1), default=30)
+    p.add_argument("--truth", help="mesh rendered as ground truth (default: the input mesh)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.set_defaults(func=cmd_compare)
+    register_bench_ops(sub)
+
+
+def cmd_bench_ops(args: argparse.Namespace) -> None:
+    """Seconds per preprocessing operation on UV spheres of about 10k, 100k and 1M faces."""
+    import time
+
+    from toolkit.mesh.core import make_mesh
+    from toolkit.mesh.procedural import uv_sphere
+    from toolkit.preprocessing.operations import OPS
+
+    plan = {"repair": {}, "decimate": {"ratio": 0.5}, "smooth": {"method": "taubin", "steps": 5},
+            "smooth_normals": {"steps": 5}, "normals": {"crease": 35.0}, "subdivide": {"scheme": "midpoint"}}
+    print("| faces | " + " | ".join(plan) + " |\n|---:|" + "---:|" * len(plan))
+    for segments in (100, 316, 1000):  # about s^2 faces: ~10k, ~100k, ~1M
+        v, f, _ = uv_sphere(segments, segments // 2)
+        mesh = make_mesh(f"sphere-{len(f)}", v, f)
+        cells = []
+        for op, params in plan.items():
+            start = time.perf_counter()
+            OPS[op](mesh, params)
+            cells.append(f"{time.perf_counter() - start:.3f}")
+        print(f"| {mesh.face_count} | " + " | ".join(cells) + " |", flush=True)
+
+
+def register_bench_ops(sub) -> None:
+    sub.add_parser("bench-ops", help="seconds per preprocessing operation at 10k/100k/1M faces"
+                   ).set_defaults(func=cmd_bench_ops)

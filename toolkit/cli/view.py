@@ -1,0 +1,33 @@
+"""(split from viewer.py; see its docstring)"""
+
+from __future__ import annotations
+import argparse
+from toolkit.errors import ToolkitError
+from toolkit.viewer.app import run_viewer
+
+
+def cmd_view(args: argparse.Namespace) -> None:
+    from toolkit.cli.args import camera_from_args, texture_overrides
+    from toolkit.rendering.style import style_from_pairs
+
+    if (args.screenshot is None) != (args.after is None):
+        raise ToolkitError("--screenshot/--after", "give both or neither")
+    if args.after is not None and args.after < 1:
+        raise ToolkitError("--after", "must be >= 1")
+    args.camera, args.light = camera_from_args(args)
+    args.style = style_from_pairs(args.set)
+    args.textures = texture_overrides(args.texture)
+    run_viewer(args)
+
+
+def register(sub) -> None:
+    from toolkit.cli.args import add_view_args
+
+    p = sub.add_parser("view", help="interactive viewer with live controls (needs the viewer extra)")
+    p.add_argument("mesh")
+    p.add_argument("--recipe")
+    p.add_argument("--screenshot", help="with --after N: write the window's image here and exit")
+    p.add_argument("--after", type=int, help="frames to render before the screenshot")
+    p.add_argument("--no-panel", action="store_true", help="hide the control panel")
+    add_view_args(p)
+    p.set_defaults(func=cmd_view)

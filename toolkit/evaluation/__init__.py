@@ -1,0 +1,1 @@
+"""Evaluation: metrics, line truth, painting-likeness, references (no GL in the metrics)."""

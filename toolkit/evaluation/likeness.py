@@ -1,0 +1,140 @@
+"""Painting-likeness: how typical an image's ink statistics are among real sumi-e paintings.
+
+Style features only (no content, no downloaded weights), measured at one scale (longest side
+`FEATURE_SIDE`), standardised by the references' median and MAD, and scored as the mean
+distance to the `K` nearest references. The score is conformal: the fraction of references
+that lie farther from the rest (leave-one-out) than this image lies from them, so 1 = more
+typical than every reference and the references' own scores spread evenly over [0, 1].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from skimage import feature, morphology
+
+from toolkit.evaluation import metrics as ev
+
+FEATURE_SIDE = 512
+K = 3                 # nearest references averaged into a distance
+SOLID = 0.3           # ink density that counts as part of a stroke (pale washes included)
+INSIDE_PERCENTILE = 10  # inside_references: likeness at or above this percentile of the references' own
+FEATURES = ("coverage", "ink_tone_p25", "ink_tone_p50", "ink_tone_p90", "stroke_width_median",
+            "stroke_width_spread", "width_variation", "edge_softness", "lbp_nonuniform", "lbp_entropy",
+            "empty_cells", "cell_coverage_std")
+
+
+def at_feature_scale(image: np.ndarray) -> np.ndarray:
+    """The image scaled (area filter) so its longest side is at most FEATURE_SIDE."""
+    import cv2
+
+    scale = FEATURE_SIDE / max(image.shape[:2])
+    return cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else image
+
+
+def style_features(density: np.ndarray, valid: np.ndarray, grey: np.ndarray) -> dict[str, float]:
+    """The FEATURES of one image from its ink density, counted mask and grey image (same scale).
+
+    coverage: fraction inked (density > ev.INK); ink_tone_p*: density quantiles of inked pixels;
+    stroke_width_*: 2 x distance to paper along the skeleton of density >= SOLID (median px,
+    IQR / median); width_variation: median coefficient of variation of width within 7 px
+    along strokes; edge_softness: median width (px) of ink boundaries, local contrast over
+    gradient; lbp_*: uniform LBP (P=8, R=1) on inked pixels, non-uniform fraction and entropy
+    (bits); empty_cells / cell_coverage_std: a 4 x 4 grid's nearly empty cells and spread."""
+    inked = valid & (density > ev.INK)
+    tone = np.percentile(density[inked], [25, 50, 90]) if inked.any() else np.zeros(3)
+    solid = valid & (density >= SOLID)
+    width = 2.0 * ndimage.distance_transform_edt(solid)
+    skeleton = morphology.skeletonize(solid)
+    widths = width[skeleton]
+    median = float(np.median(widths)) if widths.size else 0.0
+    spread = float(np.subtract(*np.percentile(widths, [75, 25])) / median) if median > 0 else 0.0
+    return {"coverage": ev.coverage(density, valid), "ink_tone_p25": float(tone[0]),
+            "ink_tone_p50": float(tone[1]), "ink_tone_p90": float(tone[2]),
+            "stroke_width_median": median, "stroke_width_spread": spread,
+            "width_variation": _width_variation(width, skeleton), "edge_softness": edge_softness(density, valid),
+            **_texture(grey, inked), **_composition(density, valid)}
+
+
+def _width_variation(width: np.ndarray, skeleton: np.ndarray, *, window: int = 7) -> float:
+    s = skeleton.astype(float)
+    count = ndimage.uniform_filter(s, window)
+    if not skeleton.any():
+        return 0.0
+    mean = ndimage.uniform_filter(width * s, window)[skeleton] / count[skeleton]
+    mean_sq = ndimage.uniform_filter(width ** 2 * s, window)[skeleton] / count[skeleton]
+    std = np.sqrt(np.maximum(mean_sq - mean ** 2, 0.0))
+    return float(np.median(std / np.maximum(mean, 1e-6)))
+
+
+def edge_softness(density: np.ndarray, valid: np.ndarray) -> float:
+    """Median width in px of ink boundaries: local contrast (5 x 5 range) over gradient
+    magnitude, on the 1-px ring around density >= SOLID where the contrast exceeds 0.2.
+    About 1 for a hard edge, larger for ink that fades into the paper."""
+    solid = density >= SOLID
+    ring = valid & (ndimage.binary_dilation(solid) ^ ndimage.binary_erosion(solid))
+    contrast = ndimage.maximum_filter(density, 5) - ndimage.minimum_filter(density, 5)
+    gradient = np.hypot(ndimage.sobel(density, 0), ndimage.sobel(density, 1)) / 8.0
+    sel = ring & (contrast > 0.2)
+    if not sel.any():
+        return 0.0
+    return float(np.median(np.clip(contrast[sel] / np.maximum(gradient[sel], 1e-3), 0.0, 20.0)))
+
+
+def _texture(grey: np.ndarray, inked: np.ndarray) -> dict[str, float]:
+    codes = feature.local_binary_pattern((grey * 255).astype(np.uint8), 8, 1, method="uniform")
+    if not inked.any():
+        return {"lbp_nonuniform": 0.0, "lbp_entropy": 0.0}
+    hist = np.bincount(codes[inked].astype(int), minlength=10)[:10] / inked.sum()
+    nz = hist[hist > 0]
+    return {"lbp_nonuniform": float(hist[9]), "lbp_entropy": float(-(nz * np.log2(nz)).sum())}
+
+
+def _composition(density: np.ndarray, valid: np.ndarray, *, grid: int = 4) -> dict[str, float]:
+    h, w = density.shape
+    cells = [ev.coverage(density[i * h // grid:(i + 1) * h // grid, j * w // grid:(j + 1) * w // grid],
+                         valid[i * h // grid:(i + 1) * h // grid, j * w // grid:(j + 1) * w // grid])
+             for i in range(grid) for j in range(grid)]
+    return {"empty_cells": float(np.mean(np.array(cells) < 0.02)), "cell_coverage_std": float(np.std(cells))}
+
+
+def _matrix(profile: dict, exclude: str | None = None) -> tuple[list[str], np.ndarray]:
+    names = [n for n in profile["images"] if n != exclude]
+    return names, np.array([[profile["images"][n]["features"][f] for f in FEATURES] for n in names], float)
+
+
+def _standardise(refs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    centre = np.median(refs, axis=0)
+    mad = 1.4826 * np.median(np.abs(refs - centre), axis=0)
+    return centre, np.maximum(mad, np.maximum(0.05 * np.abs(centre), 1e-3))
+
+
+def _distance(z: np.ndarray, others: np.ndarray) -> float:
+    d = np.sort(np.linalg.norm(others - z, axis=1) / np.sqrt(len(FEATURES)))
+    return float(d[:K].mean())
+
+
+def reference_spread(profile: dict, exclude: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Each reference's leave-one-out distance to the others, and its own likeness among them."""
+    _, refs = _matrix(profile, exclude)
+    centre, scale = _standardise(refs)
+    z = np.clip((refs - centre) / scale, -10, 10)
+    loo = np.array([_distance(z[i], np.delete(z, i, axis=0)) for i in range(len(z))])
+    own = np.array([float(np.mean(np.delete(loo, i) > loo[i])) for i in range(len(loo))])
+    return loo, own
+
+
+def painting_likeness(features: dict[str, float], profile: dict, *, exclude: str | None = None) -> dict[str, float]:
+    """painting_likeness in [0, 1], its distance, and inside_references (1 when the likeness is
+    at least the INSIDE_PERCENTILE-th percentile of the references' own leave-one-out scores).
+    `exclude` leaves one reference out (scoring a reference against the rest)."""
+    _, refs = _matrix(profile, exclude)
+    centre, scale = _standardise(refs)
+    z_refs = np.clip((refs - centre) / scale, -10, 10)
+    z = np.clip((np.array([features[f] for f in FEATURES]) - centre) / scale, -10, 10)
+    distance = _distance(z, z_refs)
+    loo, own = (np.asarray(profile["spread"][k]) for k in ("loo", "own")) if exclude is None and "spread" in profile \
+        else reference_spread(profile, exclude)
+    likeness = float(np.mean(loo > distance))
+    return {"painting_likeness": likeness, "likeness_distance": distance,
+            "inside_references": float(likeness >= np.percentile(own, INSIDE_PERCENTILE))}

@@ -1,0 +1,291 @@
+"""Geometric line truth: the lines a mesh has, from its own geometry, not from the renderer's
+interpolated normals.
+
+Occluding contours, boundaries and creases from face (geometric) normals and face adjacency,
+crease = dihedral angle above `crease_angle`. Two independent computations:
+
+- `image_lines`: per pixel, on the face-id and depth buffers of the front-most surface;
+- `feature_edges` + `Renderer.visible_edges`: the mesh's feature edges in object space,
+  rasterised as 1-px lines with a depth test.
+
+They must agree (tests/test_linetruth.py), which is how we know neither is wrong. Neither uses
+vertex normals, so a mesh whose vertices are shared across sharp edges keeps its creases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numpy as np
+
+from toolkit.camera import Camera
+from toolkit.mesh.core import Mesh, face_normals
+
+DEPTH_JUMP = 0.02  # relative depth step beyond the surface's own slope: an occlusion
+
+
+@dataclass(frozen=True)
+class LineTruth:
+    """True line pixels (H, W) bool, 1 px wide, top row first.
+
+    contour: occluding contours and boundaries (silhouettes, folds, open edges);
+    crease: visible edges whose dihedral angle exceeds the crease angle."""
+
+    contour: np.ndarray
+    crease: np.ndarray
+
+    @property
+    def lines(self) -> np.ndarray:
+        return self.contour | self.crease
+
+
+@dataclass(frozen=True)
+class EdgeTable:
+    """Undirected edges of a mesh over welded positions (UV seams are not edges).
+
+    ends (E, 2) welded position ids; faces (E, 2) the two faces of a manifold edge (-1 for the
+    second face of a boundary edge); count (E,) faces per edge (> 2: non-manifold);
+    flipped (E,) the two faces are oriented inconsistently across the edge; component (M,)
+    each face's connected part; intersections (I, 2, 3) segments where parts cross."""
+
+    positions: np.ndarray
+    ends: np.ndarray
+    faces: np.ndarray
+    count: np.ndarray
+    flipped: np.ndarray
+    component: np.ndarray
+    intersections: np.ndarray
+
+
+def weld(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """(distinct positions (P, 3), faces (M, 3) over them): vertices split at UV seams merged."""
+    positions, inverse = np.unique(mesh.vertices, axis=0, return_inverse=True)
+    return positions, inverse.reshape(-1)[mesh.faces]
+
+
+_EDGE_TABLES: dict[str, EdgeTable] = {}  # by mesh content: the runner scores one truth mesh many times
+
+
+def edge_table(mesh: Mesh) -> EdgeTable:
+    """Every edge once, with its faces; vectorised (no per-edge Python loop)."""
+    key = mesh.content_hash()
+    if key not in _EDGE_TABLES:
+        if len(_EDGE_TABLES) >= 8:
+            _EDGE_TABLES.pop(next(iter(_EDGE_TABLES)))
+        _EDGE_TABLES[key] = _build_edge_table(mesh)
+    return _EDGE_TABLES[key]
+
+
+def _build_edge_table(mesh: Mesh) -> EdgeTable:
+    positions, faces = weld(mesh)
+    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    undirected = np.sort(directed, axis=1)
+    ends, inverse, count = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    order = np.argsort(inverse, kind="stable")
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    first = order[start]
+    second = np.where(count >= 2, order[np.minimum(start + 1, len(order) - 1)], -1)
+    edge_faces = np.stack([first // 3, np.where(second >= 0, second // 3, -1)], axis=1)
+    # Coherent neighbours traverse their shared edge in opposite directions.
+    same_direction = (second >= 0) & (directed[first, 0] == directed[np.maximum(second, 0), 0])
+    component = _components(faces, len(positions))
+    segments = intersection_segments(positions[faces].astype(np.float64), component)
+    return EdgeTable(positions, ends, edge_faces, count, same_direction, component, segments)
+
+
+def _components(faces: np.ndarray, n_positions: int) -> np.ndarray:
+    """Connected part of each face (faces sharing a position are connected), via scipy.sparse."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(faces)
+    rows = np.repeat(np.arange(m), 3)
+    graph = coo_matrix((np.ones(3 * m), (rows, faces.reshape(-1) + m)), shape=(m + n_positions,) * 2)
+    _, labels = connected_components(graph, directed=False)
+    return labels[:m]
+
+
+def intersection_segments(triangles: np.ndarray, component: np.ndarray) -> np.ndarray:
+    """Segments (I, 2, 3) where triangles (M, 3, 3) of different parts cross (wing through
+    fuselage): visible lines no edge of either part carries. Coplanar pairs are skipped.
+
+    Written by hand (Moller 1997's interval test, vectorised over candidate pairs from a scipy
+    KD-tree): none of the pinned libraries returns triangle-triangle intersection segments."""
+    if component.max(initial=0) == 0:
+        return np.zeros((0, 2, 3), np.float32)
+    centroids = triangles.mean(axis=1)
+    radius = np.linalg.norm(triangles - centroids[:, None], axis=2).max(axis=1)
+    pairs = _candidate_pairs(triangles, centroids, radius, component)
+    if not len(pairs):
+        return np.zeros((0, 2, 3), np.float32)
+    a, b = triangles[pairs[:, 0]], triangles[pairs[:, 1]]
+    seg_a, ok_a = _plane_cut(a, b)
+    seg_b, ok_b = _plane_cut(b, a)
+    direction = np.cross(_normal(a), _normal(b))
+    t_a = np.einsum("pkj,pj->pk", seg_a, direction)
+    t_b = np.einsum("pkj,pj->pk", seg_b, direction)
+    lo = np.maximum(t_a.min(1), t_b.min(1))
+    hi = np.minimum(t_a.max(1), t_b.max(1))
+    ok = ok_a & ok_b & (hi > lo) & (np.linalg.norm(direction, axis=1) > 1e-12)
+    # The overlap of the two cuts, as points on seg_a (both lie on the planes' common line).
+    span = np.where(np.abs(t_a[:, 1] - t_a[:, 0]) > 1e-30, t_a[:, 1] - t_a[:, 0], 1.0)
+    ends = [seg_a[:, 0] + ((t - t_a[:, 0]) / span)[:, None] * (seg_a[:, 1] - seg_a[:, 0]) for t in (lo, hi)]
+    return np.stack(ends, axis=1)[ok].astype(np.float32)
+
+
+def _candidate_pairs(triangles: np.ndarray, centroids: np.ndarray, radius: np.ndarray,
+                     component: np.ndarray) -> np.ndarray:
+    """Face pairs (K, 2) of different parts whose bounding spheres overlap: for each pair of parts
+    with overlapping boxes, only the faces inside the other's box, matched with a KD-tree."""
+    from scipy.spatial import cKDTree
+
+    parts = [np.flatnonzero(component == c) for c in range(component.max() + 1)]
+    lo = np.array([triangles[p].reshape(-1, 3).min(0) for p in parts])
+    hi = np.array([triangles[p].reshape(-1, 3).max(0) for p in parts])
+    overlap = np.all((lo[:, None] <= hi[None]) & (lo[None] <= hi[:, None]), axis=2)
+    found = []
+    for i, j in zip(*np.nonzero(np.triu(overlap, 1))):
+        a = parts[i][np.all((triangles[parts[i]] >= lo[j]).any(1) & (triangles[parts[i]] <= hi[j]).any(1), axis=1)]
+        b = parts[j][np.all((triangles[parts[j]] >= lo[i]).any(1) & (triangles[parts[j]] <= hi[i]).any(1), axis=1)]
+        if not len(a) or not len(b):
+            continue
+        reach = float(radius[a].max() + radius[b].max())
+        near = cKDTree(centroids[a]).query_ball_tree(cKDTree(centroids[b]), reach)
+        rows = np.repeat(a, [len(n) for n in near])
+        cols = b[np.concatenate([np.asarray(n, int) for n in near])] if len(rows) else rows
+        found.append(np.stack([rows, cols], 1))
+    pairs = np.concatenate(found) if found else np.zeros((0, 2), int)
+    dist = np.linalg.norm(centroids[pairs[:, 0]] - centroids[pairs[:, 1]], axis=1)
+    return pairs[dist <= radius[pairs[:, 0]] + radius[pairs[:, 1]]]
+
+
+def _normal(tri: np.ndarray) -> np.ndarray:
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+
+
+def _plane_cut(tri: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where each triangle crosses the plane of `other`: a segment (P, 2, 3), and whether it does."""
+    n = _normal(other)
+    s = np.einsum("pkj,pj->pk", tri - other[:, :1], n)
+    scale = np.abs(tri).max(axis=(1, 2)) + 1e-30
+    s = np.where(np.abs(s) < 1e-9 * scale[:, None], 1e-9 * scale[:, None], s)  # touching counts as above
+    with np.errstate(divide="ignore", invalid="ignore"):  # non-crossing edges are discarded below
+        points = np.stack([tri[:, k] + (s[:, k] / (s[:, k] - s[:, (k + 1) % 3]))[:, None] * (tri[:, (k + 1) % 3] - tri[:, k])
+                           for k in range(3)], axis=1)
+    crosses = np.stack([s[:, k] * s[:, (k + 1) % 3] < 0 for k in range(3)], axis=1)
+    ok = crosses.sum(1) == 2
+    order = np.argsort(~crosses, axis=1, kind="stable")[:, :2]  # the two crossed edges first
+    return np.take_along_axis(points, order[:, :, None], axis=1), ok
+
+
+def feature_edges(mesh: Mesh, eye: np.ndarray, *, crease_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Object-space line segments (S, 2, 3) seen from `eye` (model space), and whether each is a
+    crease (else a contour or boundary).
+
+    Boundary: one face. Non-manifold: more than two faces (drawn as a boundary). Crease: the
+    dihedral angle between the two face normals exceeds `crease_angle` degrees. Contour: one
+    face turned towards the eye and the other away (Hertzmann and Zorin 2000). Intersections
+    of separate parts count as creases."""
+    table = edge_table(mesh)
+    normals = face_normals(mesh.vertices, mesh.faces)
+    centroids = mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1)
+    facing = np.einsum("ij,ij->i", normals, np.asarray(eye, float) - centroids) > 0
+    manifold = table.count == 2
+    f0, f1 = table.faces[:, 0], np.maximum(table.faces[:, 1], 0)
+    sign = np.where(table.flipped, -1.0, 1.0)
+    cos = np.einsum("ij,ij->i", normals[f0], normals[f1]) * sign
+    crease = manifold & (cos < np.cos(np.radians(crease_angle)))
+    contour = manifold & ((facing[f0] != facing[f1]) ^ table.flipped)
+    border = ~manifold
+    keep = crease | contour | border
+    segments = np.concatenate([table.positions[table.ends[keep]].astype(np.float32), table.intersections])
+    is_crease = np.concatenate([(crease & ~contour)[keep], np.ones(len(table.intersections), bool)])
+    return segments, is_crease
+
+
+def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Camera, *, crease_angle: float,
+                pixel_angle: float, depth_jump: float = DEPTH_JUMP) -> LineTruth:
+    """Line pixels from the face-id and linear-depth buffers of `mesh` seen by `camera`.
+
+    For each pixel p on the object and each 4-neighbour q inside the frame (the frame border
+    is no contour): contour when q is off the object, or farther than the surface's slope
+    explains (d_q > d_p (1 + depth_jump) + 2 d_p a tan(theta), a the pixel angle, theta the
+    angle of p's face to the view ray), or when q is on a continuous surface whose face turns
+    the other way. Crease when the surface is continuous and the two faces' normals are more
+    than `crease_angle` apart, or belong to different connected parts (where parts meet or
+    cross); marked on one side only, so lines are 1 px wide."""
+    normals = face_normals(mesh.vertices, mesh.faces)
+    table = edge_table(mesh)
+    view = camera.view()
+    n_view = normals @ view[:3, :3].T
+    centroids = mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1)
+    to_eye = camera.eye()[None, :] - centroids
+    facing = np.einsum("ij,ij->i", normals, to_eye) > 0
+    folds = _fold_faces(table, facing)
+    pair_keys = _adjacent_keys(table, len(facing))
+    cos_view = np.abs(np.einsum("ij,ij->i", normals, to_eye)) / np.maximum(np.linalg.norm(to_eye, axis=1), 1e-30)
+
+    on = face_id >= 0
+    f = np.where(on, face_id, 0)
+    d = np.where(on, depth, 0.0).astype(np.float64)  # off-object pixels are excluded by `on`
+    nz = np.clip(cos_view[f], 0.1, 1.0)
+    slope = 2.0 * d * pixel_angle * np.sqrt(1.0 - nz * nz) / nz
+    cos_limit = np.cos(np.radians(crease_angle))
+    contour = np.zeros(on.shape, bool)
+    crease = np.zeros(on.shape, bool)
+    for axis in (0, 1):
+        for shift in (1, -1):
+            q_on, q_f, q_d = (_neighbour(a, axis, shift, fill) for a, fill in ((on, True), (f, 0), (d, 0.0)))
+            inside = _neighbour(np.ones_like(on), axis, shift, False)
+            q_d = np.where(inside, q_d, d)  # out of frame: as if continuous, never a line
+            q_on = q_on | ~inside
+            q_f = np.where(inside, q_f, f)
+            far = q_on & (q_d > d * (1 + depth_jump) + slope)
+            continuous = q_on & ~far & (np.abs(q_d - d) <= d * depth_jump + slope)
+            other = continuous & (q_f != f)
+            # A fold: the surface turns away between p and q. Either q's face is seen from behind,
+            # or the back-facing faces between them cover no pixel (q's face is no neighbour of
+            # p's, and p's face borders a back-facing one).
+            hidden_fold = folds[f] & ~_adjacent(pair_keys, f, q_f, len(facing))
+            turned = other & facing[f] & ((facing[f] != facing[q_f]) | hidden_fold)
+            contour |= on & (~q_on | far | turned)
+            if shift == 1:
+                bent = np.einsum("...i,...i->...", n_view[f], n_view[q_f]) < cos_limit
+                crease |= on & other & (bent | (table.component[f] != table.component[q_f]))
+    return LineTruth(contour, crease & ~contour)
+
+
+def _fold_faces(table: EdgeTable, facing: np.ndarray) -> np.ndarray:
+    """(M,) bool: faces with a contour edge (a neighbour turned the other way)."""
+    manifold = table.count == 2
+    f0, f1 = table.faces[manifold, 0], table.faces[manifold, 1]
+    turn = (facing[f0] != facing[f1]) ^ table.flipped[manifold]
+    out = np.zeros(len(facing), bool)
+    out[f0[turn]] = out[f1[turn]] = True
+    return out
+
+
+def _adjacent_keys(table: EdgeTable, m: int) -> np.ndarray:
+    """Sorted keys min(f, g) * M + max(f, g) of face pairs sharing an edge."""
+    pairs = table.faces[table.count == 2]
+    return np.sort(pairs.min(1).astype(np.int64) * m + pairs.max(1))
+
+
+def _adjacent(keys: np.ndarray, f: np.ndarray, g: np.ndarray, m: int) -> np.ndarray:
+    query = np.minimum(f, g).astype(np.int64) * m + np.maximum(f, g)
+    at = np.minimum(np.searchsorted(keys, query), max(len(keys) - 1, 0))
+    return keys[at] == query if len(keys) else np.zeros(query.shape, bool)
+
+
+def _neighbour(a: np.ndarray, axis: int, shift: int, fill) -> np.ndarray:
+    """a shifted so that out[p] = a[p + shift along axis]; `fill` where that leaves the frame."""
+    out = np.full_like(a, fill)
+    src = [slice(None)] * a.ndim
+    dst = [slice(None)] * a.ndim
+    if shift > 0:
+        src[axis], dst[axis] = slice(shift, None), slice(None, -shift)
+    else:
+        src[axis], dst[axis] = slice(None, shift), slice(-shift, None)
+    out[tuple(dst)] = a[tuple(src)]
+    return out

@@ -1,0 +1,67 @@
+"""All metric groups for one render, given its renderer and a ground-truth mesh: shared by the
+experiment runner and `sumie compare`. The metrics themselves (toolkit.metrics) need no GL;
+this module gathers their inputs: buffers of the reference pass and reference renders."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from toolkit.evaluation import metrics as ev
+from toolkit.camera import Camera, Light
+from toolkit.evaluation.linetruth import image_lines
+from toolkit.rendering.style import Style
+
+METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
+
+
+def pixel_angle(camera: Camera, height: int) -> float:
+    """The angle one pixel subtends: 2 tan(fov/2) / height."""
+    return 2 * math.tan(math.radians(camera.fov) / 2) / height
+
+
+def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
+                   metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
+                   tolerance_px: float = 2.0, line_threshold: float = 0.5) -> dict[str, float]:
+    """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh.
+
+    tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
+    shading: against the ground-truth mesh rendered in the same style; leak: against the
+    front-only render."""
+    from toolkit.evaluation.references import describe_tone, load_profile, score
+
+    row: dict[str, float] = {}
+    truth = renderer.gbuffer(truth_gpu, camera)
+    cached = [truth] if gpu is truth_gpu else []
+
+    def own_buffers():  # the rendered mesh's own buffers, drawn once and only when needed
+        if not cached:
+            cached.append(renderer.gbuffer(gpu, camera))
+        return cached[0]
+
+    if {"strokes", "edges"} & set(metrics):
+        # Edges are judged on the edges alone: the same style with listing 1's white interior,
+        # so dark shading is not mistaken for drawn lines.
+        lines_only = renderer.render(gpu, style.updated(interior=False), camera, light)
+        density, _ = ev.ink_density(lines_only)
+    if "tone" in metrics:
+        tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
+        row.update(score(tone, profile or load_profile(None)))
+    if "strokes" in metrics:
+        row.update(ev.strokes(density, threshold=line_threshold))
+    if "edges" in metrics:
+        lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
+        gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
+                         pixel_angle=pixel_angle(camera, renderer.height))
+        row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
+        row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
+    if "shading" in metrics:
+        reference = renderer.render(truth_gpu, style, camera, light)
+        row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
+        buffers = own_buffers()
+        row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
+    if "leak" in metrics:
+        front = renderer.render(gpu, style, camera, light, front_only=True)
+        row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
+    return {k: float(v) for k, v in row.items()}

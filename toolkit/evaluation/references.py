@@ -1,0 +1,105 @@
+"""Reference paintings: a derived profile (histograms and stroke statistics, never the images),
+leave-one-out spread, and tone scores of an image against the set. `sumie evaluate` lives here."""
+
+from __future__ import annotations
+import hashlib
+import json
+from pathlib import Path
+import numpy as np
+from toolkit.evaluation import metrics as ev
+from toolkit.evaluation import likeness as lk
+from toolkit.errors import ToolkitError
+from toolkit.resources import DATA_DIR
+
+
+SHIPPED_PROFILE = DATA_DIR / "reference_profile.json"
+
+
+IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
+
+
+MAX_SIDE = 512  # images are scaled to this longest side so stroke statistics compare across sizes
+
+
+BORDER = 0.03   # trimmed from each side of a painting photograph (mounting, scroll edges)
+
+
+def read_image(path: Path) -> np.ndarray:
+    """An image to score, RGB, scaled to at most MAX_SIDE on its longest side."""
+    import cv2
+
+    from toolkit.images import read_rgb
+
+    image = read_rgb(path)
+    scale = MAX_SIDE / max(image.shape[:2])
+    if scale < 1:
+        image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+    return image
+
+
+def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Inked-pixel tone histogram, coverage and style features of one image (at the feature
+    scale), with the ink density and mask they came from."""
+    image = lk.at_feature_scale(image)
+    density, valid = ev.ink_density(image, border=border)
+    features = lk.style_features(density, valid, ev.grey(image))
+    tone = {"hist": ev.tone_histogram(density, mask=valid & (density > ev.INK)).round(6).tolist(),
+            "coverage": features["coverage"], "features": features}
+    return tone, density, valid
+
+
+def describe(image: np.ndarray, *, border: float = 0.0) -> dict:
+    """Tone histogram, coverage, style features and stroke statistics of one image."""
+    tone, density, valid = describe_tone(image, border=border)
+    return {**tone, **ev.strokes(density, mask=valid)}
+
+
+def build_profile(folder: Path) -> dict:
+    """The profile of every image in `folder`, with the MANIFEST's hash for provenance."""
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    if not files:
+        raise ToolkitError(str(folder), "no reference images (.jpg/.png) found")
+    manifest = folder / "MANIFEST.tsv"
+    return {"bins": ev.TONE_BINS, "max_side": MAX_SIDE, "border": BORDER,
+            "manifest_sha256": hashlib.sha256(manifest.read_bytes()).hexdigest() if manifest.is_file() else None,
+            "command": f"sumie profile-references {folder} -o toolkit/data/reference_profile.json",
+            "images": {p.name: describe(read_image(p), border=BORDER) for p in files}}
+
+
+def load_profile(folder: str | None) -> dict:
+    """A folder's profile when given, else the shipped one (so a fresh machine can score)."""
+    if folder:
+        path = Path(folder)
+        if not path.is_dir():
+            raise ToolkitError(str(path), "references folder not found")
+        profile = build_profile(path)
+    else:
+        profile = json.loads(SHIPPED_PROFILE.read_text())
+    profile["leave_one_out"] = leave_one_out(profile).tolist()  # once, not per scored image
+    loo, own = lk.reference_spread(profile)
+    profile["spread"] = {"loo": loo.tolist(), "own": own.tolist()}
+    return profile
+
+
+def leave_one_out(profile: dict) -> np.ndarray:
+    """Each reference's median EMD to all the others."""
+    hists = [np.array(v["hist"]) for v in profile["images"].values()]
+    return np.array([np.median([ev.tone_emd(h, o) for j, o in enumerate(hists) if j != i])
+                     for i, h in enumerate(hists)])
+
+
+def tone_scores(hist: np.ndarray, profile: dict, *, exclude: str | None = None) -> dict[str, float]:
+    """EMD, chi-square and intersection of the inked-pixel tone histogram against each
+    reference: medians and EMD quartiles."""
+    refs = {k: np.array(v["hist"]) for k, v in profile["images"].items() if k != exclude}
+    emd = np.array([ev.tone_emd(hist, h) for h in refs.values()])
+    return {"tone_emd_median": float(np.median(emd)), "tone_emd_p25": float(np.percentile(emd, 25)),
+            "tone_emd_p75": float(np.percentile(emd, 75)),
+            "tone_chi2_median": float(np.median([ev.tone_chi2(hist, h) for h in refs.values()])),
+            "tone_intersection_median": float(np.median([ev.tone_intersection(hist, h) for h in refs.values()]))}
+
+
+def score(tone: dict, profile: dict, *, exclude: str | None = None) -> dict[str, float]:
+    """Coverage, tone distances and painting-likeness of a `describe_tone` result."""
+    return {"coverage": tone["coverage"], **tone_scores(np.array(tone["hist"]), profile, exclude=exclude),
+            **lk.painting_likeness(tone["features"], profile, exclude=exclude)}

@@ -1,0 +1,1 @@
+"""Experiments: typed configs, cells, the runner and its workers, turntables."""

@@ -1,0 +1,1 @@
+"""Meshes: the Mesh type, file IO, the catalogue and procedural meshes and textures."""

@@ -1,0 +1,185 @@
+"""The one in-memory mesh type, its validation, loading from files and normalisation."""
+
+from __future__ import annotations
+import hashlib
+import warnings
+from dataclasses import dataclass, replace
+from functools import cached_property
+import numpy as np
+from toolkit.errors import ToolkitError
+
+
+MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (SUMIE_MAX_FACES raises it)
+
+
+def max_faces() -> int:
+    """The face limit in force: MAX_FACES, or the SUMIE_MAX_FACES environment variable."""
+    import os
+
+    return int(os.environ.get("SUMIE_MAX_FACES", MAX_FACES))
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Triangle mesh with per-vertex normals and optional per-vertex UVs and texture.
+
+    vertices (N, 3) float32, faces (M, 3) int32, normals (N, 3) float32 unit length,
+    uvs (N, 2) float32 or None, texture (H, W, 3) uint8 or None. Vertices may be split at
+    UV seams; `position_count` counts distinct positions (what a modelling tool reports).
+    """
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+    uvs: np.ndarray | None = None
+    texture: np.ndarray | None = None
+    source: str = ""
+    normals_from: str = "computed"  # "file" (its vn), "smoothing groups" (its s), "supplied", "computed"
+    frame: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)  # input coords = v * frame[3] + frame[:3]
+
+    @property
+    def vertex_count(self) -> int:
+        return int(len(self.vertices))
+
+    @property
+    def face_count(self) -> int:
+        return int(len(self.faces))
+
+    @cached_property  # np.unique over all vertices: computed once per mesh (a frozen dataclass)
+    def position_count(self) -> int:
+        """Distinct vertex positions, i.e. the count before splitting at UV seams."""
+        return int(len(np.unique(self.vertices, axis=0)))
+
+    def content_hash(self) -> str:
+        """SHA-256 of the geometry, UVs and texture: the cache key for preprocessing."""
+        h = hashlib.sha256()
+        for arr in (self.vertices, self.faces, self.uvs, self.texture):
+            if arr is not None:
+                h.update(np.ascontiguousarray(arr).tobytes())
+                h.update(str(arr.shape).encode())
+        return h.hexdigest()[:16]
+
+
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit face normals (M, 3), float64; zero-area faces give a zero vector."""
+    tri = vertices[faces].astype(np.float64)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+
+
+def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Interior angle at each face corner (M, 3), radians."""
+    tri = vertices[faces].astype(np.float64)
+    angles = np.zeros(faces.shape)
+    for k in range(3):
+        a = tri[:, (k + 1) % 3] - tri[:, k]
+        b = tri[:, (k + 2) % 3] - tri[:, k]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        angles[:, k] = np.arccos(np.clip(cos, -1.0, 1.0))
+    return angles
+
+
+def angle_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Vertex normals weighted by each face's corner angle (Thürmer and Wüthrich 1998).
+
+    Written with numpy because it must also run on UV-split vertex arrays in the render path,
+    where a pymeshlab MeshSet round trip per call would cost more than the computation.
+    """
+    face_n, angles = face_normals(vertices, faces), corner_angles(vertices, faces)
+    normals = np.zeros((len(vertices), 3))
+    for k in range(3):
+        np.add.at(normals, faces[:, k], face_n * angles[:, k, None])
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    fallback = np.array([0.0, 0.0, 1.0])
+    normals = np.where(length > 1e-20, normals / np.maximum(length, 1e-30), fallback)
+    return normals.astype(np.float32)
+
+
+def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Remove zero-area and repeated-index faces; warn when some were dropped, fail when all."""
+    tri = vertices[faces].astype(np.float64)
+    area2 = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    scale = max(float(np.ptp(vertices, axis=0).max()), 1e-30)
+    repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
+    keep = (area2 > 1e-14 * scale * scale) & ~repeated
+    if not keep.any():
+        raise ToolkitError(name, "all faces are degenerate (zero area)")
+    dropped = int((~keep).sum())
+    if dropped:
+        warnings.warn(f"{name}: dropped {dropped} degenerate face(s)", stacklevel=3)
+    return faces[keep]
+
+
+def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.ndarray | None = None,
+              texture: np.ndarray | None = None, source: str = "",
+              normals: np.ndarray | None = None, normals_from: str = "supplied", where: str | None = None) -> Mesh:
+    """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
+    label = where or name
+    vertices = np.asarray(vertices, dtype=np.float32)
+    faces = np.asarray(faces)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) == 0:
+        raise ToolkitError(label, "mesh has no vertices")
+    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        raise ToolkitError(label, "mesh has no triangle faces")
+    if len(faces) > max_faces():
+        raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {max_faces():,}); decimate it "
+                           "first or raise SUMIE_MAX_FACES")
+    if not np.isfinite(vertices).all():
+        raise ToolkitError(label, f"{int((~np.isfinite(vertices)).any(axis=1).sum())} vertex position(s) are NaN or infinite")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise ToolkitError(label, f"face index out of range (0..{len(vertices) - 1}): found {int(faces.min())}..{int(faces.max())}")
+    faces = _drop_degenerate(label, vertices, faces.astype(np.int32))
+    if uvs is not None:
+        uvs = np.asarray(uvs, dtype=np.float32)
+        if uvs.shape != (len(vertices), 2) or not np.isfinite(uvs).all():
+            raise ToolkitError(label, "texture coordinates do not match the vertices or are NaN")
+    if normals is None:
+        normals, normals_from = angle_weighted_normals(vertices, faces), "computed"
+    else:
+        normals = np.asarray(normals, dtype=np.float64)
+        if normals.shape != vertices.shape or not np.isfinite(normals).all():
+            raise ToolkitError(label, "normals do not match the vertices or are NaN")
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        normals = np.where(length > 1e-12, normals / np.maximum(length, 1e-30), angle_weighted_normals(vertices, faces))
+    return Mesh(name, vertices, faces, np.asarray(normals, dtype=np.float32), uvs, texture, source, normals_from)
+
+
+def normalise(mesh: Mesh) -> Mesh:
+    """Centre the bounding box at the origin and scale its longest side to 1."""
+    lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    extent = float((hi - lo).max())
+    if extent <= 0:
+        raise ToolkitError(mesh.name, "mesh has zero extent")
+    centre = (lo + hi) / 2
+    vertices = (mesh.vertices - centre) / extent
+    return replace(mesh, vertices=vertices.astype(np.float32), frame=(*map(float, centre), extent))
+
+
+def denormalise(mesh: Mesh, frame: tuple[float, float, float, float]) -> Mesh:
+    """Back to the coordinates of the file a mesh came from (`frame` of its normalised input)."""
+    vertices = mesh.vertices.astype(np.float64) * frame[3] + np.asarray(frame[:3])
+    return replace(mesh, vertices=vertices.astype(np.float32), frame=(0.0, 0.0, 0.0, 1.0))
+
+
+def split_wedge_uvs(vertices: np.ndarray, faces: np.ndarray, wedge_uvs: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Turn per-corner UVs (M*3, 2) into per-vertex UVs by splitting vertices at seams."""
+    v, f, (uvs,) = split_corners(vertices, faces, wedge_uvs)
+    return v, f, uvs
+
+
+def split_corners(vertices: np.ndarray, faces: np.ndarray, *attributes: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Per-corner attributes (each (M*3, k)) to per-vertex ones: a vertex is split wherever its
+    corners disagree (UV seams, hard edges of a flat-shaded export)."""
+    corners = faces.reshape(-1)
+    key = np.concatenate([corners[:, None].astype(np.float64), *(a.astype(np.float64) for a in attributes)], axis=1)
+    unique, inverse = np.unique(key, axis=0, return_inverse=True)
+    new_faces = inverse.reshape(-1, 3).astype(np.int32)
+    out, start = [], 1
+    for a in attributes:
+        out.append(unique[:, start:start + a.shape[1]].astype(np.float32))
+        start += a.shape[1]
+    return vertices[unique[:, 0].astype(np.int64)], new_faces, out

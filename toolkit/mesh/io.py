@@ -1,0 +1,155 @@
+"""(split from mesh.py; see its docstring)"""
+
+from __future__ import annotations
+from pathlib import Path
+import numpy as np
+from toolkit.errors import ToolkitError
+from toolkit.mesh.core import Mesh, corner_angles, face_normals, make_mesh, normalise, split_corners
+
+
+PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
+
+
+OPEN3D_SUFFIXES = {".gltf", ".glb"}
+
+
+def _texture_path(mesh_path: Path, name: str) -> Path:
+    """Resolve a texture file named by a mesh, refusing any path that leaves the mesh's folder."""
+    folder = mesh_path.parent.resolve()
+    candidate = (folder / name).resolve()
+    if folder not in candidate.parents:
+        raise ToolkitError(str(mesh_path), f"texture path '{name}' leaves the mesh's folder")
+    if not candidate.is_file():
+        raise ToolkitError(str(mesh_path), f"texture '{name}' is missing")
+    return candidate
+
+
+def _read_texture(path: Path) -> np.ndarray:
+    from toolkit.images import read_rgb
+
+    return read_rgb(path, what="texture")
+
+
+def _load_pymeshlab(path: Path) -> Mesh:
+    """PLY, STL, OFF through pymeshlab (normals computed: these readers keep none per corner)."""
+    import pymeshlab
+
+    _check_header(path)
+    ms = pymeshlab.MeshSet()
+    try:
+        ms.load_new_mesh(str(path))
+    except Exception as exc:  # pymeshlab raises its own type, and C++ errors (length_error) as others
+        detail = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ToolkitError(str(path), f"cannot be read as a mesh ({detail})") from None
+    m = ms.current_mesh()
+    if m.vertex_number() == 0 or m.face_number() == 0:
+        raise ToolkitError(str(path), "mesh is empty (no faces)")
+    vertices, faces = m.vertex_matrix(), m.face_matrix()
+    if not np.isfinite(vertices).all():
+        raise ToolkitError(str(path), "vertex positions are NaN or infinite")
+    return make_mesh(path.stem, vertices, faces, source=str(path), where=str(path))
+
+
+def _check_header(path: Path) -> None:
+    """A PLY header that declares more elements than the file can hold is refused before the
+    reader allocates them (a lying header made pymeshlab throw from inside std::vector)."""
+    if path.suffix.lower() != ".ply":
+        return
+    head = path.read_bytes()[:65536]
+    end = head.find(b"end_header")
+    if not head.startswith(b"ply") or end < 0:
+        raise ToolkitError(str(path), "cannot be read as a PLY mesh (no 'ply' ... 'end_header' header)")
+    declared = 0
+    for line in head[:end].decode("ascii", "replace").splitlines():
+        parts = line.split()
+        if parts[:1] == ["element"] and len(parts) >= 3:
+            if not parts[2].isdigit():
+                raise ToolkitError(str(path), f"bad element count in header: {line.strip()!r}")
+            declared += int(parts[2])
+    body = path.stat().st_size - end
+    if declared > body:  # every element takes at least one byte, binary or ASCII
+        raise ToolkitError(str(path), f"header declares {declared:,} elements but only {body:,} bytes follow")
+
+
+def _load_obj(path: Path) -> Mesh:
+    """OBJ through toolkit.objfile: its normals (vn) or smoothing groups (s) are honoured, and
+    computed only where the file has neither; textures are checked before they are read.
+
+    A file whose every face is `s off` and that has no vn carries no shading choice (exporters
+    such as 3ds Max write it by default): its normals are computed smooth, as viewers do."""
+    from toolkit.mesh.objfile import map_kd_names, read_obj
+
+    data = read_obj(path)
+    if not len(data.corners):
+        raise ToolkitError(str(path), "mesh is empty (no faces)")
+    names = [n for lib in data.mtllibs for n in map_kd_names(_texture_path(path, lib))]
+    textures = [_texture_path(path, n) for n in names]
+    faces = data.corners[:, :, 0]
+    attributes, normals_from = [], "computed"
+    uv_index, normal_index = data.corners[:, :, 1].reshape(-1), data.corners[:, :, 2].reshape(-1)
+    texture = None
+    if textures and (uv_index >= 0).all():
+        texture = _read_texture(textures[0])
+        attributes.append(data.uvs[uv_index])
+    if (normal_index >= 0).all():
+        attributes.append(data.normals[normal_index])
+        normals_from = "file"
+    elif data.has_smoothing and data.smoothing.any():
+        attributes.append(smoothing_group_normals(data.positions, faces, data.smoothing))
+        normals_from = "smoothing groups"
+    vertices = data.positions
+    if attributes:
+        vertices, faces, split = split_corners(vertices, faces, *attributes)
+    else:
+        split = []
+    uvs = split[0] if texture is not None else None
+    normals = split[-1] if normals_from != "computed" else None
+    return make_mesh(path.stem, vertices, faces, uvs=uvs, texture=texture, source=str(path), normals=normals,
+                     normals_from=normals_from, where=str(path))
+
+
+def smoothing_group_normals(positions: np.ndarray, faces: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Per-corner normals (M*3, 3) as OBJ smoothing groups define them: faces of one group
+    average (angle-weighted) around a shared position; group 0 faces are flat."""
+    face_n, angles = face_normals(positions, faces), corner_angles(positions, faces)
+    corner_pos = faces.reshape(-1)
+    corner_group = np.repeat(groups, 3)
+    key = np.stack([corner_pos, corner_group], axis=1)
+    _, bucket = np.unique(key, axis=0, return_inverse=True)
+    bucket = bucket.reshape(-1)
+    weighted = np.repeat(face_n, 3, axis=0) * angles.reshape(-1, 1)
+    summed = np.zeros((bucket.max() + 1, 3))
+    np.add.at(summed, bucket, weighted)
+    smooth = summed[bucket]
+    smooth /= np.maximum(np.linalg.norm(smooth, axis=1, keepdims=True), 1e-30)
+    return np.where((corner_group == 0)[:, None], np.repeat(face_n, 3, axis=0), smooth)
+
+
+def _load_open3d(path: Path) -> Mesh:
+    import open3d as o3d
+
+    tm = o3d.io.read_triangle_mesh(str(path))
+    if len(tm.vertices) == 0 or len(tm.triangles) == 0:
+        raise ToolkitError(str(path), "mesh is empty or cannot be read")
+    normals = np.asarray(tm.vertex_normals) if tm.has_vertex_normals() else None
+    return make_mesh(path.stem, np.asarray(tm.vertices), np.asarray(tm.triangles), source=str(path),
+                     normals=normals, where=str(path))
+
+
+def load_mesh(path: str | Path) -> Mesh:
+    """Load OBJ (toolkit.objfile), PLY/STL/OFF (pymeshlab) or glTF (open3d), normalised."""
+    path = Path(path)
+    if not path.exists():
+        raise ToolkitError(str(path), "file not found")
+    if not path.is_file() or path.stat().st_size == 0:
+        raise ToolkitError(str(path), "file is empty")
+    suffix = path.suffix.lower()
+    if suffix == ".obj":
+        mesh = _load_obj(path)
+    elif suffix in PYMESHLAB_SUFFIXES:
+        mesh = _load_pymeshlab(path)
+    elif suffix in OPEN3D_SUFFIXES:
+        mesh = _load_open3d(path)
+    else:
+        raise ToolkitError(str(path), f"unsupported format '{suffix}' (use .obj .ply .stl .off .gltf .glb)")
+    return normalise(mesh)

@@ -1,0 +1,1 @@
+"""Preprocessing: operations, recipes and the budget step, quality reports."""

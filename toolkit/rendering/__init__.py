@@ -1,0 +1,1 @@
+"""Rendering: style, camera, shaders, the renderer, post passes, scenes, timing."""

@@ -1,0 +1,152 @@
+"""Screen-space passes beyond the dissertation: lines from the G-buffer with brush strokes along
+them, ink bleeding, paper granulation and atmospheric depth (shaders/edges, dist_h, strokes, ink).
+"""
+
+from __future__ import annotations
+
+import math
+
+import moderngl
+import numpy as np
+
+from toolkit.camera import Camera, Light
+from toolkit.rendering.gl import mat4_bytes
+from toolkit.rendering.shaders import ProgramCache
+from toolkit.rendering.style import Style
+
+BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
+DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
+
+
+def screen_rect(camera: Camera, spheres: list[tuple[np.ndarray, float]], width: int, height: int,
+                margin: int) -> tuple[int, int, int, int]:
+    """Pixel rectangle (x, y, w, h; GL's bottom-left origin) covering every bounding sphere
+    (world centre, radius) as projected, plus `margin` pixels."""
+    view, f = camera.view(), 1.0 / math.tan(math.radians(camera.fov) / 2)
+    lo, hi = np.array([np.inf, np.inf]), np.array([-np.inf, -np.inf])
+    for centre, radius in spheres:
+        c = (view @ [*centre, 1.0])[:3]
+        depth = -c[2]
+        if depth <= radius * 1.01:  # the sphere reaches the camera: use the whole screen
+            return 0, 0, width, height
+        spread = radius / math.sqrt(depth * depth - radius * radius)  # tan of the angular radius
+        ndc = np.array([c[0] / depth * f / (width / height), c[1] / depth * f])
+        reach = np.array([spread * f / (width / height), spread * f]) * 1.05
+        lo, hi = np.minimum(lo, ndc - reach), np.maximum(hi, ndc + reach)
+    lo = np.clip(np.floor((lo + 1) / 2 * [width, height]) - margin, 0, [width, height]).astype(int)
+    hi = np.clip(np.ceil((hi + 1) / 2 * [width, height]) + margin, 0, [width, height]).astype(int)
+    return int(lo[0]), int(lo[1]), int(max(hi[0] - lo[0], 0)), int(max(hi[1] - lo[1], 0))
+
+
+def grow(rect: tuple[int, int, int, int], by: int, width: int, height: int) -> tuple[int, int, int, int]:
+    """A scissor rectangle grown by `by` pixels on each side, clipped to the screen."""
+    x, y, w, h = rect
+    x0, y0 = max(x - by, 0), max(y - by, 0)
+    return x0, y0, min(x + w + by, width) - x0, min(y + h + by, height) - y0
+
+
+class PostPasses:
+    """The four full-screen passes and their intermediate textures, for one framebuffer size."""
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, width: int, height: int,
+                 paper_flat: moderngl.Texture, paper_stats: tuple[float, float]) -> None:
+        self.ctx, self.programs, self.size = ctx, programs, (width, height)
+        self.paper_flat, self.paper_stats = paper_flat, paper_stats
+
+        def target(components: int, dtype: str) -> moderngl.Framebuffer:
+            tex = ctx.texture(self.size, components, dtype=dtype)
+            tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            tex.repeat_x = tex.repeat_y = False  # taps past the border clamp, never wrap
+            return ctx.framebuffer(color_attachments=[tex])
+
+        self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
+        self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def release(self) -> None:
+        """Free the intermediate targets and vertex arrays (programs belong to the cache)."""
+        for fbo in (self.edge_fbo, self.h_fbo, self.ink_fbo, self.out_fbo):
+            for tex in fbo.color_attachments:
+                tex.release()
+            fbo.release()
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+
+    def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissor: tuple[int, int, int, int],
+              uniforms: dict, textures: dict) -> None:
+        program = self.programs.get("post.vert", frag)
+        for unit, (name, tex) in enumerate(textures.items()):
+            tex.use(unit)
+            if name in program:
+                program[name].value = unit
+        for name, value in uniforms.items():
+            if name in program:
+                if isinstance(value, bytes):
+                    program[name].write(value)
+                else:
+                    program[name].value = value
+        fbo.scissor = scissor
+        fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        if id(program) not in self._vaos:
+            self._vaos[id(program)] = self.ctx.vertex_array(program, [])
+        self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
+
+    def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
+            radii: list[float], *,
+            colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
+            brush: moderngl.Texture, paper: moderngl.TextureCube) -> moderngl.Framebuffer:
+        """Run edges -> dist_h -> strokes -> ink; returns the framebuffer holding the image.
+
+        The passes are scissored to the objects' screen rectangle (plus line and bleed margins):
+        outside it the image is the faithful one, copied first.
+        """
+        w, h = self.size
+        margin = int(math.ceil(style.line_width + 2 * style.bleed)) + 4
+        rect = screen_rect(camera, [((m @ [0, 0, 0, 1.0])[:3], r) for m, r in zip(models, radii)], w, h, margin)
+        if style.paper_space == "screen":  # the background paper changes too: every pixel
+            rect = (0, 0, w, h)
+        self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
+        view = camera.view()
+        inv_view_proj = mat4_bytes(camera.ray_matrix(w / h))
+        centres = [-(view @ m @ [0, 0, 0, 1.0])[2] for m in models]
+        depth_range = (max(min(c - r for c, r in zip(centres, radii)), 1e-3),
+                       max(c + r for c, r in zip(centres, radii)))
+        to_light = np.asarray(light.position) - (models[0] @ [0, 0, 0, 1.0])[:3]
+        light_view = view[:3, :3] @ (to_light / max(np.linalg.norm(to_light), 1e-9))
+        radius = int(math.ceil(style.line_width / 2)) + 1
+        t = math.tan(math.radians(camera.fov) / 2)
+        if style.screen_edges:
+            # The line passes cover the rectangle grown by the search radius (strokes.frag reads
+            # that far), on a cleared mask, so no stale texel from an earlier frame is read.
+            self.edge_fbo.scissor = None
+            self.edge_fbo.use()
+            self.edge_fbo.clear(0.0, 0.0, 0.0, 0.0)
+            wide = grow(rect, radius + 1, w, h)
+            self._pass("edges.frag", self.edge_fbo, wide,
+                       {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
+                        "pixel_angle": 2 * math.tan(math.radians(camera.fov) / 2) / h},
+                       {"g_normal": g_normal, "g_depth": g_depth})
+            self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
+                       {"edge_mask": self.edge_fbo.color_attachments[0]})
+        # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
+        compose = not style.ink_effects
+        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, rect, {
+            "inv_view_proj": inv_view_proj, "radius": radius, "line_width": style.line_width,
+            "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
+            "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
+            "depth_range": depth_range, "screen_edges": int(style.screen_edges),
+            "stroke_brush": int(style.stroke_brush), "compose": int(compose)},
+            {"dist_h": self.h_fbo.color_attachments[0], "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
+             "g_depth": g_depth, "brush_texture": brush, "paper": paper})
+        if compose:
+            return self.out_fbo
+        self._pass("ink.frag", self.out_fbo, rect, {
+            "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
+            "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
+            "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
+            "paper_screen": int(style.paper_space == "screen")},
+            {"ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
+             "paper_flat": self.paper_flat, "paper": paper})
+        return self.out_fbo

@@ -1,0 +1,404 @@
+"""The renderer: the dissertation's pipeline on moderngl, offscreen, one readback point.
+
+Usage: ``r = Renderer(ctx, 1024, 768); gpu = r.upload(mesh); image = r.render(gpu, style, cam)``.
+Mesh data and textures go to the GPU once (`upload`, constructor); `draw` only sets uniforms
+and state; `read` is the only place pixels come back.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from toolkit.mesh import textures
+from toolkit.camera import Camera, Light
+from toolkit.rendering.gl import make_current, mat4_bytes
+from toolkit.mesh.core import Mesh
+from toolkit.rendering.shaders import ProgramCache, SHADER_DIR
+from toolkit.rendering.style import Style
+
+WHITE = np.full((1, 1, 3), 255, np.uint8)
+
+
+@dataclass
+class GpuMesh:
+    """A mesh's buffers and texture on the GPU, with one vertex array per program."""
+
+    mesh: Mesh
+    vbo: moderngl.Buffer
+    ibo: moderngl.Buffer
+    texture: moderngl.Texture
+    vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
+
+    @functools.cached_property
+    def radius(self) -> float:
+        """Bounding-sphere radius about the model origin (the mesh is normalised around it)."""
+        return float(np.linalg.norm(self.mesh.vertices, axis=1).max())
+
+    def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
+        key = id(program)
+        if key not in self.vaos:
+            names = [n for n in ("in_position", "in_normal", "in_uv") if n in program]
+            layout = " ".join({"in_position": "3f", "in_normal": "3f", "in_uv": "2f"}[n] if n in names
+                              else {"in_position": "12x", "in_normal": "12x", "in_uv": "8x"}[n]
+                              for n in ("in_position", "in_normal", "in_uv"))
+            self.vaos[key] = ctx.vertex_array(program, [(self.vbo, layout, *names)], self.ibo)
+        return self.vaos[key]
+
+    def release(self) -> None:
+        for vao in self.vaos.values():
+            vao.release()
+        for obj in (self.vbo, self.ibo, self.texture):
+            obj.release()
+
+
+@dataclass(frozen=True)
+class GBuffer:
+    """Reference buffers of the front-most surface, for evaluation (arrays are top row first).
+
+    normal (H, W, 3) float32 view-space unit normals; depth (H, W) float32 linear view depth,
+    inf off the object; face_id (H, W) int64, -1 off the object; mask (H, W) bool.
+    """
+
+    normal: np.ndarray
+    depth: np.ndarray
+    face_id: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.face_id >= 0
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One mesh in a scene: its GPU data, its own style and its model matrix (rotation/translation)."""
+
+    gpu: GpuMesh
+    style: Style
+    model: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+
+def fit_texture(image: np.ndarray, limit: int) -> np.ndarray:
+    """`image` scaled (area filter) so neither side exceeds `limit` texels."""
+    import warnings
+
+    import cv2
+
+    side = max(image.shape[:2])
+    if side <= limit:
+        return image
+    warnings.warn(f"texture of {image.shape[1]}x{image.shape[0]} exceeds the GL limit of {limit}: scaled down",
+                  stacklevel=3)
+    scale = limit / side
+    size = (max(1, min(limit, round(image.shape[1] * scale))), max(1, min(limit, round(image.shape[0] * scale))))
+    return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+
+
+def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
+    """The compile-time switches of sumie.frag for a style."""
+    return {
+        "OUTLINE_TEXTURE": int(style.outline_texture),
+        "CEL_SHADER": int(style.cel_shader),
+        "TONE_MIN": int(style.tone_form == "min"),
+        "MODEL_TEXTURE": int(style.model_texture and has_texture),
+        "NONGDAM": int(style.nongdam),
+        "LISTING8": int(style.listing8),
+        "INTERIOR": int(style.interior),
+    }
+
+
+def current(method):
+    """Run a Renderer method with its own context current (see toolkit.gl.make_current)."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        make_current(self.ctx)
+        return method(self, *args, **kwargs)
+    return wrapper
+
+
+class Renderer:
+    """Offscreen sumi-e renderer for one framebuffer size."""
+
+    def __init__(self, ctx: moderngl.Context, width: int = 1024, height: int = 768,
+                 texture_set: dict[str, np.ndarray] | None = None, shader_dir: Path = SHADER_DIR,
+                 seed: int = 0) -> None:
+        self.ctx, self.width, self.height, self.seed = ctx, width, height, seed
+        make_current(ctx)
+        self._setup(texture_set, shader_dir)
+
+    def _setup(self, texture_set: dict[str, np.ndarray] | None, shader_dir: Path) -> None:
+        """Textures, framebuffers and the skybox, created once with the context current."""
+        ctx, width, height = self.ctx, self.width, self.height
+        self.programs = ProgramCache(ctx, shader_dir)
+        texture_set = texture_set or {}
+        tex = {name: texture_set[name] if name in texture_set else build()
+               for name, build in textures.catalogue(self.seed).items() if name in textures.RENDERER_TEXTURES}
+        self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
+        self.tone = self._texture(tex["tone"])
+        self.paper = self._cube(tex["paper"])
+        self.paper_flat = self._texture(tex["paper"])
+        lum = tex["paper"].astype(np.float64) @ [0.2126, 0.7152, 0.0722] / 255
+        self.paper_stats = (float(lum.mean()), float(2 * lum.std()))
+        self.depth = ctx.depth_texture((width, height))
+        self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)], depth_attachment=self.depth)
+        self._gbuffer_fbo: moderngl.Framebuffer | None = None
+        self._scene_gbuffer: moderngl.Framebuffer | None = None
+        self._lines_fbo: moderngl.Framebuffer | None = None
+        self._post = None
+        self._result = self.fbo
+        self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
+
+    def _texture(self, image: np.ndarray) -> moderngl.Texture:
+        """Upload an RGB uint8 image (top row first) as a repeating, mipmapped texture; one larger
+        than the driver's limit is scaled down to it (with a warning), never left black."""
+        image = fit_texture(image, int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
+        image = np.ascontiguousarray(image[::-1])
+        t = self.ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
+        t.repeat_x = t.repeat_y = True
+        t.build_mipmaps()
+        t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        return t
+
+    def _cube(self, image: np.ndarray) -> moderngl.TextureCube:
+        """The paper tile on all six faces of a cube map (the dissertation's skybox)."""
+        side = min(image.shape[:2])
+        face = np.ascontiguousarray(image[:side, :side])
+        cube = self.ctx.texture_cube((side, side), 3, face.tobytes() * 6)
+        cube.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        return cube
+
+    @current
+    def upload(self, mesh: Mesh) -> GpuMesh:
+        """Send a mesh's vertices, indices and texture to the GPU once."""
+        uvs = mesh.uvs if mesh.uvs is not None else np.zeros((mesh.vertex_count, 2), np.float32)
+        data = np.hstack([mesh.vertices, mesh.normals, uvs]).astype(np.float32)
+        vbo = self.ctx.buffer(data.tobytes())
+        ibo = self.ctx.buffer(mesh.faces.astype(np.int32).tobytes())
+        texture = self._texture(mesh.texture if mesh.texture is not None else WHITE)
+        return GpuMesh(mesh, vbo, ibo, texture)
+
+    def _draw_paper(self, camera: Camera) -> None:
+        program = self.programs.get("skybox.vert", "skybox.frag")
+        program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
+        self.paper.use(0)
+        program["paper"].value = 0
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        self._sky_vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def frame_uniforms(self, style: Style, camera: Camera, light: Light, model: np.ndarray) -> dict:
+        """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
+        view = camera.view()
+        return {
+            "model": mat4_bytes(model), "view": mat4_bytes(view), "proj": mat4_bytes(camera.projection(self.width / self.height)),
+            "light_pos": tuple(map(float, light.position)), "view_pos": tuple(map(float, camera.eye())),
+            "nongdam_center": tuple(map(float, (view @ model @ [0, 0, 0, 1.0])[:3])),
+            "unlit_outline": style.unlit_outline, "lit_outline": style.lit_outline,
+            "solid_outline_color": style.solid_outline_color, "wobble": style.wobble,
+            "texture_luminance": style.texture_luminance, "alpha_threshold": style.alpha_threshold,
+            "alpha_skip": style.alpha_skip, "tone_size": float(self.tone.width),
+            "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2,
+        }
+
+    def _set_uniforms(self, program: moderngl.Program, style: Style, camera: Camera, light: Light,
+                      model: np.ndarray) -> None:
+        for name, value in self.frame_uniforms(style, camera, light, model).items():
+            if name not in program:  # the GLSL compiler drops uniforms a switch leaves unused
+                continue
+            if isinstance(value, bytes):
+                program[name].write(value)
+            else:
+                program[name].value = value
+
+    def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> moderngl.Framebuffer:
+        """Front-most normals and depth of all objects into textures, sharing the colour pass's
+        depth buffer: it is the depth pre-pass and the screen-space passes' input at once."""
+        if self._scene_gbuffer is None:
+            size = (self.width, self.height)
+            self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
+                color_attachments=[self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")],
+                depth_attachment=self.depth)
+        self._draw_gbuffer(self._scene_gbuffer, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
+        return self._scene_gbuffer
+
+    def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool]],
+                      camera: Camera) -> None:
+        """gbuffer.frag for (mesh, model, culling) items into `fbo`: front-most normals and depth."""
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        program = self.programs.get("sumie.vert", "gbuffer.frag")
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = "<"
+        self.ctx.disable(moderngl.BLEND)
+        program["view"].write(mat4_bytes(camera.view()))
+        program["proj"].write(mat4_bytes(camera.projection(self.width / self.height)))
+        for gpu, model, culling in items:
+            program["model"].write(mat4_bytes(model))
+            (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
+            gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+
+    def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light) -> None:
+        """The dissertation's pass for one object (listing 8 with listing 6's GL state)."""
+        style = obj.style
+        program = self.programs.get("sumie.vert", "sumie.frag", style_defines(style, obj.gpu.mesh.texture is not None))
+        self._set_uniforms(program, style, camera, light, obj.model)
+        self.brushes[style.brush].use(0)
+        obj.gpu.texture.use(1)
+        self.tone.use(2)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        if style.alpha:
+            self.ctx.enable(moderngl.BLEND)
+            self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        else:
+            self.ctx.disable(moderngl.BLEND)
+        if style.culling:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.cull_face = "back"
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
+        obj.gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+
+    @current
+    def draw_scene(self, objects: list[SceneObject], camera: Camera, light: Light = Light(),
+                   effects: Style | None = None) -> None:
+        """Render a frame of several objects (no readback). `effects` (default: the first
+        object's style) holds the scene-wide switches: depth pre-pass and screen-space passes.
+        With them off this is exactly the faithful pipeline."""
+        effects = effects or objects[0].style
+        prepass = effects.depth_prepass
+        gbuffer = self._scene_gbuffer_pass(objects, camera) if prepass or effects.post_effects else None
+        self.fbo.use()
+        if not prepass:
+            self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
+        self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
+        self.ctx.depth_func = "<=" if prepass else "<"
+        for obj in objects:
+            self._colour_pass(obj, camera, light)
+        self.ctx.depth_func = "<"
+        self._result = self.fbo
+        if effects.post_effects:
+            if self._post is None:
+                from toolkit.rendering.post import PostPasses
+
+                self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
+                                        self.paper_flat, self.paper_stats)
+            self._result = self._post.run(
+                effects, camera, light, [o.model for o in objects],
+                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], colour_fbo=self.fbo,
+                g_normal=gbuffer.color_attachments[0], g_depth=gbuffer.color_attachments[1],
+                brush=self.brushes[effects.brush], paper=self.paper)
+
+    def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
+             model: np.ndarray | None = None, *, front_only: bool = False) -> None:
+        """Render one mesh (no readback). front_only forces the depth pre-pass: only the
+        front-most surface is shaded, the reference for measuring back-face leak."""
+        if front_only and not style.depth_prepass:
+            style = style.updated(depth_prepass=True)
+        obj = SceneObject(gpu, style, np.eye(4) if model is None else model)
+        self.draw_scene([obj], camera, light)
+
+    @property
+    def result(self) -> moderngl.Framebuffer:
+        """The framebuffer holding the last frame (the viewer blits it to its window)."""
+        return self._result
+
+    def _readback(self, fbo: moderngl.Framebuffer, components: int, dtype: str, attachment: int = 0) -> np.ndarray:
+        """The one place pixels come back: (H, W, components), top row first."""
+        raw = fbo.read(components=components, attachment=attachment, dtype=dtype, alignment=1)
+        kind = {"f1": np.uint8, "f4": np.float32}[dtype]
+        return np.frombuffer(raw, kind).reshape(self.height, self.width, components)[::-1].copy()
+
+    @current
+    def read(self) -> np.ndarray:
+        """The last frame as (H, W, 3) uint8, top row first."""
+        return self._readback(self._result, 3, "f1")
+
+    def render(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
+               model: np.ndarray | None = None, *, front_only: bool = False) -> np.ndarray:
+        """Draw one frame and read it back."""
+        self.draw(gpu, style, camera, light, model, front_only=front_only)
+        return self.read()
+
+    @current
+    def gbuffer(self, gpu: GpuMesh, camera: Camera, model: np.ndarray | None = None) -> GBuffer:
+        """Render the reference buffers of the front-most surface (culling off, no blending)."""
+        if self._gbuffer_fbo is None:
+            size = (self.width, self.height)
+            self._gbuffer_fbo = self.ctx.framebuffer(
+                color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
+                depth_attachment=self.ctx.depth_texture(size))
+        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, np.eye(4) if model is None else model, False)], camera)
+        normal, depth = (self._readback(self._gbuffer_fbo, 4, "f4", i) for i in (0, 1))
+        on = normal[..., 3] > 0.5
+        face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
+        return GBuffer(normal[..., :3].copy(), np.where(on, depth[..., 0], np.inf).astype(np.float32), face_id)
+
+    @current
+    def visible_edges(self, gpu: GpuMesh, camera: Camera, segments: np.ndarray, *,
+                      model: np.ndarray | None = None) -> np.ndarray:
+        """(H, W) bool: pixels of object-space `segments` (S, 2, 3) that the mesh does not hide.
+
+        The mesh is drawn depth-only (culling off) with a slope-scaled polygon offset, then the
+        segments as 1-px lines with a depth test: the object-space half of the line truth."""
+        if self._lines_fbo is None:
+            size = (self.width, self.height)
+            self._lines_fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 1)],
+                                                   depth_attachment=self.ctx.depth_renderbuffer(size))
+        program = self.programs.get("feature_lines.vert", "feature_lines.frag")
+        program["model"].write(mat4_bytes(np.eye(4) if model is None else model))
+        program["view"].write(mat4_bytes(camera.view()))
+        program["proj"].write(mat4_bytes(camera.projection(self.width / self.height)))
+        self._lines_fbo.use()
+        self._lines_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        self.ctx.depth_func = "<"
+        program["value"].value, program["pull"].value = 0.0, 0.0
+        self.ctx.polygon_offset = 1.0, 1.0
+        gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+        self.ctx.polygon_offset = 0.0, 0.0
+        if len(segments):
+            program["value"].value, program["pull"].value = 1.0, 1e-3
+            vbo = self.ctx.buffer(np.ascontiguousarray(segments, np.float32).tobytes())
+            vao = self.ctx.vertex_array(program, [(vbo, "3f", "in_position")])
+            self.ctx.depth_func = "<="
+            vao.render(moderngl.LINES)
+            self.ctx.depth_func = "<"
+            vao.release()
+            vbo.release()
+        return self._readback(self._lines_fbo, 1, "f1")[..., 0] > 127
+
+    @current
+    def finish(self) -> None:
+        """Wait for the GPU (frame timing synchronises here)."""
+        self.ctx.finish()
+
+    @current
+    def release(self) -> None:
+        """Free every GL object this renderer made (textures, framebuffers, programs, passes);
+        meshes it uploaded are the caller's (GpuMesh.release). The context stays."""
+        # moderngl rebinds the last bound framebuffer when it makes a new one: bind framebuffer 0
+        # first, or the next renderer on this context would rebind a deleted one (GL error).
+        self.ctx.detect_framebuffer(0).use()
+        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.depth, self.fbo, self._sky_vao,
+                    *self.fbo.color_attachments]:
+            obj.release()
+        for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo):
+            if fbo is not None:
+                for attachment in [*fbo.color_attachments, fbo.depth_attachment]:
+                    if attachment is not None and attachment is not self.depth:
+                        attachment.release()
+                fbo.release()
+        if self._post is not None:
+            self._post.release()
+        self.programs.release()
+        self._gbuffer_fbo = self._scene_gbuffer = self._lines_fbo = self._post = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()

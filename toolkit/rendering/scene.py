@@ -1,0 +1,94 @@
+"""Scenes: several meshes in one image with per-object style and placement (objective 1.2),
+read from a TOML file:
+
+    [effects]                 # scene-wide switches (depth pre-pass, screen-space passes)
+    depth_prepass = true
+    [[object]]
+    mesh = "bunny"
+    position = [0.0, 0.0, 0.0]
+    yaw = 20.0
+    scale = 1.0
+    style = { cel_shader = false }
+"""
+
+from __future__ import annotations
+
+import math
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from toolkit.camera import rotation_y
+from toolkit.errors import ToolkitError
+from toolkit.rendering.style import Style, style_from_dict
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One object of a scene before upload: mesh name, model matrix and style."""
+
+    mesh: str
+    model: np.ndarray
+    style: Style
+
+
+def model_matrix(position: tuple[float, float, float] = (0, 0, 0), yaw: float = 0.0, scale: float = 1.0) -> np.ndarray:
+    """Translation x rotation about y x uniform scale (uniform, so normals stay valid)."""
+    if scale <= 0:
+        raise ToolkitError("scale", f"must be > 0, got {scale}")
+    m = rotation_y(yaw) @ np.diag([scale, scale, scale, 1.0])
+    m[:3, 3] = position
+    return m
+
+
+def load_scene(path: str | Path, base: Style | None = None) -> tuple[list[Placement], Style]:
+    """Objects and the scene-wide effects style; errors name the file and the key."""
+    from toolkit.files import read_toml
+
+    path = Path(path)
+    data = read_toml(path, "scene")
+    unknown = set(data) - {"object", "effects"}
+    if unknown:
+        raise ToolkitError(f"{path}: {sorted(unknown)[0]}", "unknown key (known: object, effects)")
+    base = base or Style()
+    effects = _style(base, data.get("effects", {}), f"{path}: effects")
+    objects = []
+    for i, obj in enumerate(data.get("object", [])):
+        where = f"{path}: object[{i}]"
+        bad = set(obj) - {"mesh", "position", "yaw", "scale", "style"}
+        if bad:
+            raise ToolkitError(f"{where}.{sorted(bad)[0]}", "unknown key (known: mesh, position, yaw, scale, style)")
+        if "mesh" not in obj:
+            raise ToolkitError(where, "needs a mesh")
+        if not isinstance(obj["mesh"], str):
+            raise ToolkitError(f"{where}.mesh", f"expected a catalogue name or path, got {obj['mesh']!r}")
+        style = _style(effects, obj.get("style", {}), f"{where}.style")
+        position = obj.get("position", [0.0, 0.0, 0.0])
+        if not (isinstance(position, list) and len(position) == 3 and all(_finite(x) for x in position)):
+            raise ToolkitError(f"{where}.position", f"expected [x, y, z], three finite numbers, got {position!r}")
+        for key, default in (("yaw", 0.0), ("scale", 1.0)):
+            if not _finite(obj.get(key, default)):
+                raise ToolkitError(f"{where}.{key}", f"expected a finite number, got {obj[key]!r}")
+        try:
+            model = model_matrix(tuple(map(float, position)), float(obj.get("yaw", 0.0)), float(obj.get("scale", 1.0)))
+        except ToolkitError as exc:
+            raise ToolkitError(f"{where}.{exc.where}", exc.problem) from None
+        objects.append(Placement(obj["mesh"], model, style))
+    if not objects:
+        raise ToolkitError(str(path), "a scene needs at least one [[object]]")
+    return objects, effects
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _style(base: Style, table: dict[str, Any], where: str) -> Style:
+    merged = {**{k: getattr(base, k) for k in vars(base)}, **table}
+    try:
+        return style_from_dict(merged, where)
+    except ToolkitError as exc:
+        raise ToolkitError(f"{where}.{exc.where.split('.')[-1]}", exc.problem) from None

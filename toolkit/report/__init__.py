@@ -1,0 +1,1 @@
+"""Reports: tables, charts and sheets rebuilt from metrics.csv."""
