@@ -56,9 +56,13 @@ def _stable(rows: list[dict]) -> list[dict]:
 def test_tiny_config_runs_end_to_end(tiny, tmp_path):
     out = tmp_path / "out"
     run_experiment(load_experiment(tiny), out, quiet=True)
-    for name in ("config.toml", "manifest.json", "metrics.csv", "summary.md", "README.md", "sheets/main.png",
-                 "charts/frame_ms-vs-edge_f1.png"):
+    for name in ("config.toml", "manifest.json", "metrics.csv", "summary.md", "summary.csv", "summary.tex",
+                 "README.md", "sheets/main.png", "charts/frame_ms-vs-edge_f1.png", "charts/frame_ms-vs-edge_f1.pdf"):
         assert (out / name).is_file(), name
+    tex = (out / "summary.tex").read_text()
+    assert "\\toprule" in tex and r"edge F1 $\uparrow$" in tex and r"frame time (ms) $\downarrow$" in tex
+    assert "| edge F1 ↑ |" in (out / "summary.md").read_text()
+    assert (out / "summary.csv").read_text().splitlines()[0].startswith("part,mesh,recipe,sweep:style.wobble")
     rows = _rows(out)
     assert len(rows) == 8  # 2 meshes x 2 recipes x 2 wobble values x 1 view
     for column in ("mesh", "recipe", "sweep:style.wobble", "faces", "frame_ms", "edge_f1", "ssim",

@@ -120,7 +120,7 @@ def test_cli_preprocess_and_compare_write_their_outputs(tmp_path, capsys):
     assert main(["compare", "sphere-482", "--recipe", "lowpoly-fix", "--truth", "sphere-58082", "-o", str(tmp_path / "cmp"),
                  "--width", "128", "--height", "96", "--frames", "2"]) == 0
     table = (tmp_path / "cmp" / "compare.md").read_text()
-    assert "| lowpoly_shading |" in table and "edge_f1" in table and "ssim" in table
+    assert "| lowpoly_shading |" in table and "edge F1" in table and "SSIM" in table
     assert cv2.imread(str(tmp_path / "cmp" / "sheet.png")).shape == (96, 256, 3)
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from toolkit.evaluation import likeness as lk
 from toolkit.errors import ToolkitError
+from toolkit.report.tables import markdown_table
 from toolkit.files import write_text_atomic
 from toolkit.evaluation.references import build_profile, describe, leave_one_out, load_profile, read_image, score
 
@@ -28,9 +29,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         return
     keys = ["painting_likeness", "inside_references", "coverage", "tone_emd_median", "stroke_width_median",
             "edge_softness", "stroke_count", "endpoints_per_100px"]
-    print("| image | " + " | ".join(keys) + " |\n|---|" + "---:|" * len(keys))
-    for name, row in rows.items():
-        print(f"| {Path(name).name} | " + " | ".join(f"{row[k]:.4f}" for k in keys) + " |")
+    print(markdown_table([{"image": Path(name).name, **row} for name, row in rows.items()], ["image", *keys]))
 
 
 def cmd_profile(args: argparse.Namespace) -> None:

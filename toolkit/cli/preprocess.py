@@ -12,6 +12,7 @@ import numpy as np
 
 from toolkit.mesh.catalog import get_mesh
 from toolkit.errors import ToolkitError
+from toolkit.report.tables import markdown_table
 from toolkit.files import atomic_path, write_text_atomic
 from toolkit.evaluation.measure import measure_render
 from toolkit.evaluation.references import load_profile
@@ -37,12 +38,7 @@ def steps_from_args(args: argparse.Namespace) -> list[Step]:
 
 def format_report(reports: list[StepReport]) -> str:
     """The per-step report as a Markdown table."""
-    lines = ["| " + " | ".join(REPORT_COLUMNS) + " |", "|" + "---|" * len(REPORT_COLUMNS)]
-    for r in reports:
-        row = asdict(r)
-        cells = [f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in REPORT_COLUMNS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    return markdown_table([asdict(r) for r in reports], REPORT_COLUMNS)
 
 
 MESH_OUTPUTS = {".obj", ".ply", ".stl", ".off"}
@@ -111,9 +107,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
         gpu.release()
     write_png(out / "sheet.png", np.hstack(images))
     columns = ["mesh", "vertices", "faces", "median_ms", *COMPARE_METRICS]
-    table = "| " + " | ".join(columns) + " |\n|" + "---|" * len(columns) + "\n" + "\n".join(
-        "| " + " | ".join(f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in columns) + " |"
-        for r in rows)
+    table = markdown_table(rows, columns)
     text = (f"# {mesh.name}: {args.recipe or 'custom steps'}\n\n## Steps\n\n{format_report(reports)}\n\n"
             f"## Render and metrics ({args.width}x{args.height}, {renderer.ctx.info['GL_RENDERER']}, "
             f"median of {args.frames} frames; ground truth: {args.truth or mesh.name})\n\n{table}\n")

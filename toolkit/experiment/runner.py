@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 from typing import Any
 from toolkit.experiment.config import Cell, Experiment, expand
+from tqdm import tqdm
+
 from toolkit.errors import ToolkitError
 from toolkit.files import run_lock, write_text_atomic
 from toolkit.experiment.config import cell_camera, cell_light, cell_steps
@@ -114,16 +116,6 @@ def _write_json(path: Path, data: Any) -> None:
     write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True, default=str))
 
 
-def _progress(done: int, total: int, start: float, quiet: bool) -> None:
-    if quiet:
-        return
-    elapsed = time.perf_counter() - start
-    eta = elapsed / max(done, 1) * (total - done)
-    bar = "#" * int(30 * done / max(total, 1))
-    print(f"\r[{bar:<30}] {done}/{total} cells  {elapsed:6.1f}s elapsed  ETA {eta:6.1f}s", end="",
-          file=sys.stderr, flush=True)
-
-
 def run_experiment(experiment: Experiment, out: Path, *, workers: int = 1, quiet: bool = False,
                    limit: int | None = None) -> list[dict]:
     """Run every unfinished cell (at most `limit` this call), then rebuild the tables and charts.
@@ -145,15 +137,12 @@ def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, workers
     unfinished = [c for c in cells if not cell_file(out, c.key).is_file()]
     todo = unfinished if limit is None else unfinished[:limit]
     start, stage = time.perf_counter(), {"cells_run": len(todo), "cells_total": len(cells)}
-    done = len(cells) - len(unfinished)
-    _progress(done, len(cells), start, quiet)
     jobs = [(experiment, c, str(out)) for c in todo]
-    if workers > 1 and len(jobs) > 1:
-        done = _collect(_in_processes(jobs, workers), out, done, len(cells), start, quiet)
-    else:
-        done = _collect(map(_worker_run, jobs), out, done, len(cells), start, quiet)
-    if not quiet:
-        print(file=sys.stderr)
+    # tqdm: elapsed and ETA on a terminal; silent in a log file (disable=None) or with --quiet.
+    with tqdm(total=len(cells), initial=len(cells) - len(unfinished), unit="cell", file=sys.stderr,
+              disable=True if quiet else None) as progress:
+        _collect(_in_processes(jobs, workers) if workers > 1 and len(jobs) > 1 else map(_worker_run, jobs), out,
+                 progress)
     stage["run_s"] = time.perf_counter() - start
     stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
     rows = [json.loads(cell_file(out, c.key).read_text()) for c in cells if cell_file(out, c.key).is_file()]
@@ -192,14 +181,13 @@ def write_metrics_csv(path: Path, rows: list[dict]) -> None:
     write_text_atomic(path, buf.getvalue())
 
 
-def _collect(results, out: Path, done: int, total: int, start: float, quiet: bool) -> int:
+def _collect(results, out: Path, progress) -> None:
+    """Write each finished row as its cell file (what resuming reads) as it arrives."""
     for row in results:
         if "error" in row:
             raise ToolkitError(row["key"], row["error"])
         _write_json(cell_file(out, row["key"]), row)
-        done += 1
-        _progress(done, total, start, quiet)
-    return done
+        progress.update(1)
 
 
 def write_manifest(experiment: Experiment, out: Path, stage: dict, workers: int) -> None:

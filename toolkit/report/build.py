@@ -10,6 +10,8 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.files import write_text_atomic
+from toolkit.report.labels import label
+from toolkit.report.tables import _fmt, markdown_table, write_csv_and_latex
 
 KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
                "faceting_index", "back_face_leak", "painting_likeness", "tone_emd_median", "coverage",
@@ -21,8 +23,10 @@ Produced by `sumie run {config}`; rebuild the tables and charts with `sumie repo
 
 - `config.toml`: the config as run. `manifest.json`: commit, package versions, GL renderer,
   seed, machine, wall time. `metrics.csv`: raw tidy rows, one per cell (never edited).
-- `summary.md`: the tables derived from metrics.csv (per part, stability and temporal sections).
-- `charts/`: one chart per `x:y` pair in the config's report.charts, Pareto charts for face sweeps.
+- `summary.md`: the tables derived from metrics.csv (per part, stability and temporal sections);
+  `summary.csv` and `summary.tex` (booktabs) hold the same per-part tables.
+- `charts/`: one chart per `x:y` pair in the config's report.charts, Pareto charts for face sweeps
+  (PNG and PDF).
 - `sheets/`: contact sheets, one per part, each image labelled with its metrics.
 - `renders/`: thumbnails named by cell key (the `key` column). `cells/`: per-cell results
   (what resuming reads).
@@ -41,19 +45,6 @@ def read_metrics(path: Path) -> list[dict]:
             except (TypeError, ValueError):
                 pass
     return rows
-
-
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return f"{v:.0f}" if abs(v) >= 1000 else f"{v:.4g}"
-    return str(v)
-
-
-def markdown_table(rows: list[dict], columns: list[str]) -> str:
-    columns = [c for c in columns if any(c in r and r[c] != "" for r in rows)]
-    lines = ["| " + " | ".join(c.replace("sweep:", "") for c in columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(_fmt(r.get(c, "")) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)
 
 
 def stability(rows: list[dict], sweep: str, metrics: list[str]) -> list[str]:
@@ -99,8 +90,11 @@ def means(rows: list[dict]) -> list[dict]:
 
 def write_summary(out: Path, rows: list[dict]) -> None:
     sweeps = [c for c in rows[0] if c.startswith("sweep:")] if rows else []
-    text = [f"# Summary: {out.name}", ""]
+    text = [f"# Summary: {out.name}", "", "Arrows: which way is better (README, metric cards). The same tables: "
+            "`summary.csv`, `summary.tex` (booktabs).", ""]
+    tables = []
     for part, group in _groups(rows, ("part",)).items():
+        tables.append((part[0], group, BASE[:2] + sweeps + BASE[2:] + KEY_METRICS))
         text += [f"## Part `{part[0]}` ({len(group)} cells)", "",
                  markdown_table(group, BASE[:2] + sweeps + BASE[2:] + KEY_METRICS), ""]
         if len(group) > len(_groups(group, ("mesh", "recipe"))):
@@ -122,6 +116,7 @@ def write_summary(out: Path, rows: list[dict]) -> None:
                                 ["part", "mesh", "recipe", "point", "frames", "temporal_ratio", "flicker_ratio", "warping_error",
                                  "warping_error_plain"]), ""]
     write_text_atomic(out / "summary.md", "\n".join(text))
+    write_csv_and_latex(out, tables)
 
 
 def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
@@ -139,15 +134,31 @@ def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
         usable = [r for r in rows if isinstance(r.get(x), float) and isinstance(r.get(y), float)]
         for (mesh, recipe), group in sorted(_groups(usable, ("mesh", "recipe")).items()):
             ax.scatter([r[x] for r in group], [r[y] for r in group], label=f"{mesh} / {recipe}", s=18)
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
+        ax.set_xlabel(label(x))
+        ax.set_ylabel(label(y))
+        if x == "faces":
+            ax.set_xscale("log")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, loc="best")
+        ax.legend(fontsize=7, loc="best")
         fig.tight_layout()
-        fig.savefig(out / "charts" / f"{x}-vs-{y}.png")
+        _save(fig, out / "charts" / f"{_file(x)}-vs-{_file(y)}")
         plt.close(fig)
     if any("sweep:preprocess.faces" in r and r["sweep:preprocess.faces"] != "" for r in rows):
         write_pareto(out, rows, plt)
+
+
+def _file(name: str) -> str:
+    """A column or mesh name as a file-name part (no ':' or '/')."""
+    return name.replace("sweep:", "").replace(":", "-").replace("/", "-")
+
+
+def _save(fig, stem: Path) -> None:
+    """PNG for reading and PDF for print, beside each other."""
+    from toolkit.files import atomic_path
+
+    for suffix in (".png", ".pdf"):
+        with atomic_path(stem.with_suffix(suffix)) as tmp:
+            fig.savefig(tmp)
 
 
 def write_pareto(out: Path, rows: list[dict], plt) -> None:
@@ -171,13 +182,13 @@ def write_pareto(out: Path, rows: list[dict], plt) -> None:
             budget = int(group[0]["budget_faces"])
             pick = int(np.argmin([abs(np.log(r["faces"] / budget)) for r in group]))
             ax.scatter([xs[pick]], [ys[pick]], marker="*", s=180, c="red", label=f"budget choice (~{budget} faces)")
-            ax.set_xlabel("median frame ms")
-            ax.set_ylabel(metric)
+            ax.set_xlabel(label("frame_ms"))
+            ax.set_ylabel(label(metric))
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
         fig.suptitle(f"{mesh}: accuracy vs frame time over face budgets")
         fig.tight_layout()
-        fig.savefig(out / "charts" / f"pareto-{mesh}.png")
+        _save(fig, out / "charts" / f"pareto-{_file(mesh)}")
         plt.close(fig)
 
 
