@@ -113,8 +113,8 @@ def test_high_wobble_scores_as_more_broken(gl, ctx, name):
     # (airplane), 3.55 -> 4.01 (bunny); endpoints per 100 skeleton px 12.2 -> 12.7, 19.2 -> 26.8,
     # 19.0 -> 19.8.
     from toolkit.camera import Camera, Light
-    from toolkit.mesh.catalog import get_mesh
     from toolkit.evaluation.measure import measure_render
+    from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.renderer import Renderer
     from toolkit.rendering.style import Style
 

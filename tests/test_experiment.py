@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from toolkit.experiment.config import expand, load_experiment
 from toolkit.errors import ToolkitError
+from toolkit.experiment.config import expand, load_experiment
 from toolkit.experiment.runner import report_for, run_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
@@ -141,8 +141,8 @@ def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):
 
 
 def test_face_sweep_records_the_budget_and_draws_the_pareto_chart(tmp_path):
-    from toolkit.mesh.catalog import get_mesh
     from toolkit.experiment.runner import lod_budget
+    from toolkit.mesh.catalog import get_mesh
 
     path = tmp_path / "faces.toml"
     path.write_text('meshes = ["sphere-482"]\n[sweep]\n"preprocess.faces" = [200, 400]\n'

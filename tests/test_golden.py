@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from toolkit.camera import Camera
+from toolkit.images import write_png
 from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.renderer import Renderer
 from toolkit.rendering.style import Style
-from toolkit.images import write_png
 
 GOLDEN = Path(__file__).parent / "golden"
 FAILURES = Path(__file__).parent / "_failures"

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit.evaluation import metrics as ev
-from toolkit.evaluation import linetruth as lt
 from toolkit.camera import Camera
-from toolkit.mesh.catalog import ENTRIES, get_mesh
+from toolkit.evaluation import linetruth as lt
+from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.measure import pixel_angle
+from toolkit.mesh.catalog import ENTRIES, get_mesh
 from toolkit.mesh.core import make_mesh, normalise
 
 

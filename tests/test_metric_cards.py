@@ -13,8 +13,8 @@ import cv2
 import numpy as np
 import pytest
 
-from toolkit.evaluation import metrics as ev
 from toolkit.evaluation import likeness as lk
+from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.references import describe_tone, load_profile, read_image, score
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -54,8 +54,8 @@ def test_every_card_names_a_direction_test_that_exists():
 
 def test_every_reported_metric_has_a_card(gl, small_renderer):
     from toolkit.camera import Camera, Light
-    from toolkit.mesh.catalog import get_mesh
     from toolkit.evaluation.measure import measure_render
+    from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.style import Style
 
     gpu = small_renderer.upload(get_mesh("sphere-482"))

@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit.experiment.config import expand, load_experiment
 from toolkit.errors import ToolkitError
+from toolkit.experiment.config import expand, load_experiment
 from toolkit.experiment.runner import run_experiment
-from toolkit.mesh.io import load_mesh
 from toolkit.mesh.core import make_mesh, normalise
+from toolkit.mesh.io import load_mesh
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 ONE_CELL = """

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from toolkit.camera import Camera, Light
-from toolkit.mesh.catalog import get_mesh
 from toolkit.errors import ToolkitError
+from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.renderer import style_defines
 from toolkit.rendering.shaders import SHADER_DIR, with_defines
 from toolkit.rendering.style import STYLE_FIELDS, Style

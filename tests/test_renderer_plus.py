@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from skimage.morphology import skeletonize
 
-from toolkit.evaluation import metrics as ev
 from toolkit.camera import Camera, Light
-from toolkit.mesh.catalog import get_mesh, sample_meshes_dir
+from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.linetruth import image_lines
-from toolkit.mesh.io import load_mesh
+from toolkit.mesh.catalog import get_mesh, sample_meshes_dir
 from toolkit.mesh.core import make_mesh
+from toolkit.mesh.io import load_mesh
 from toolkit.preprocessing.operations import op_normals
 from toolkit.rendering.renderer import SceneObject
 from toolkit.rendering.scene import model_matrix

@@ -1,16 +1,19 @@
-"""(split from animate.py; see its docstring)"""
+"""`sumie animate`: a turntable, camera orbit or moving light to GIF/MP4."""
 
 from __future__ import annotations
+
 import argparse
 from pathlib import Path
+
 import numpy as np
+
 from toolkit.errors import ToolkitError
 from toolkit.rendering.animation import MODES, frame_params, write_video
 
 
 def cmd_animate(args: argparse.Namespace) -> None:
-    from toolkit.mesh.catalog import get_mesh
     from toolkit.cli.args import camera_from_args, texture_overrides
+    from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import load_scene

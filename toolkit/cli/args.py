@@ -1,9 +1,12 @@
-"""(split from cli.py; see its docstring)"""
+"""What every command shares: the one-line error parser, argument types, view and light
+arguments, texture overrides and logging."""
 
 from __future__ import annotations
+
 import argparse
 import sys
 import warnings
+
 from toolkit.errors import ToolkitError
 
 

@@ -1,15 +1,25 @@
-"""(split from references.py; see its docstring)"""
+"""`sumie evaluate` (image metrics against reference paintings) and `sumie profile-references`."""
 
 from __future__ import annotations
+
 import argparse
 import json
 from pathlib import Path
+
 import numpy as np
-from toolkit.evaluation import likeness as lk
+
 from toolkit.errors import ToolkitError
-from toolkit.report.tables import markdown_table
+from toolkit.evaluation import likeness as lk
+from toolkit.evaluation.references import (
+    build_profile,
+    describe,
+    leave_one_out,
+    load_profile,
+    read_image,
+    score,
+)
 from toolkit.files import write_text_atomic
-from toolkit.evaluation.references import build_profile, describe, leave_one_out, load_profile, read_image, score
+from toolkit.report.tables import markdown_table
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:

@@ -1,13 +1,16 @@
-"""The `sumie` command: one subcommand per stage; user errors print one line and exit 2."""
+"""The `sumie` command: the parser over every command group's module; user errors print one
+line and exit 2."""
 
 from __future__ import annotations
+
 import argparse
 import importlib
 import sys
 import warnings
-from toolkit.errors import ToolkitError
+
 from toolkit.cli.args import Parser, add_view_args, configure_logging, count
 from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
+from toolkit.errors import ToolkitError
 
 
 def build_parser() -> argparse.ArgumentParser:

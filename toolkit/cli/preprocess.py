@@ -10,14 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.mesh.catalog import get_mesh
 from toolkit.errors import ToolkitError
-from toolkit.report.tables import markdown_table
-from toolkit.files import atomic_path, write_text_atomic
 from toolkit.evaluation.measure import measure_render
 from toolkit.evaluation.references import load_profile
+from toolkit.files import atomic_path, write_text_atomic
+from toolkit.mesh.catalog import get_mesh
 from toolkit.preprocessing.operations import Step, StepReport
 from toolkit.preprocessing.recipes import parse_step, recipe_steps, run_steps
+from toolkit.report.tables import markdown_table
 
 COMPARE_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
                    "faceting_index", "back_face_leak", "tone_emd_median"]
@@ -77,14 +77,13 @@ def cmd_preprocess(args: argparse.Namespace) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> None:
-    from toolkit.rendering.bench import median_frame_ms
     from toolkit.camera import Camera, Light
+    from toolkit.cli.args import check_size
+    from toolkit.images import write_png
+    from toolkit.rendering.bench import median_frame_ms
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer
     from toolkit.rendering.style import style_from_pairs
-    from toolkit.images import write_png
-
-    from toolkit.cli.args import check_size
 
     check_size(args.width, args.height)
     style = style_from_pairs(args.set)

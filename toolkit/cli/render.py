@@ -1,8 +1,10 @@
-"""(split from cli.py; see its docstring)"""
+"""`sumie meshes`, `textures`, `render` and `bench`."""
 
 from __future__ import annotations
+
 import argparse
 from pathlib import Path
+
 from toolkit.cli.args import camera_from_args, texture_overrides
 
 
@@ -17,8 +19,8 @@ def cmd_meshes(args: argparse.Namespace) -> None:
 
 
 def cmd_textures(args: argparse.Namespace) -> None:
-    from toolkit.mesh import textures
     from toolkit.images import write_png
+    from toolkit.mesh import textures
 
     for name, build in textures.catalogue().items():
         path = Path(args.output) / f"{name}.png"
@@ -27,9 +29,9 @@ def cmd_textures(args: argparse.Namespace) -> None:
 
 
 def cmd_render(args: argparse.Namespace) -> None:
+    from toolkit.images import check_output, write_png
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.gl import create_context
-    from toolkit.images import check_output, write_png
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import load_scene
     from toolkit.rendering.style import style_from_pairs

@@ -1,8 +1,10 @@
-"""(split from likeness_validation.py; see its docstring)"""
+"""`sumie validate-likeness`: painting_likeness on a reference folder and on every render style."""
 
 from __future__ import annotations
+
 import argparse
 from pathlib import Path
+
 from toolkit.errors import ToolkitError
 from toolkit.evaluation.validation import reference_rows, render_rows, write_outputs
 

@@ -1,7 +1,9 @@
-"""(split from viewer.py; see its docstring)"""
+"""`sumie view`: the interactive viewer (needs the `viewer` extra and a display)."""
 
 from __future__ import annotations
+
 import argparse
+
 from toolkit.errors import ToolkitError
 from toolkit.viewer.app import run_viewer
 

@@ -15,6 +15,7 @@ vertex normals, so a mesh whose vertices are shared across sharp edges keeps its
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 
 from toolkit.camera import Camera

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from toolkit.evaluation import metrics as ev
 from toolkit.camera import Camera, Light
+from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.linetruth import image_lines
 from toolkit.rendering.style import Style
 

@@ -1,16 +1,18 @@
-"""Reference paintings: a derived profile (histograms and stroke statistics, never the images),
-leave-one-out spread, and tone scores of an image against the set. `sumie evaluate` lives here."""
+"""Reference paintings: a derived profile (histograms, style features and stroke statistics,
+never the images), leave-one-out spreads, and an image's tone and likeness scores against the set."""
 
 from __future__ import annotations
+
 import hashlib
 import json
 from pathlib import Path
-import numpy as np
-from toolkit.evaluation import metrics as ev
-from toolkit.evaluation import likeness as lk
-from toolkit.errors import ToolkitError
-from toolkit.resources import DATA_DIR
 
+import numpy as np
+
+from toolkit.errors import ToolkitError
+from toolkit.evaluation import likeness as lk
+from toolkit.evaluation import metrics as ev
+from toolkit.resources import DATA_DIR
 
 SHIPPED_PROFILE = DATA_DIR / "reference_profile.json"
 

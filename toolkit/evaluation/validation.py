@@ -1,16 +1,18 @@
-"""`sumie validate-likeness`: does painting_likeness separate renders from paintings?
+"""Does painting_likeness separate renders from paintings? (`sumie validate-likeness`)
 
 Leave-one-out on a reference folder (each painting scored against the others), every catalogue
 mesh rendered in the faithful style and with each upgrade, and the AUC of paintings against
 renders (Mann-Whitney U / n1 n2: the chance a random painting scores above a random render)."""
 
 from __future__ import annotations
+
 import csv
 import io
 from pathlib import Path
-import numpy as np
-from toolkit.files import atomic_path, write_text_atomic
 
+import numpy as np
+
+from toolkit.files import atomic_path, write_text_atomic
 
 STYLES = {  # the faithful pipeline and every upgrade the renderer has, alone and together
     "faithful": {},
@@ -43,9 +45,9 @@ def reference_rows(folder: Path, profile: dict) -> list[dict]:
 
 def render_rows(profile: dict, width: int, height: int) -> list[dict]:
     from toolkit.camera import Camera
+    from toolkit.evaluation.references import describe_tone, score
     from toolkit.mesh.catalog import ENTRIES, get_mesh
     from toolkit.rendering.gl import create_context
-    from toolkit.evaluation.references import describe_tone, score
     from toolkit.rendering.renderer import Renderer
     from toolkit.rendering.style import Style
 

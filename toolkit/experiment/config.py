@@ -16,15 +16,16 @@ from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from toolkit.camera import Camera, Light, rotation_y
 from toolkit.errors import ToolkitError
-from toolkit.files import read_toml
 from toolkit.evaluation.measure import METRIC_GROUPS
+from toolkit.files import read_toml
 from toolkit.mesh.core import max_faces
+from toolkit.preprocessing.operations import Step
 from toolkit.preprocessing.recipes import RECIPES
 from toolkit.rendering.style import STYLE_FIELDS, Style, check_value
-import numpy as np
-from toolkit.preprocessing.operations import Step
-from toolkit.camera import Camera, Light, rotation_y
 
 SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")  # experiment and part names become folder/file names

@@ -5,6 +5,7 @@ without redoing or losing a cell; metrics.csv is rebuilt from them. `--workers N
 in N processes, each with its own EGL context."""
 
 from __future__ import annotations
+
 import json
 import multiprocessing as mp
 import os
@@ -15,13 +16,20 @@ import sys
 import time
 from pathlib import Path
 from typing import Any
-from toolkit.experiment.config import Cell, Experiment, expand
+
 from tqdm import tqdm
 
 from toolkit.errors import ToolkitError
-from toolkit.files import run_lock, write_text_atomic
-from toolkit.experiment.config import cell_camera, cell_light, cell_steps
+from toolkit.experiment.config import (
+    Cell,
+    Experiment,
+    cell_camera,
+    cell_light,
+    cell_steps,
+    expand,
+)
 from toolkit.experiment.worker import _WORKER, profile_for, renderer_for, resident
+from toolkit.files import run_lock, write_text_atomic
 
 
 def lod_budget(mesh) -> int:
@@ -35,9 +43,9 @@ def lod_budget(mesh) -> int:
 
 def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
     """Preprocess, render, time and evaluate one cell; returns its row."""
-    from toolkit.rendering.bench import median_frame_ms
-    from toolkit.mesh.catalog import TABLE_4_1
     from toolkit.images import write_png
+    from toolkit.mesh.catalog import TABLE_4_1
+    from toolkit.rendering.bench import median_frame_ms
 
     renderer = renderer_for(experiment)
     camera, light = cell_camera(cell), cell_light(cell)

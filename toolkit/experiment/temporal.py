@@ -7,8 +7,8 @@ from __future__ import annotations
 import itertools
 
 from toolkit.evaluation import metrics as ev
-from toolkit.experiment.config import Experiment, expand
 from toolkit.evaluation.motion import pixel_flow
+from toolkit.experiment.config import Experiment, expand
 from toolkit.rendering.style import Style
 
 PLAIN = Style(unlit_outline=0.0, lit_outline=0.0, cel_shader=False)  # tone shading, no edges
@@ -16,8 +16,8 @@ PLAIN = Style(unlit_outline=0.0, lit_outline=0.0, cel_shader=False)  # tone shad
 
 def turntable_metrics(experiment: Experiment) -> list[dict]:
     """One row per (part, mesh, recipe, non-yaw sweep point) whose part sweeps view.yaw."""
-    from toolkit.experiment.worker import renderer_for, resident
     from toolkit.experiment.config import cell_camera, cell_light, cell_steps
+    from toolkit.experiment.worker import renderer_for, resident
 
     renderer = renderer_for(experiment)
     cells = [c for c in expand(experiment) if "view.yaw" in c.point]

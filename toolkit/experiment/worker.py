@@ -1,10 +1,12 @@
-"""(split from experiment.py; see its docstring)"""
+"""What one runner process keeps between cells: its EGL context and renderer, the meshes it
+has preprocessed and uploaded, and the reference profile (spawned workers build their own)."""
 
 from __future__ import annotations
+
 from typing import Any
+
 from toolkit.experiment.config import Experiment
 from toolkit.preprocessing.operations import Step
-
 
 _WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes and reference profile
 

@@ -12,13 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.mesh import procedural, textures
 from toolkit.cache import cache_dir, file_hash, source_hash
 from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path
+from toolkit.mesh import procedural, textures
 from toolkit.mesh.core import Mesh, make_mesh, normalise
 from toolkit.mesh.io import load_mesh
-
 
 
 def sample_meshes_dir() -> Path:

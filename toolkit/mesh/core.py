@@ -1,13 +1,15 @@
-"""The one in-memory mesh type, its validation, loading from files and normalisation."""
+"""The one in-memory mesh type: validation, normals, normalisation to the unit box and back."""
 
 from __future__ import annotations
+
 import hashlib
 import warnings
 from dataclasses import dataclass, replace
 from functools import cached_property
-import numpy as np
-from toolkit.errors import ToolkitError
 
+import numpy as np
+
+from toolkit.errors import ToolkitError
 
 MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (SUMIE_MAX_FACES raises it)
 

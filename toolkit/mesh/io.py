@@ -1,11 +1,21 @@
-"""(split from mesh.py; see its docstring)"""
+"""Mesh files into Meshes: OBJ by toolkit.mesh.objfile (normals and smoothing groups kept),
+PLY/STL/OFF by pymeshlab, glTF by open3d; every defect one ToolkitError naming the file."""
 
 from __future__ import annotations
-from pathlib import Path
-import numpy as np
-from toolkit.errors import ToolkitError
-from toolkit.mesh.core import Mesh, corner_angles, face_normals, make_mesh, normalise, split_corners
 
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.errors import ToolkitError
+from toolkit.mesh.core import (
+    Mesh,
+    corner_angles,
+    face_normals,
+    make_mesh,
+    normalise,
+    split_corners,
+)
 
 PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
 

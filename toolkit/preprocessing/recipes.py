@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.preprocessing import quality
 from toolkit.cache import cache_dir, source_hash
 from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path
 from toolkit.mesh.core import Mesh
+from toolkit.preprocessing import quality
 from toolkit.preprocessing.operations import OPS, PARAMS, Step, StepReport
 
 log = logging.getLogger("sumie.preprocess")

@@ -2,15 +2,17 @@
 (imageio; MP4 through its ffmpeg plugin)."""
 
 from __future__ import annotations
+
 import math
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
+
 import numpy as np
+
 from toolkit.camera import Camera, Light, rotation_y
 from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path
-
 
 MODES = ("turntable", "orbit", "light")
 

@@ -14,11 +14,11 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from toolkit.mesh import textures
 from toolkit.camera import Camera, Light
-from toolkit.rendering.gl import make_current, mat4_bytes
+from toolkit.mesh import textures
 from toolkit.mesh.core import Mesh
-from toolkit.rendering.shaders import ProgramCache, SHADER_DIR
+from toolkit.rendering.gl import make_current, mat4_bytes
+from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)

@@ -14,7 +14,6 @@ read from a TOML file:
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any

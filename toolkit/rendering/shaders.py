@@ -12,9 +12,8 @@ from pathlib import Path
 import moderngl
 
 from toolkit.errors import ToolkitError
-from toolkit.resources import SHADER_DIR
 from toolkit.rendering.gl import make_current
-
+from toolkit.resources import SHADER_DIR
 
 _SWITCH = re.compile(r"^\s*#\s*(?:if|ifdef|ifndef|elif)\s+(\w+)", re.MULTILINE)
 

@@ -1,4 +1,4 @@
-"""`sumie view`: the dissertation's live controls (section 3.3) in a window.
+"""The viewer: the dissertation's live controls (section 3.3) in a window.
 
 moderngl-window (pyglet) opens the window; the frame is drawn by the same `Renderer` as the
 offscreen path and blitted to the window, so what you see is what experiments measure. An
@@ -6,13 +6,15 @@ imgui panel exposes every style parameter with the style object's ranges. Option
 the rest of the toolkit never imports this module."""
 
 from __future__ import annotations
+
 import argparse
 import time
 from dataclasses import fields, replace
 from pathlib import Path
-import numpy as np
-from toolkit.errors import ToolkitError
 
+import numpy as np
+
+from toolkit.errors import ToolkitError
 
 PANEL_WIDTH = 340
 
@@ -34,12 +36,12 @@ def build_config_class(options: argparse.Namespace):
     from imgui_bundle import imgui
     from moderngl_window.integrations.imgui_bundle import ModernglWindowRenderer
 
+    from toolkit.images import write_png
     from toolkit.mesh.catalog import ENTRIES, get_mesh
     from toolkit.preprocessing.recipes import RECIPES, recipe_steps, run_steps
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.shaders import SHADER_DIR
     from toolkit.rendering.style import STYLE_FIELDS, Style
-    from toolkit.images import write_png
     from toolkit.viewer.state import ViewState
 
     class SumieViewer(mglw.WindowConfig):
