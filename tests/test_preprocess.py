@@ -10,12 +10,7 @@ from toolkit.mesh.catalog import get_mesh
 from toolkit.mesh.core import make_mesh
 from toolkit.preprocessing import quality
 from toolkit.preprocessing.operations import Step, op_decimate, op_remesh, op_repair
-from toolkit.preprocessing.recipes import (
-    budget_faces,
-    parse_step,
-    recipe_steps,
-    run_steps,
-)
+from toolkit.preprocessing.recipes import budget_faces, parse_step, recipe_steps, run_steps
 
 
 def test_remesh_reaches_target_edge_length_within_15_percent():

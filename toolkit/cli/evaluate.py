@@ -10,14 +10,7 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.evaluation import likeness as lk
-from toolkit.evaluation.references import (
-    build_profile,
-    describe,
-    leave_one_out,
-    load_profile,
-    read_image,
-    score,
-)
+from toolkit.evaluation.references import build_profile, describe, leave_one_out, load_profile, read_image, score
 from toolkit.files import write_text_atomic
 from toolkit.report.tables import markdown_table
 

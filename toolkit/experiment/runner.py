@@ -20,14 +20,7 @@ from typing import Any
 from tqdm import tqdm
 
 from toolkit.errors import ToolkitError
-from toolkit.experiment.config import (
-    Cell,
-    Experiment,
-    cell_camera,
-    cell_light,
-    cell_steps,
-    expand,
-)
+from toolkit.experiment.config import Cell, Experiment, cell_camera, cell_light, cell_steps, expand
 from toolkit.experiment.worker import _WORKER, profile_for, renderer_for, resident
 from toolkit.files import run_lock, write_text_atomic
 

@@ -8,14 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.errors import ToolkitError
-from toolkit.mesh.core import (
-    Mesh,
-    corner_angles,
-    face_normals,
-    make_mesh,
-    normalise,
-    split_corners,
-)
+from toolkit.mesh.core import Mesh, corner_angles, face_normals, make_mesh, normalise, split_corners
 
 PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
 

@@ -16,13 +16,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import ToolkitError
-from toolkit.mesh.core import (
-    Mesh,
-    angle_weighted_normals,
-    corner_angles,
-    face_normals,
-    make_mesh,
-)
+from toolkit.mesh.core import Mesh, angle_weighted_normals, corner_angles, face_normals, make_mesh
 from toolkit.preprocessing.bridge import from_meshset, to_meshset
 
 
