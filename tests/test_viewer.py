@@ -100,8 +100,10 @@ def _session(display: str, out: Path, keys: str, frames: int = 2) -> dict:
 
 
 def test_window_opens_and_keys_move_the_camera(display, tmp_path):
+    from toolkit.viewer.app import PANEL_WIDTH
+
     state = _session(display, tmp_path, "ddwlr")
-    assert state["size"] == [480, 360]
+    assert state["size"] == [480, 360] and state["window"] == [480 + PANEL_WIDTH, 360]  # the panel is beside
     assert state["yaw"] == pytest.approx(Camera().yaw + 2 * STEP_DEG)
     assert state["pitch"] == pytest.approx(Camera().pitch + STEP_DEG)
     assert state["model_yaw"] == 15.0
@@ -112,15 +114,12 @@ def test_window_opens_and_keys_move_the_camera(display, tmp_path):
 def test_window_scene_equals_offscreen_render(display, tmp_path, ctx):
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.renderer import Renderer
-    from toolkit.viewer.app import PANEL_WIDTH
-
     state = _session(display, tmp_path, "dd", frames=3)
     window = cv2.imread(str(tmp_path / "window.png"))[:, :, ::-1]
     offscreen = Renderer(ctx, 480, 360)
     camera = Camera(yaw=state["yaw"], pitch=state["pitch"], distance=state["distance"])
     expected = offscreen.render(offscreen.upload(get_mesh("sphere-482")), Style(), camera, Light())
-    scene = slice(0, 480 - PANEL_WIDTH - 4)  # the panel covers the right-hand side
-    diff = np.abs(window[:, scene].astype(int) - expected[:, scene]).max(-1)
+    diff = np.abs(window.astype(int) - expected).max(-1)  # the whole render: the panel covers none of it
     assert (diff > 8).mean() <= 0.005  # the golden-image tolerance
 
 

@@ -13,13 +13,13 @@ from moderngl_window.context.base.keys import KeyModifiers
 
 from toolkit.camera import Camera, Light
 from toolkit.rendering.style import Style
-from toolkit.viewer.app import build_config_class
+from toolkit.viewer.app import configured
 
 
 def main(out: Path, keys: str, frames: int) -> None:
     options = argparse.Namespace(width=480, height=360, mesh="sphere-482", recipe=None, style=Style(),
                                  camera=Camera(), light=Light(), no_panel=False, textures={})
-    config = mglw.create_window_config_instance(build_config_class(options), args=["--window", "pyglet"])
+    config = mglw.create_window_config_instance(configured(options), args=["--window", "pyglet"])
     wnd = config.wnd
     for char in keys:
         mods = KeyModifiers()
@@ -36,7 +36,7 @@ def main(out: Path, keys: str, frames: int) -> None:
     config.screenshot(out / "window.png")
     s = config.state
     (out / "state.json").write_text(json.dumps({
-        "size": list(wnd.buffer_size), "yaw": s.camera.yaw, "pitch": s.camera.pitch, "distance": s.camera.distance,
+        "size": [config.renderer.width, config.renderer.height], "window": list(wnd.buffer_size), "yaw": s.camera.yaw, "pitch": s.camera.pitch, "distance": s.camera.distance,
         "light": list(s.light.position), "model_yaw": s.model_yaw, "renderer": config.ctx.info["GL_RENDERER"]}))
     wnd.destroy()
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from toolkit.errors import ToolkitError
-from toolkit.viewer.app import run_viewer
 
 
 def cmd_view(args: argparse.Namespace) -> None:
@@ -19,6 +18,10 @@ def cmd_view(args: argparse.Namespace) -> None:
     args.camera, args.light = camera_from_args(args)
     args.style = style_from_pairs(args.set)
     args.textures = texture_overrides(args.texture)
+    try:  # the optional extra: imported only when a window is asked for
+        from toolkit.viewer.app import run_viewer
+    except ImportError:
+        raise ToolkitError("sumie view", "the viewer needs the 'viewer' extra: pip install -e '.[viewer]'") from None
     run_viewer(args)
 
 

@@ -14,10 +14,10 @@ import numpy as np
 
 from toolkit.cache import cache_dir, file_hash, source_hash
 from toolkit.errors import ToolkitError
-from toolkit.files import atomic_path
 from toolkit.mesh import procedural, textures
 from toolkit.mesh.core import Mesh, make_mesh, normalise
 from toolkit.mesh.io import load_mesh
+from toolkit.mesh.store import load_npz, save_npz
 
 
 def sample_meshes_dir() -> Path:
@@ -104,22 +104,8 @@ TABLE_4_1 = {"bunny-2503": 2503, "sphere-482": 482, "sphere-58082": 58082, "cart
              "cartoon-airplane-855k": 855275, "bamboo": 73859}
 
 
-def _save(path: Path, mesh: Mesh) -> None:
-    arrays = {k: getattr(mesh, k) for k in ("vertices", "faces", "normals", "uvs", "texture")
-              if getattr(mesh, k) is not None}
-    with atomic_path(path) as tmp:
-        np.savez(tmp, source=np.array(mesh.source), **arrays)
-
-
-def _load(path: Path, name: str) -> Mesh:
-    with np.load(path) as data:
-        get = lambda k: data[k] if k in data else None  # noqa: E731
-        return Mesh(name, data["vertices"], data["faces"], data["normals"], get("uvs"), get("texture"),
-                    str(data["source"]))
-
-
 CATALOG_CODE = ("mesh/catalog", "mesh/procedural", "mesh/textures", "mesh/core", "mesh/io", "mesh/objfile",
-                "images")  # what builds a catalogue mesh
+                "mesh/store", "images")  # what builds a catalogue mesh
 
 
 def mesh_fingerprint(name_or_path: str) -> str:
@@ -146,7 +132,7 @@ def get_mesh(name_or_path: str) -> Mesh:
         return entry.build()
     path = cache_dir() / "meshes" / f"{entry.name}-{source_hash(*CATALOG_CODE)}.npz"
     if path.is_file():
-        return _load(path, entry.name)
+        return load_npz(path, entry.name)[0]
     mesh = entry.build()
-    _save(path, mesh)
+    save_npz(path, mesh)
     return mesh

@@ -8,7 +8,6 @@ import logging
 import math
 import time
 from dataclasses import asdict
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,8 +15,8 @@ import numpy as np
 from toolkit.cache import cache_dir, source_hash
 from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
-from toolkit.files import atomic_path
 from toolkit.mesh.core import Mesh
+from toolkit.mesh.store import load_npz, save_npz
 from toolkit.preprocessing import quality
 from toolkit.preprocessing.operations import OPS, PARAMS, Step, StepReport
 
@@ -173,12 +172,13 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
     validate_steps(steps)
     check_budget(mesh, steps)
     payload = source_hash("preprocessing/operations", "preprocessing/bridge", "preprocessing/recipes",
-                          "preprocessing/quality", "mesh/core") + mesh.content_hash() + "".join(
+                          "preprocessing/quality", "mesh/core", "mesh/store") + mesh.content_hash() + "".join(
         s.key() for s in steps)
     key = hashlib.sha256(payload.encode()).hexdigest()[:20]
     path = cache_dir() / "preprocessed" / f"{key}.npz"
     if use_cache and path.is_file():
-        return _load_cached(path, mesh)
+        cached, notes = load_npz(path, mesh.name, texture=mesh.texture)
+        return cached, [StepReport(**r) for r in json.loads(notes["reports"])]
     current, reports = mesh, []
     for step in steps:
         start = time.perf_counter()
@@ -189,21 +189,5 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
         log.info("%s: %d -> %d faces in %.3fs %s", step.op, current.face_count, result.face_count, seconds, note)
         current = result
     if use_cache:
-        _save_cached(path, current, reports)
+        save_npz(path, current, with_texture=False, reports=json.dumps([asdict(r) for r in reports]))
     return current, reports
-
-
-def _save_cached(path: Path, mesh: Mesh, reports: list[StepReport]) -> None:
-    arrays = {k: getattr(mesh, k) for k in ("vertices", "faces", "normals", "uvs") if getattr(mesh, k) is not None}
-    with atomic_path(path) as tmp:
-        np.savez(tmp, reports=np.array(json.dumps([asdict(r) for r in reports])), source=np.array(mesh.source),
-                 **arrays)
-
-
-def _load_cached(path: Path, original: Mesh) -> tuple[Mesh, list[StepReport]]:
-    with np.load(path) as data:
-        uvs = data["uvs"] if "uvs" in data else None
-        mesh = Mesh(original.name, data["vertices"], data["faces"], data["normals"], uvs,
-                    original.texture if uvs is not None else None, str(data["source"]))
-        reports = [StepReport(**r) for r in json.loads(str(data["reports"]))]
-    return mesh, reports
