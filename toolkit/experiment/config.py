@@ -148,6 +148,25 @@ class Cell:
 
     key: str = ""  # set by `expand`: the cell's settings, its mesh's content, the run fingerprint
 
+    def steps(self) -> list[Step]:
+        """The preprocessing steps: the recipe's, then a face-count resample of a face sweep."""
+        from toolkit.preprocessing.recipes import recipe_steps
+
+        steps = [] if self.recipe == "none" else list(recipe_steps(self.recipe))
+        if "faces" in self.preprocess:
+            steps.append(Step("resample", {"faces": int(self.preprocess["faces"])}))
+        return steps
+
+    def camera(self) -> Camera:
+        return Camera(**{k: float(v) for k, v in self.view.items()})
+
+    def lamp(self) -> Light:
+        """The point light: the configured position, turned about the vertical by `azimuth`."""
+        position = np.asarray(self.light.get("position", Light().position), float)
+        if "azimuth" in self.light:
+            position = (rotation_y(float(self.light["azimuth"])) @ [*position, 1.0])[:3]
+        return Light(tuple(float(x) for x in position))
+
 
 def cell_key(cell: Cell, mesh_fingerprint: str, run_fingerprint: str) -> str:
     """Hash of everything that makes the cell's row: resuming reuses a row only when all of it is
@@ -404,23 +423,3 @@ def _cell(part: Part, mesh: str, recipe: str, point: dict, view: dict) -> Cell:
         group, name = key.split(".", 1)
         {"style": style, "view": view, "light": light, "preprocess": pre}[group][name] = value
     return Cell(part.name, mesh, recipe, replace(Style(), **style), view, light, point, pre)
-
-
-def cell_steps(cell: Cell) -> list[Step]:
-    from toolkit.preprocessing.recipes import recipe_steps
-
-    steps = [] if cell.recipe == "none" else list(recipe_steps(cell.recipe))
-    if "faces" in cell.preprocess:
-        steps.append(Step("resample", {"faces": int(cell.preprocess["faces"])}))
-    return steps
-
-
-def cell_camera(cell: Cell) -> Camera:
-    return Camera(**{k: float(v) for k, v in cell.view.items()})
-
-
-def cell_light(cell: Cell) -> Light:
-    position = np.asarray(cell.light.get("position", Light().position), float)
-    if "azimuth" in cell.light:
-        position = (rotation_y(float(cell.light["azimuth"])) @ [*position, 1.0])[:3]
-    return Light(tuple(float(x) for x in position))

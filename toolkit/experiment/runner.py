@@ -20,7 +20,7 @@ from typing import Any
 from tqdm import tqdm
 
 from toolkit.errors import ToolkitError
-from toolkit.experiment.config import Cell, Experiment, cell_camera, cell_light, cell_steps, expand
+from toolkit.experiment.config import Cell, Experiment, expand
 from toolkit.experiment.worker import _WORKER, profile_for, renderer_for, resident
 from toolkit.files import run_lock, write_text_atomic
 
@@ -41,8 +41,8 @@ def run_cell(experiment: Experiment, cell: Cell, out: Path) -> dict:
     from toolkit.rendering.bench import median_frame_ms
 
     renderer = renderer_for(experiment)
-    camera, light = cell_camera(cell), cell_light(cell)
-    mesh, reports, gpu = resident(renderer, cell.mesh, cell_steps(cell))
+    camera, light = cell.camera(), cell.lamp()
+    mesh, reports, gpu = resident(renderer, cell.mesh, cell.steps())
     frame_ms = median_frame_ms(renderer, gpu, cell.style, camera, light,
                                frames=experiment.render.frames, warmup=experiment.render.warmup)
     image = renderer.render(gpu, cell.style, camera, light)

@@ -16,7 +16,6 @@ PLAIN = Style(unlit_outline=0.0, lit_outline=0.0, cel_shader=False)  # tone shad
 
 def turntable_metrics(experiment: Experiment) -> list[dict]:
     """One row per (part, mesh, recipe, non-yaw sweep point) whose part sweeps view.yaw."""
-    from toolkit.experiment.config import cell_camera, cell_light, cell_steps
     from toolkit.experiment.worker import renderer_for, resident
 
     renderer = renderer_for(experiment)
@@ -26,10 +25,10 @@ def turntable_metrics(experiment: Experiment) -> list[dict]:
     rows = []
     for key, group in itertools.groupby(sorted(cells, key=lambda c: (group_key(c), c.view["yaw"])), key=group_key):
         group = list(group)
-        _, _, gpu = resident(renderer, group[0].mesh, cell_steps(group[0]))
+        _, _, gpu = resident(renderer, group[0].mesh, group[0].steps())
         stylised, plain, flows, valid, depths = [], [], [], [], []
         for cell in group:
-            cam, light = cell_camera(cell), cell_light(cell)
+            cam, light = cell.camera(), cell.lamp()
             stylised.append(renderer.render(gpu, cell.style, cam, light))
             plain.append(renderer.render(gpu, PLAIN, cam, light))
             depths.append((renderer.gbuffer(gpu, cam).depth, cam))
