@@ -83,6 +83,11 @@ def test_api_takes_the_meshes_users_hold(gl):
         long_path = renderer.render(gpu, toolkit.Style(), toolkit.Camera())
         gpu.release()
     assert np.array_equal(by_name.image, long_path)
+    import trimesh
+
+    tm = trimesh.Trimesh(np.asarray(sphere.vertices), np.asarray(sphere.triangles))
+    by_trimesh = toolkit.render(tm, width=64, height=48).image
+    assert np.abs(by_trimesh.astype(int) - by_arrays).mean() < 2
     with pytest.raises(toolkit.ToolkitError, match="cannot use a dict"):
         toolkit.as_mesh({"vertices": []})
 
