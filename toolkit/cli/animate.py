@@ -5,15 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from toolkit.errors import ToolkitError
-from toolkit.rendering.animation import MODES, frame_params, write_video
 
 
 def cmd_animate(args: argparse.Namespace) -> None:
+    import numpy as np
+
     from toolkit.cli.args import camera_from_args, texture_overrides
     from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.animation import frame_params, write_video
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import load_scene
@@ -44,6 +44,7 @@ def cmd_animate(args: argparse.Namespace) -> None:
 
 def register(sub) -> None:
     from toolkit.cli.args import add_view_args, count
+    from toolkit.rendering.animation import MODES
 
     p = sub.add_parser("animate", help="render a turntable, camera path or moving light to GIF/MP4")
     p.add_argument("mesh", help="catalogue name, mesh file or scene .toml")

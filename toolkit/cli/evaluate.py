@@ -6,16 +6,13 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
 from toolkit.errors import ToolkitError
-from toolkit.evaluation import likeness as lk
-from toolkit.evaluation.references import build_profile, describe, leave_one_out, load_profile, read_image, score
-from toolkit.files import write_text_atomic
-from toolkit.report.tables import markdown_table
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
+    from toolkit.evaluation.references import describe, load_profile, read_image, score
+    from toolkit.report.tables import markdown_table
+
     if not 0.0 <= args.border < 0.45:
         raise ToolkitError("--border", f"{args.border:g} not in 0..0.45 (a fraction trimmed from each side)")
     profile = load_profile(args.references)
@@ -36,6 +33,12 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
 
 def cmd_profile(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from toolkit.evaluation import likeness as lk
+    from toolkit.evaluation.references import build_profile, leave_one_out
+    from toolkit.files import write_text_atomic
+
     profile = build_profile(Path(args.folder))
     out = Path(args.output)
     write_text_atomic(out, json.dumps(profile, indent=1, sort_keys=True))

@@ -7,17 +7,12 @@ import csv
 import io
 from dataclasses import asdict
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from toolkit.errors import ToolkitError
-from toolkit.evaluation.measure import measure_render
-from toolkit.evaluation.references import load_profile
-from toolkit.files import atomic_path, write_text_atomic
-from toolkit.mesh.catalog import get_mesh
-from toolkit.preprocessing.operations import Step, StepReport
-from toolkit.preprocessing.recipes import parse_step, recipe_steps, run_steps
-from toolkit.report.tables import markdown_table
+
+if TYPE_CHECKING:  # the parser is built for every command: heavy stage modules load when a command runs
+    from toolkit.preprocessing.operations import Step, StepReport
 
 COMPARE_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
                    "faceting_index", "back_face_leak", "tone_emd_median"]
@@ -27,6 +22,8 @@ REPORT_COLUMNS = ["op", "seconds", "vertices_before", "vertices_after", "faces_b
 
 
 def steps_from_args(args: argparse.Namespace) -> list[Step]:
+    from toolkit.preprocessing.recipes import parse_step, recipe_steps
+
     if args.recipe and args.step:
         raise ToolkitError("--recipe/--step", "give a recipe or steps, not both")
     if args.recipe:
@@ -38,6 +35,8 @@ def steps_from_args(args: argparse.Namespace) -> list[Step]:
 
 def format_report(reports: list[StepReport]) -> str:
     """The per-step report as a Markdown table."""
+    from toolkit.report.tables import markdown_table
+
     return markdown_table([asdict(r) for r in reports], REPORT_COLUMNS)
 
 
@@ -54,6 +53,7 @@ def check_mesh_output(path: Path) -> None:
 
 def write_mesh(path: Path, mesh) -> None:
     """Write a mesh atomically with pymeshlab (the extension picks the format)."""
+    from toolkit.files import atomic_path
     from toolkit.preprocessing.bridge import to_meshset
 
     check_mesh_output(path)
@@ -66,7 +66,9 @@ def write_mesh(path: Path, mesh) -> None:
 
 
 def cmd_preprocess(args: argparse.Namespace) -> None:
+    from toolkit.mesh.catalog import get_mesh
     from toolkit.mesh.core import denormalise
+    from toolkit.preprocessing.recipes import run_steps
 
     check_mesh_output(Path(args.output))
     mesh = get_mesh(args.input)
@@ -77,13 +79,21 @@ def cmd_preprocess(args: argparse.Namespace) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> None:
+    import numpy as np
+
     from toolkit.camera import Camera, Light
     from toolkit.cli.args import check_size
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.evaluation.references import load_profile
+    from toolkit.files import write_text_atomic
     from toolkit.images import write_png
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.preprocessing.recipes import run_steps
     from toolkit.rendering.bench import median_frame_ms
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer
     from toolkit.rendering.style import style_from_pairs
+    from toolkit.report.tables import markdown_table
 
     check_size(args.width, args.height)
     style = style_from_pairs(args.set)

@@ -6,11 +6,11 @@ import argparse
 from pathlib import Path
 
 from toolkit.errors import ToolkitError
-from toolkit.evaluation.validation import reference_rows, render_rows, write_outputs
 
 
 def cmd_validate(args: argparse.Namespace) -> None:
     from toolkit.evaluation.references import load_profile
+    from toolkit.evaluation.validation import reference_rows, render_rows, write_outputs
 
     folder = Path(args.references)
     profile = load_profile(str(folder))
