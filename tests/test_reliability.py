@@ -281,3 +281,12 @@ def test_the_budget_check_counts_the_subdivisions_an_operation_will_make():
     check_budget(dense, recipe_steps("lowpoly-fix"))
     with pytest.raises(ToolkitError, match="step subdivide: would make about 109"):
         check_budget(dense, [Step("subdivide", {"iterations": 3})])
+
+
+def test_atomic_files_get_the_usual_permissions(tmp_path):
+    from toolkit.files import write_text_atomic
+
+    write_text_atomic(tmp_path / "table.csv", "a\n")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (tmp_path / "table.csv").stat().st_mode & 0o777 == 0o666 & ~umask

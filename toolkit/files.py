@@ -13,6 +13,9 @@ from pathlib import Path
 
 from toolkit.errors import ToolkitError
 
+_UMASK = os.umask(0)  # read once (setting it is the only way to read it), restored at once
+os.umask(_UMASK)
+
 
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
@@ -27,6 +30,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
     except OSError as exc:
         raise ToolkitError(str(path), f"cannot write ({exc.strerror or exc})") from None
+    os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; a result file gets the usual permissions
     os.close(fd)
     tmp = Path(name)
     try:
