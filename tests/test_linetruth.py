@@ -36,9 +36,8 @@ def full_renderer(ctx):
 @pytest.mark.parametrize("name", list(ENTRIES))
 def test_image_and_object_space_truth_agree_on_every_catalogue_mesh(gl, full_renderer, name):
     # The bar: F1 >= 0.97 at 1024x768, default view, 2-px tolerance (the evaluation's).
-    image, obj, _, _ = _both(full_renderer, get_mesh(name), Camera())
-    acc = ev.edge_accuracy(obj, image.lines, tolerance=2.0)
-    assert acc["f1"] >= 0.97, acc
+    acc = lt.agreement(full_renderer, get_mesh(name), Camera())
+    assert acc["f1"] >= 0.97 and acc["image_px"] > 1000, acc
 
 
 def octahedron() -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,26 @@ def cmd_profile(args: argparse.Namespace) -> None:
           f"range {loo.min():.4f}..{loo.max():.4f}; likeness distance median {np.median(spread):.3f}")
 
 
+def cmd_line_truth(args: argparse.Namespace) -> None:
+    """The two line-truth computations side by side on each mesh (the check behind the README)."""
+    from toolkit.camera import Camera
+    from toolkit.cli.args import check_size
+    from toolkit.evaluation.linetruth import agreement
+    from toolkit.mesh.catalog import ENTRIES, get_mesh
+    from toolkit.rendering.gl import create_context
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.report.tables import markdown_table
+
+    check_size(args.width, args.height)
+    renderer = Renderer(create_context(), args.width, args.height)
+    rows = [{"mesh": name, **agreement(renderer, get_mesh(name), Camera(), crease_angle=args.crease_angle)}
+            for name in (args.meshes or list(ENTRIES))]
+    print(markdown_table(rows, ["mesh", "f1", "precision", "recall", "image_px", "object_px", "crease_px"]))
+
+
 def register(sub) -> None:
+    from toolkit.cli.args import count
+
     p = sub.add_parser("evaluate", help="tone and stroke metrics of images against reference paintings")
     p.add_argument("images", nargs="+")
     p.add_argument("--references", help="folder of reference paintings (default: the shipped profile)")
@@ -59,3 +78,9 @@ def register(sub) -> None:
     p.add_argument("folder")
     p.add_argument("-o", "--output", required=True)
     p.set_defaults(func=cmd_profile)
+    p = sub.add_parser("line-truth", help="agreement of the image- and object-space line truths per mesh")
+    p.add_argument("meshes", nargs="*", help="catalogue names or files (default: the whole catalogue)")
+    p.add_argument("--width", type=count(1), default=1024)
+    p.add_argument("--height", type=count(1), default=768)
+    p.add_argument("--crease-angle", type=float, default=60.0)
+    p.set_defaults(func=cmd_line_truth)

@@ -257,6 +257,25 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     return LineTruth(contour, crease & ~contour)
 
 
+def agreement(renderer, mesh: Mesh, camera: Camera, *, crease_angle: float = 60.0,
+              tolerance: float = 2.0) -> dict[str, float]:
+    """How well the two truths agree on `mesh` seen by `camera`: precision, recall and F1 of the
+    object-space lines against the image-space ones (`tolerance` px), and their pixel counts."""
+    from toolkit.evaluation.metrics import edge_accuracy
+
+    gpu = renderer.upload(mesh)
+    try:
+        gb = renderer.gbuffer(gpu, camera)
+        pixel_angle = 2 * np.tan(np.radians(camera.fov) / 2) / renderer.height
+        image = image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=crease_angle, pixel_angle=pixel_angle)
+        segments, _ = feature_edges(mesh, camera.eye(), crease_angle=crease_angle)
+        drawn = renderer.visible_edges(gpu, camera, segments)
+    finally:
+        gpu.release()
+    return {**edge_accuracy(drawn, image.lines, tolerance=tolerance), "image_px": float(image.lines.sum()),
+            "object_px": float(drawn.sum()), "crease_px": float(image.crease.sum())}
+
+
 def _fold_faces(table: EdgeTable, facing: np.ndarray) -> np.ndarray:
     """(M,) bool: faces with a contour edge (a neighbour turned the other way)."""
     manifold = table.count == 2
