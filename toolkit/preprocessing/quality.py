@@ -28,6 +28,22 @@ def hausdorff_pct(a: Mesh, b: Mesh) -> tuple[float, float]:
     return float(mean), float(worst)
 
 
+def same_surface(a: Mesh, b: Mesh) -> bool:
+    """Whether two meshes have the same triangles in space (vertex splits, reordering and normals
+    aside): equal face counts, equal distinct positions, equal sorted face areas."""
+    if a.face_count != b.face_count:
+        return False
+    pa, pb = np.unique(a.vertices, axis=0), np.unique(b.vertices, axis=0)
+    if pa.shape != pb.shape or not np.array_equal(pa, pb):
+        return False
+    return bool(np.allclose(np.sort(_areas(a)), np.sort(_areas(b)), rtol=1e-6, atol=0.0))
+
+
+def _areas(mesh: Mesh) -> np.ndarray:
+    tri = mesh.vertices[mesh.faces].astype(np.float64)
+    return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+
+
 def triangle_angles(mesh: Mesh) -> np.ndarray:
     """All corner angles in degrees, shape (M, 3)."""
     return np.degrees(corner_angles(mesh.vertices, mesh.faces))

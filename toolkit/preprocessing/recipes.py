@@ -157,8 +157,14 @@ def _apply(step: Step, mesh: Mesh):
         raise ToolkitError(f"step {step.op}", f"bad parameter ({exc})") from None
 
 
-def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: float, note: str) -> StepReport:
-    mean, worst = quality.hausdorff_pct(original, after)
+def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: float, note: str,
+            previous: StepReport | None) -> StepReport:
+    """What the step did; its Hausdorff distance to the input is the previous step's when the
+    step left the surface as it was (normals, splits), so an unchanged mesh costs no sampling."""
+    if quality.same_surface(before, after):
+        mean, worst = (previous.hausdorff_mean_pct, previous.hausdorff_max_pct) if previous else (0.0, 0.0)
+    else:
+        mean, worst = quality.hausdorff_pct(original, after)
     angles = quality.triangle_angles(after)
     manifold, watertight = quality.topology(after)
     return StepReport(step.op, step.params, seconds, before.position_count, before.face_count,
@@ -185,7 +191,7 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
         result = _apply(step, current)
         result, note = result if isinstance(result, tuple) else (result, "")
         seconds = time.perf_counter() - start
-        reports.append(_report(step, current, result, mesh, seconds, note))
+        reports.append(_report(step, current, result, mesh, seconds, note, reports[-1] if reports else None))
         log.info("%s: %d -> %d faces in %.3fs %s", step.op, current.face_count, result.face_count, seconds, note)
         current = result
     if use_cache:
