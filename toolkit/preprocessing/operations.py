@@ -67,7 +67,7 @@ def op_repair(mesh: Mesh, params: dict) -> Mesh:
     non-manifold edges and vertices (never delete faces: a low-poly model's roof and its inner
     ceiling share edges, and removing faces there removes visible surface), orient faces
     coherently. Refuses when the result lies farther than `max_hausdorff_pct` from the input."""
-    from toolkit.preprocessing.quality import hausdorff_pct
+    from toolkit.preprocessing.quality import hausdorff_pct, same_surface
 
     ms = to_meshset(mesh)
     ms.meshing_remove_duplicate_vertices()
@@ -82,7 +82,7 @@ def op_repair(mesh: Mesh, params: dict) -> Mesh:
         out = make_mesh(out.name, out.vertices, out.faces[:, ::-1], uvs=out.uvs, texture=out.texture,
                         source=out.source)
     bound = float(params.get("max_hausdorff_pct", REPAIR_MAX_HAUSDORFF_PCT))
-    worst = hausdorff_pct(mesh, out)[1]
+    worst = 0.0 if same_surface(mesh, out) else hausdorff_pct(mesh, out)[1]
     if worst > bound:
         raise ToolkitError(f"{mesh.name}: step repair", f"would move the surface by {worst:.2f}% of the diagonal "
                            f"(bound {bound:g}%, raise it with repair:max_hausdorff_pct=...); nothing written")
