@@ -28,3 +28,14 @@ def test_tone_ramp_runs_black_to_white_monotonically():
 def test_brushes_differ_in_dryness():
     means = [textures.brush(**p).mean() for p in textures.BRUSH_PRESETS]
     assert means[0] < means[1] < means[2]  # drier brushes leave more paper
+
+
+def test_cached_textures_equal_freshly_built_ones(tmp_path, monkeypatch):
+    # The cache is keyed by name, seed and the textures module's code: a hit is the same image.
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
+    for seed in (0, 3):
+        first = textures.built("paper", seed)
+        assert (tmp_path / "textures").is_dir()
+        again = textures.built("paper", seed)
+        assert np.array_equal(first, again) and np.array_equal(first, textures.catalogue(seed)["paper"]())
+    assert not np.array_equal(textures.built("paper", 0), textures.built("paper", 3))

@@ -126,3 +126,18 @@ def catalogue(seed: int = 0) -> dict[str, Callable[[], np.ndarray]]:
 def load_texture(path: str | Path) -> np.ndarray:
     """A user-supplied PNG/JPEG as uint8 RGB; one clear error if it is missing or unreadable."""
     return read_rgb(path, what="texture")
+
+
+def built(name: str, seed: int = 0) -> np.ndarray:
+    """A catalogue texture, built once per name, seed and code version and kept as .npy in the
+    cache (building the renderer's set took about a quarter of a second at every start)."""
+    from toolkit.cache import cache_dir, source_hash
+    from toolkit.files import atomic_path
+
+    path = cache_dir() / "textures" / f"{name}-{seed}-{source_hash('mesh/textures')}.npy"
+    if path.is_file():
+        return np.load(path)
+    image = catalogue(seed)[name]()
+    with atomic_path(path) as tmp:
+        np.save(tmp, image)
+    return image

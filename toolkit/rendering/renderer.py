@@ -135,8 +135,8 @@ class Renderer:
         ctx, width, height = self.ctx, self.width, self.height
         self.programs = ProgramCache(ctx, shader_dir)
         texture_set = texture_set or {}
-        tex = {name: texture_set[name] if name in texture_set else build()
-               for name, build in textures.catalogue(self.seed).items() if name in textures.RENDERER_TEXTURES}
+        tex = {name: texture_set[name] if name in texture_set else textures.built(name, self.seed)
+               for name in textures.RENDERER_TEXTURES}
         self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
         self.tone = self._texture(tex["tone"])
         self.paper = self._cube(tex["paper"])
