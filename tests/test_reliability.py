@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit.experiment.config import expand, load_experiment
 from toolkit.errors import ToolkitError
+from toolkit.experiment.config import expand, load_experiment
 from toolkit.experiment.runner import run_experiment
-from toolkit.mesh.io import load_mesh
 from toolkit.mesh.core import make_mesh, normalise
+from toolkit.mesh.io import load_mesh
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 ONE_CELL = """
@@ -281,3 +281,12 @@ def test_the_budget_check_counts_the_subdivisions_an_operation_will_make():
     check_budget(dense, recipe_steps("lowpoly-fix"))
     with pytest.raises(ToolkitError, match="step subdivide: would make about 109"):
         check_budget(dense, [Step("subdivide", {"iterations": 3})])
+
+
+def test_atomic_files_get_the_usual_permissions(tmp_path):
+    from toolkit.files import write_text_atomic
+
+    write_text_atomic(tmp_path / "table.csv", "a\n")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (tmp_path / "table.csv").stat().st_mode & 0o777 == 0o666 & ~umask

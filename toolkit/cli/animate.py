@@ -1,16 +1,19 @@
-"""(split from animate.py; see its docstring)"""
+"""`sumie animate`: a turntable, camera orbit or moving light to GIF/MP4."""
 
 from __future__ import annotations
+
 import argparse
 from pathlib import Path
-import numpy as np
+
 from toolkit.errors import ToolkitError
-from toolkit.rendering.animation import MODES, frame_params, write_video
 
 
 def cmd_animate(args: argparse.Namespace) -> None:
-    from toolkit.mesh.catalog import get_mesh
+    import numpy as np
+
     from toolkit.cli.args import camera_from_args, texture_overrides
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.animation import frame_params, write_video
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import load_scene
@@ -41,6 +44,7 @@ def cmd_animate(args: argparse.Namespace) -> None:
 
 def register(sub) -> None:
     from toolkit.cli.args import add_view_args, count
+    from toolkit.rendering.animation import MODES
 
     p = sub.add_parser("animate", help="render a turntable, camera path or moving light to GIF/MP4")
     p.add_argument("mesh", help="catalogue name, mesh file or scene .toml")
