@@ -313,3 +313,32 @@ def test_flicker_ratio_rises_with_frame_to_frame_change_only():
     blink = [np.full((16, 16), v) for v in (0.2, 0.8, 0.2, 0.8)]
     plain = [np.full((16, 16), v) for v in (0.5, 0.55, 0.5, 0.55)]
     assert ev.flicker_ratio(blink, plain) > 10 * ev.flicker_ratio(still, plain) + 1
+
+
+def test_the_shipped_profile_is_the_references_profile_made_by_this_code(references_dir):
+    # A stale shipped profile scored the round's first runs: it must equal a fresh build.
+    import json
+
+    from toolkit.evaluation.references import SHIPPED_PROFILE, build_profile
+
+    shipped = json.loads(SHIPPED_PROFILE.read_text())
+    fresh = json.loads(json.dumps(build_profile(references_dir)))
+    assert shipped["code"] == fresh["code"] and sorted(shipped["images"]) == sorted(fresh["images"])
+    for name, entry in fresh["images"].items():
+        for key, value in entry["features"].items():
+            assert shipped["images"][name]["features"][key] == pytest.approx(value, rel=1e-6, abs=1e-9), (name, key)
+
+
+def test_a_stale_shipped_profile_is_refused(tmp_path, monkeypatch):
+    import json
+
+    from toolkit.errors import ToolkitError
+    from toolkit.evaluation import references
+
+    stale = json.loads(references.SHIPPED_PROFILE.read_text())
+    stale["code"] = "made-by-older-code"
+    path = tmp_path / "reference_profile.json"
+    path.write_text(json.dumps(stale))
+    monkeypatch.setattr(references, "SHIPPED_PROFILE", path)
+    with pytest.raises(ToolkitError, match="stale"):
+        references.load_profile(None)

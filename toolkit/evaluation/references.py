@@ -62,10 +62,18 @@ def build_profile(folder: Path) -> dict:
     if not files:
         raise ToolkitError(str(folder), "no reference images (.jpg/.png) found")
     manifest = folder / "MANIFEST.tsv"
-    return {"bins": ev.TONE_BINS, "max_side": MAX_SIDE, "border": BORDER,
+    return {"bins": ev.TONE_BINS, "max_side": MAX_SIDE, "border": BORDER, "code": profile_code(),
             "manifest_sha256": hashlib.sha256(manifest.read_bytes()).hexdigest() if manifest.is_file() else None,
             "command": f"sumie profile-references {folder} -o toolkit/data/reference_profile.json",
             "images": {p.name: describe(read_image(p), border=BORDER) for p in files}}
+
+
+def profile_code() -> str:
+    """Hash of the code that turns a painting into profile numbers: a shipped profile made by
+    other code would score every image against stale numbers, so it is refused."""
+    from toolkit.cache import source_hash
+
+    return source_hash("evaluation/metrics", "evaluation/likeness", "evaluation/references", "images")
 
 
 def load_profile(folder: str | None) -> dict:
@@ -77,6 +85,9 @@ def load_profile(folder: str | None) -> dict:
         profile = build_profile(path)
     else:
         profile = json.loads(SHIPPED_PROFILE.read_text())
+        if profile.get("code") != profile_code():
+            raise ToolkitError(str(SHIPPED_PROFILE), "made by other evaluation code than this (stale); rebuild it: "
+                               f"{profile.get('command', 'sumie profile-references DIR -o ' + str(SHIPPED_PROFILE))}")
     profile["leave_one_out"] = leave_one_out(profile).tolist()  # once, not per scored image
     loo, own = lk.reference_spread(profile)
     profile["spread"] = {"loo": loo.tolist(), "own": own.tolist()}
