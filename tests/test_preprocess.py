@@ -136,3 +136,18 @@ def test_remesh_in_pixels_and_budget_match_reach_the_screen_edge_length():
     target, _ = budget_faces(coarse, edge_px=8.0)
     assert kept.face_count == 2000  # ceiling: a coarse mesh is left alone
     assert abs(matched.face_count - target) / target < 0.3 and "remesh to 8-px edges" in reports[-1].note
+
+
+def test_decimation_keeps_thin_parts_of_a_subdivided_flat_mesh():
+    # fast-simplification collapsed parts of the 855k airplane (Hausdorff 26.5% of the diagonal at
+    # 68k faces); the default topology-preserving quadric keeps them. The 2k-face airplane midpoint-
+    # subdivided twice (32k faces, the same parts) shows it in a test's time: measured Hausdorff
+    # max 0.58% (quality) against 1.33% (fast) at 1,500 faces.
+    from toolkit.preprocessing.operations import op_subdivide
+    from toolkit.preprocessing.quality import hausdorff_pct
+
+    dense = op_subdivide(get_mesh("cartoon-airplane"), {"scheme": "midpoint", "iterations": 2})
+    kept = op_decimate(dense, {"faces": 1500})
+    fast = op_decimate(dense, {"faces": 1500, "method": "fast"})
+    assert hausdorff_pct(dense, kept)[1] < 1.0
+    assert hausdorff_pct(dense, kept)[1] < hausdorff_pct(dense, fast)[1]

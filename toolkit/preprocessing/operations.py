@@ -174,13 +174,24 @@ def _target_faces(mesh: Mesh, params: dict) -> int:
 
 
 def op_decimate(mesh: Mesh, params: dict) -> Mesh:
-    """Quadric decimation to `faces` or `ratio`: fast-simplification, or pymeshlab's texture-aware
-    edge collapse when the mesh has UVs."""
+    """Quadric decimation to `faces` or `ratio`. method=quality (default): pymeshlab's edge
+    collapse keeping topology, boundaries and planar regions (texture-aware when the mesh has
+    UVs); method=fast: fast-simplification, about 3x quicker but free to collapse thin parts
+    (it moved the 855k airplane by 26.5% of its diagonal at 68k faces, quality by 0.2%)."""
     target = _target_faces(mesh, params)
+    method = params.get("method", "quality")
+    if method not in ("quality", "fast"):
+        raise ToolkitError("step decimate", f"method={method!r} not one of quality, fast")
     if mesh.uvs is not None:
         ms = to_meshset(mesh, wedge_uvs=True)
         ms.meshing_decimation_quadric_edge_collapse_with_texture(targetfacenum=target, preserveboundary=True)
         return from_meshset(ms, mesh, keep_uvs=True)
+    if method == "quality":
+        ms = to_meshset(mesh)
+        ms.meshing_remove_duplicate_vertices()  # split copies would read as boundaries
+        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=target, preservetopology=True,
+                                                    preserveboundary=True, planarquadric=True)
+        return from_meshset(ms, mesh, keep_uvs=False)
     import fast_simplification
 
     v, f = fast_simplification.simplify(mesh.vertices, mesh.faces, target_count=target)
@@ -346,7 +357,7 @@ OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
 PARAMS: dict[str, set[str]] = {
     "repair": {"max_hausdorff_pct"}, "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs"},
     "smooth": {"method", "lambda", "mu", "steps"}, "smooth_normals": {"steps"},
-    "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio"},
+    "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio", "method"},
     "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "edge_px"},
     "budget": {"edge_px", "height", "distance", "fov", "mode"}, "resample": {"faces"},
 }
