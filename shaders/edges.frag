@@ -1,5 +1,6 @@
 #version 330
-// Screen-space line pixels from the G-buffer, the rule of toolkit.evaluate.ground_truth_lines:
+// Screen-space line pixels from the G-buffer (the renderer's lines; the evaluation's truth is the
+// geometric one of toolkit/evaluation/linetruth.py, from face normals, not this buffer):
 // occluding contours (a 4-neighbour off the object, or farther than the surface's own slope
 // explains) and creases (neighbouring normals more than the crease angle apart). Marks the
 // nearer side only, so a line is centred on the boundary.
