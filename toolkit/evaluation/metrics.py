@@ -63,9 +63,22 @@ def ink_density(image: np.ndarray, *, paper: float | None = None, border: float 
                 mask_seals: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Ink density in [0, 1] (paper = 0) and the mask of pixels that count.
 
-    density = clip((P - L) / P, 0, 1), L the CIE L* lightness / 100 and P the paper tone
-    (`paper_tone` when not given). Seals are masked; `border` trims that fraction of each
-    side (mounting, scroll edges).
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, 3), uint8 or float in [0, 1]
+    paper : float, optional
+        Paper lightness in [0, 1]; `paper_tone` of the image when not given.
+    border : float
+        Fraction trimmed from each side (mounting, scroll edges), 0 .. 0.45.
+    mask_seals : bool
+        Leave red seals and inscriptions out of the mask (`seal_mask`).
+
+    Returns
+    -------
+    density : ndarray of shape (H, W), float64 in [0, 1]
+        ``clip((P - L) / P, 0, 1)``, L the CIE L* lightness / 100 and P the paper tone.
+    mask : ndarray of shape (H, W), bool
+        The pixels that count.
     """
     rgb = as_float(image)
     lightness = color.rgb2lab(np.repeat(rgb[..., None], 3, -1) if rgb.ndim == 2 else rgb)[..., 0] / 100.0
@@ -87,7 +100,19 @@ def coverage(density: np.ndarray, mask: np.ndarray) -> float:
 
 
 def tone_histogram(density: np.ndarray, *, mask: np.ndarray | None = None, bins: int = TONE_BINS) -> np.ndarray:
-    """Normalised histogram of ink density over `bins` equal bins on [0, 1] (sums to 1)."""
+    """Normalised histogram of ink density over `bins` equal bins on [0, 1].
+
+    Parameters
+    ----------
+    density : ndarray of shape (H, W), float in [0, 1]
+    mask : ndarray of shape (H, W), bool, optional
+        Pixels to count (e.g. the inked ones, density > INK); all when not given.
+    bins : int
+
+    Returns
+    -------
+    ndarray of shape (bins,), float64, summing to 1 (all zeros when nothing is counted)
+    """
     values = density[mask] if mask is not None else density.ravel()
     hist, _ = np.histogram(values, bins=bins, range=(0.0, 1.0))
     return hist / max(hist.sum(), 1)
@@ -96,9 +121,19 @@ def tone_histogram(density: np.ndarray, *, mask: np.ndarray | None = None, bins:
 def tone_emd(h1: np.ndarray, h2: np.ndarray) -> float:
     """Earth mover's distance (Wasserstein-1) between two histograms on [0, 1].
 
-    For 1-D histograms with equal bins of width 1/B: EMD = (1/B) * sum |CDF1 - CDF2|.
-    Reference: Rubner, Tomasi, Guibas (2000), The Earth Mover's Distance as a Metric for
-    Image Retrieval, IJCV 40(2).
+    Parameters
+    ----------
+    h1, h2 : ndarray of shape (B,), float, each summing to 1
+
+    Returns
+    -------
+    float in [0, 1]
+        ``(1/B) * sum |CDF1 - CDF2|`` for equal bins of width 1/B; 0 for identical histograms.
+
+    References
+    ----------
+    .. [1] Rubner, Tomasi, Guibas (2000), The Earth Mover's Distance as a Metric for Image
+       Retrieval, IJCV 40(2).
     """
     return float(np.abs(np.cumsum(h1) - np.cumsum(h2)).sum() / len(h1))
 
@@ -151,10 +186,19 @@ def strokes(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | N
 def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: float = 2.0) -> dict[str, float]:
     """How well one stroke follows the true contour.
 
-    lines, contour: (H, W) bool. A contour pixel is covered when a line pixel lies within
-    `tolerance` px. covered_by_one: fraction of contour pixels covered by the single line
-    component covering most of them; breaks_per_100px: connected runs of uncovered contour
-    pixels per 100 contour pixels.
+    Parameters
+    ----------
+    lines, contour : ndarray of shape (H, W), bool
+        Drawn line pixels (thin) and true contour pixels.
+    tolerance : float
+        A contour pixel is covered when a line pixel lies within this many pixels.
+
+    Returns
+    -------
+    dict
+        ``contour_covered_by_one``: fraction in [0, 1] of contour pixels covered by the single
+        line component covering most of them; ``contour_breaks_per_100px``: connected runs of
+        uncovered contour pixels per 100 contour pixels.
     """
     n = max(int(contour.sum()), 1)
     labels = measure.label(lines, connectivity=2)
@@ -171,9 +215,24 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
 def edge_accuracy(lines: np.ndarray, truth: np.ndarray, *, tolerance: float = 2.0) -> dict[str, float]:
     """Precision, recall and F1 of drawn line pixels against true line pixels.
 
-    Distance-transform approximation of the BSDS boundary benchmark (Martin, Fowlkes, Malik
-    2004): a drawn pixel is correct when a true pixel lies within `tolerance` px, and vice
-    versa for recall (no one-to-one matching, so dense strokes are not penalised twice).
+    Parameters
+    ----------
+    lines, truth : ndarray of shape (H, W), bool
+    tolerance : float
+        A drawn pixel is correct when a true pixel lies within this many pixels, and a true
+        pixel is found when a drawn one does (no one-to-one matching, so dense strokes are
+        not penalised twice).
+
+    Returns
+    -------
+    dict
+        ``precision``, ``recall``, ``f1`` in [0, 1]; all 1 when both are empty, 0 when one is.
+
+    References
+    ----------
+    .. [1] Martin, Fowlkes, Malik (2004), Learning to detect natural image boundaries using
+       local brightness, color, and texture cues, PAMI 26(5) (the BSDS benchmark, here with a
+       distance transform instead of bipartite matching).
     """
     if not lines.any() or not truth.any():
         both_empty = not lines.any() and not truth.any()
