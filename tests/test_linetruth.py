@@ -9,7 +9,6 @@ import pytest
 from toolkit.camera import Camera
 from toolkit.evaluation import linetruth as lt
 from toolkit.evaluation import metrics as ev
-from toolkit.evaluation.measure import pixel_angle
 from toolkit.mesh.catalog import ENTRIES, get_mesh
 from toolkit.mesh.core import make_mesh, normalise
 
@@ -18,7 +17,7 @@ def _both(renderer, mesh, camera, crease_angle=60.0):
     gpu = renderer.upload(mesh)
     gb = renderer.gbuffer(gpu, camera)
     image = lt.image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=crease_angle,
-                           pixel_angle=pixel_angle(camera, renderer.height))
+                           pixel_angle=camera.pixel_angle(renderer.height))
     segments, is_crease = lt.feature_edges(mesh, camera.eye(), crease_angle=crease_angle)
     obj = renderer.visible_edges(gpu, camera, segments)
     crease_only = renderer.visible_edges(gpu, camera, segments[is_crease])

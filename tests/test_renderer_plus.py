@@ -70,7 +70,7 @@ def test_screen_space_contours_match_ground_truth(gl, ctx, name):
     lines = _line_pixels(renderer, gpu, camera, style)
     gb = renderer.gbuffer(gpu, camera)
     truth = image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=60.0,
-                        pixel_angle=2 * np.tan(np.radians(camera.fov) / 2) / 192)
+                        pixel_angle=camera.pixel_angle(192))
     acc = ev.edge_accuracy(lines, truth.lines, tolerance=2.0)
     assert acc["precision"] >= 0.9 and acc["recall"] >= 0.9, acc
     if name == "sphere-482":  # one closed contour: covered by one stroke, no breaks

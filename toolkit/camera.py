@@ -64,6 +64,10 @@ class Camera:
         rotation[:3, 3] = 0.0
         return np.linalg.inv(self.projection(aspect) @ rotation)
 
+    def pixel_angle(self, height: int) -> float:
+        """The angle one pixel subtends at the centre of a `height`-pixel image: 2 tan(fov/2) / height."""
+        return 2 * math.tan(math.radians(self.fov) / 2) / height
+
     def projection(self, aspect: float) -> np.ndarray:
         f = 1.0 / math.tan(math.radians(self.fov) / 2)
         n, fa = self.near, self.far

@@ -266,8 +266,8 @@ def agreement(renderer, mesh: Mesh, camera: Camera, *, crease_angle: float = 60.
     gpu = renderer.upload(mesh)
     try:
         gb = renderer.gbuffer(gpu, camera)
-        pixel_angle = 2 * np.tan(np.radians(camera.fov) / 2) / renderer.height
-        image = image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=crease_angle, pixel_angle=pixel_angle)
+        image = image_lines(gb.face_id, gb.depth, mesh, camera, crease_angle=crease_angle,
+                            pixel_angle=camera.pixel_angle(renderer.height))
         segments, _ = feature_edges(mesh, camera.eye(), crease_angle=crease_angle)
         drawn = renderer.visible_edges(gpu, camera, segments)
     finally:

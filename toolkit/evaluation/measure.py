@@ -4,7 +4,6 @@ this module gathers their inputs: buffers of the reference pass and reference re
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -14,11 +13,6 @@ from toolkit.evaluation.linetruth import image_lines
 from toolkit.rendering.style import Style
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
-
-
-def pixel_angle(camera: Camera, height: int) -> float:
-    """The angle one pixel subtends: 2 tan(fov/2) / height."""
-    return 2 * math.tan(math.radians(camera.fov) / 2) / height
 
 
 def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
@@ -53,7 +47,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     if "edges" in metrics:
         lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
         gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
-                         pixel_angle=pixel_angle(camera, renderer.height))
+                         pixel_angle=camera.pixel_angle(renderer.height))
         row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
         row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
     if "shading" in metrics:

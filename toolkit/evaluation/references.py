@@ -20,23 +20,16 @@ SHIPPED_PROFILE = DATA_DIR / "reference_profile.json"
 IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
 
 
-MAX_SIDE = 512  # images are scaled to this longest side so stroke statistics compare across sizes
 
 
 BORDER = 0.03   # trimmed from each side of a painting photograph (mounting, scroll edges)
 
 
 def read_image(path: Path) -> np.ndarray:
-    """An image to score, RGB, scaled to at most MAX_SIDE on its longest side."""
-    import cv2
-
+    """An image to score, RGB, at the feature scale (longest side at most lk.FEATURE_SIDE)."""
     from toolkit.images import read_rgb
 
-    image = read_rgb(path)
-    scale = MAX_SIDE / max(image.shape[:2])
-    if scale < 1:
-        image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
-    return image
+    return lk.at_feature_scale(read_rgb(path))
 
 
 def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -62,7 +55,7 @@ def build_profile(folder: Path) -> dict:
     if not files:
         raise ToolkitError(str(folder), "no reference images (.jpg/.png) found")
     manifest = folder / "MANIFEST.tsv"
-    return {"bins": ev.TONE_BINS, "max_side": MAX_SIDE, "border": BORDER, "code": profile_code(),
+    return {"bins": ev.TONE_BINS, "max_side": lk.FEATURE_SIDE, "border": BORDER, "code": profile_code(),
             "manifest_sha256": hashlib.sha256(manifest.read_bytes()).hexdigest() if manifest.is_file() else None,
             "command": f"sumie profile-references {folder} -o toolkit/data/reference_profile.json",
             "images": {p.name: describe(read_image(p), border=BORDER) for p in files}}

@@ -7,11 +7,24 @@ import numpy as np
 from toolkit.mesh.core import Mesh, corner_angles
 
 
+_HAUSDORFF: dict[tuple[str, str], tuple[float, float]] = {}  # repair's bound and its step report ask alike
+
+
 def hausdorff_pct(a: Mesh, b: Mesh) -> tuple[float, float]:
     """Symmetric Hausdorff (mean, max) between two meshes in % of a's bounding-box diagonal.
 
-    pymeshlab's sampled distance, both directions, sampling vertices and faces.
+    pymeshlab's sampled distance, both directions, sampling vertices and faces; remembered by
+    the two meshes' content, so the same pair is sampled once.
     """
+    key = (a.content_hash(), b.content_hash())
+    if key not in _HAUSDORFF:
+        if len(_HAUSDORFF) >= 64:
+            _HAUSDORFF.pop(next(iter(_HAUSDORFF)))
+        _HAUSDORFF[key] = _sampled_hausdorff(a, b)
+    return _HAUSDORFF[key]
+
+
+def _sampled_hausdorff(a: Mesh, b: Mesh) -> tuple[float, float]:
     import pymeshlab
 
     ms = pymeshlab.MeshSet()

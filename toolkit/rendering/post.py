@@ -126,7 +126,7 @@ class PostPasses:
             wide = grow(rect, radius + 1, w, h)
             self._pass("edges.frag", self.edge_fbo, wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
-                        "pixel_angle": 2 * math.tan(math.radians(camera.fov) / 2) / h},
+                        "pixel_angle": camera.pixel_angle(h)},
                        {"g_normal": g_normal, "g_depth": g_depth})
             self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
                        {"edge_mask": self.edge_fbo.color_attachments[0]})

@@ -11,7 +11,7 @@ import numpy as np
 from toolkit.errors import ToolkitError
 from toolkit.files import write_text_atomic
 from toolkit.report.labels import label
-from toolkit.report.tables import _fmt, markdown_table, write_csv_and_latex
+from toolkit.report.tables import fmt, markdown_table, write_csv_and_latex
 
 KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
                "faceting_index", "back_face_leak", "painting_likeness", "tone_emd_median", "coverage",
@@ -60,7 +60,7 @@ def stability(rows: list[dict], sweep: str, metrics: list[str]) -> list[str]:
                 continue
             steps = np.abs(np.diff(values))
             span = max(np.ptp(values), 1e-12)
-            cliffs = [f"{_fmt(group[i][sweep])}->{_fmt(group[i + 1][sweep])}" for i in np.flatnonzero(
+            cliffs = [f"{fmt(group[i][sweep])}->{fmt(group[i + 1][sweep])}" for i in np.flatnonzero(
                 (steps > 3 * max(np.median(steps), 1e-12)) & (steps > 0.1 * span)
                 & (steps > 0.02 * abs(values.mean())))]
             lines.append(f"| {mesh} | {recipe} | {sweep.replace('sweep:', '')} | {m} | {values.var():.4g} | "
@@ -206,9 +206,9 @@ def write_sheets(out: Path, rows: list[dict]) -> None:
                 continue
             img = read_rgb(path)
             label = [f"{r['mesh']} {r['recipe']}"[:34]]
-            label += [f"{k.replace('sweep:', '').split('.')[-1]}={_fmt(v)}" for k, v in r.items()
+            label += [f"{k.replace('sweep:', '').split('.')[-1]}={fmt(v)}" for k, v in r.items()
                       if k.startswith("sweep:") and v != ""][:3]
-            label.append(" ".join(f"{n}={_fmt(r[k])}" for n, k in (("F1", "edge_f1"), ("leak", "back_face_leak"),
+            label.append(" ".join(f"{n}={fmt(r[k])}" for n, k in (("F1", "edge_f1"), ("leak", "back_face_leak"),
                                                                  ("emd", "tone_emd_median")) if isinstance(r.get(k), float)))
             band = np.full((14 * len(label) + 4, img.shape[1], 3), 255, np.uint8)
             for i, line in enumerate(label):

@@ -14,7 +14,7 @@ def present(rows: list[dict], columns: list[str]) -> list[str]:
     return [c for c in columns if any(c in r and r[c] != "" for r in rows)]
 
 
-def _fmt(value, column: str = "") -> str:
+def fmt(value, column: str = "") -> str:
     if isinstance(value, float):
         if column:
             return f"{value:,.{decimals(column)}f}" if decimals(column) == 0 else f"{value:.{decimals(column)}f}"
@@ -28,7 +28,7 @@ def markdown_table(rows: list[dict], columns: list[str]) -> str:
     numeric = [any(isinstance(r.get(c), float) for r in rows) for c in columns]
     lines = ["| " + " | ".join(label(c) for c in columns) + " |",
              "|" + "|".join("---:" if n else "---" for n in numeric) + "|"]
-    lines += ["| " + " | ".join(_fmt(r.get(c, "")) for c in columns) + " |" for r in rows]
+    lines += ["| " + " | ".join(fmt(r.get(c, "")) for c in columns) + " |" for r in rows]
     return "\n".join(lines)
 
 
@@ -47,7 +47,7 @@ def write_csv_and_latex(out: Path, tables: list[tuple[str, list[dict], list[str]
             frame[c] = pd.to_numeric(frame[c], errors="coerce")
         frames.append(frame.assign(part=part)[["part", *columns]])
         styler = frame.style.hide(axis="index").format(
-            {c: (lambda v, c=c: _fmt(v, c).replace(",", "{,}")) for c in numeric}, escape="latex", na_rep="")
+            {c: (lambda v, c=c: fmt(v, c).replace(",", "{,}")) for c in numeric}, escape="latex", na_rep="")
         styler = styler.relabel_index([label(c, latex=True).replace("%", r"\%") for c in columns], axis="columns")
         align = "".join("r" if c in numeric else "l" for c in columns)
         tex += [f"% part: {part}", styler.to_latex(hrules=True, column_format=align), ""]
