@@ -11,6 +11,7 @@ import pytest
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import expand, load_experiment
+from toolkit.experiment.engines import Engine
 from toolkit.experiment.runner import report_for, run_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
@@ -84,7 +85,7 @@ def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
 def test_two_workers_equal_one(tiny, tmp_path):
     experiment = load_experiment(tiny)
     run_experiment(experiment, tmp_path / "w1", quiet=True)
-    run_experiment(experiment, tmp_path / "w2", quiet=True, workers=2)
+    run_experiment(experiment, tmp_path / "w2", quiet=True, engine=Engine(workers=2))
     assert _stable(_rows(tmp_path / "w2")) == _stable(_rows(tmp_path / "w1"))
 
 
@@ -141,7 +142,7 @@ def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):
 
 
 def test_face_sweep_records_the_budget_and_draws_the_pareto_chart(tmp_path):
-    from toolkit.experiment.runner import lod_budget
+    from toolkit.experiment.cells import lod_budget
     from toolkit.mesh.catalog import get_mesh
 
     path = tmp_path / "faces.toml"

@@ -180,10 +180,13 @@ def evaluate(image: np.ndarray | RenderResult | str | Path, *, references: str |
 
 
 def run(config: str | Path, out: str | Path | None = None, *, overrides: list[str] | None = None,
-        workers: int = 1) -> list[dict]:
-    """Run an experiment config (resumable) into `out` (default ``results/<name>``); its rows."""
+        workers: int = 1, engine: str = "local", address: str | None = None) -> list[dict]:
+    """Run an experiment config (resumable) into `out` (default ``results/<name>``) on `engine`
+    ("local" or "dask", joining the scheduler at `address` when given); its rows."""
     from toolkit.experiment.config import load_experiment
+    from toolkit.experiment.engines import Engine
     from toolkit.experiment.runner import run_experiment
 
     experiment = load_experiment(config, list(overrides or []))
-    return run_experiment(experiment, Path(out or Path("results") / experiment.name), workers=workers, quiet=True)
+    return run_experiment(experiment, Path(out or Path("results") / experiment.name),
+                          engine=Engine(engine, workers, address), quiet=True)

@@ -30,6 +30,33 @@ def count(minimum: int):
     return parse
 
 
+def indices(text: str) -> tuple[int, ...]:
+    """An argparse type: comma-separated device indices, e.g. 0,1,2,3."""
+    try:
+        values = tuple(int(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected indices like 0,1, got {text!r}") from None
+    if any(v < 0 for v in values) or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"expected distinct indices >= 0, got {text!r}")
+    return values
+
+
+def add_engine(p: argparse.ArgumentParser) -> None:
+    """--engine, --workers, --address, --egl-devices: where cells run."""
+    p.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help="local: this machine's processes; dask: a Dask cluster (local unless --address)")
+    p.add_argument("--workers", type=count(1), default=1, help="processes (local) or local-cluster workers (dask)")
+    p.add_argument("--address", help="a running Dask scheduler to join, e.g. tcp://head:8786")
+    p.add_argument("--egl-devices", type=indices, default=(), metavar="I,J,...",
+                   help="dask local cluster: one worker per EGL device (GPU), e.g. 0,1,2,3")
+
+
+def engine_from_args(args: argparse.Namespace):
+    from toolkit.experiment.engines import Engine
+
+    return Engine(args.engine, args.workers, args.address, args.egl_devices)
+
+
 def vec3(text: str) -> tuple[float, float, float]:
     try:
         x, y, z = (float(p) for p in text.split(","))

@@ -7,12 +7,13 @@ from pathlib import Path
 
 
 def cmd_run(args: argparse.Namespace) -> None:
+    from toolkit.cli.args import engine_from_args
     from toolkit.experiment.config import load_experiment
     from toolkit.experiment.runner import run_experiment
 
     experiment = load_experiment(args.config, args.set)
     out = Path(args.out or Path("results") / experiment.name)
-    rows = run_experiment(experiment, out, workers=args.workers, quiet=args.quiet, limit=args.limit)
+    rows = run_experiment(experiment, out, engine=engine_from_args(args), quiet=args.quiet, limit=args.limit)
     print(f"{out}: {len(rows)}/{sum(p.cell_count() for p in experiment.parts)} cells; metrics.csv, summary.md, charts/, sheets/")
 
 
@@ -25,13 +26,13 @@ def cmd_report(args: argparse.Namespace) -> None:
 
 
 def register(sub) -> None:
-    from toolkit.cli.args import count
+    from toolkit.cli.args import add_engine, count
 
     p = sub.add_parser("run", help="run an experiment config")
     p.add_argument("config")
     p.add_argument("--set", action="append", default=[], metavar="DOTTED.KEY=VALUE")
     p.add_argument("--out")
-    p.add_argument("--workers", type=count(1), default=1)
+    add_engine(p)
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--limit", type=count(0), help="run at most this many unfinished cells, then stop")
     p.set_defaults(func=cmd_run)

@@ -1,18 +1,25 @@
 """What one runner process keeps between cells: its EGL context and renderer, the meshes it
-has preprocessed and uploaded, and the reference profile (spawned workers build their own)."""
+has preprocessed and uploaded, and the reference profile (spawned workers build their own).
+
+A cluster worker is handed its input meshes and the profile by content (`install_inputs`)
+instead of reading the client's paths, and runs every GL call on one thread it owns
+(`on_gl_thread`): an EGL context is current on one thread only, and a Dask worker may run
+tasks on different threads."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from toolkit.experiment.config import Experiment
 from toolkit.preprocessing.operations import Step
 
-_WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes and reference profile
+_WORKER: dict[str, Any] = {}  # per-process renderer, GPU meshes, handed-in inputs and reference profile
 
 
 def renderer_for(experiment: Experiment):
-    from toolkit.rendering.gl import create_context, renderer_info
+    from toolkit.rendering.gl import create_context, make_current, renderer_info
     from toolkit.rendering.renderer import Renderer
 
     key = (experiment.render.width, experiment.render.height, experiment.seed)
@@ -22,15 +29,32 @@ def renderer_for(experiment: Experiment):
         if "renderer" in _WORKER:
             _WORKER["renderer"].release()
         ctx = _WORKER.get("ctx") or create_context()
+        make_current(ctx)
         _WORKER.update(ctx=ctx, key=key, renderer=Renderer(ctx, *key[:2], seed=experiment.seed), gpus={},
                        info=renderer_info(ctx))
     return _WORKER["renderer"]
 
 
-def resident(renderer, name: str, steps: list[Step]):
-    """(mesh, step reports, GpuMesh) for a catalogue mesh after `steps`, loaded, preprocessed and
-    uploaded once per process and kept while few enough meshes are resident."""
+def install_inputs(meshes: dict[str, Any], profile: dict | None) -> None:
+    """Use these meshes (by the name cells give them) and this reference profile instead of
+    loading them here: on a cluster they arrive from the client by content hash."""
+    if _WORKER.get("inputs") is not meshes:
+        _WORKER["inputs"] = meshes
+    if profile is not None:
+        _WORKER["profile"] = profile
+
+
+def source_mesh(name: str):
+    """The mesh a cell names: handed in by the client, else loaded from the catalogue or a path."""
     from toolkit.mesh.catalog import get_mesh
+
+    handed = _WORKER.get("inputs", {})
+    return handed[name] if name in handed else get_mesh(name)
+
+
+def resident(renderer, name: str, steps: list[Step]):
+    """(mesh, step reports, GpuMesh) for a mesh after `steps`, loaded, preprocessed and
+    uploaded once per process and kept while few enough meshes are resident."""
     from toolkit.preprocessing.recipes import run_steps
 
     key = (name, tuple(s.key() for s in steps))
@@ -38,7 +62,7 @@ def resident(renderer, name: str, steps: list[Step]):
     if key not in entries:
         if len(entries) >= 4:  # keep at most a few meshes resident
             entries.pop(next(iter(entries)))[2].release()
-        mesh, reports = run_steps(get_mesh(name), steps)
+        mesh, reports = run_steps(source_mesh(name), steps)
         entries[key] = (mesh, reports, renderer.upload(mesh))
     return entries[key]
 
@@ -49,3 +73,10 @@ def profile_for(experiment: Experiment) -> dict:
     if "profile" not in _WORKER:
         _WORKER["profile"] = load_profile(experiment.evaluation.references or None)
     return _WORKER["profile"]
+
+
+def on_gl_thread(fn: Callable[..., Any], *args: Any) -> Any:
+    """Run `fn(*args)` on this process's one GL thread and return its result."""
+    if "gl_thread" not in _WORKER:
+        _WORKER["gl_thread"] = ThreadPoolExecutor(1, thread_name_prefix="sumie-gl")
+    return _WORKER["gl_thread"].submit(fn, *args).result()

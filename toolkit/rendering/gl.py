@@ -2,18 +2,36 @@
 
 from __future__ import annotations
 
+import os
+
 import moderngl
 import numpy as np
 
 from toolkit.errors import ToolkitError
 
+EGL_DEVICE_ENV = "SUMIE_EGL_DEVICE"  # which EGL device (GPU) this process renders on
 
-def create_context() -> moderngl.Context:
-    """A standalone GL 3.3+ context through EGL; a ToolkitError if the driver is missing."""
+
+def egl_device() -> int | None:
+    """The EGL device index from $SUMIE_EGL_DEVICE, or None for the driver's first device."""
+    value = os.environ.get(EGL_DEVICE_ENV, "").strip()
+    if not value:
+        return None
+    if not value.isdigit():
+        raise ToolkitError(EGL_DEVICE_ENV, f"expected an EGL device index (0, 1, ...), got {value!r}")
+    return int(value)
+
+
+def create_context(device: int | None = None) -> moderngl.Context:
+    """A standalone GL 3.3+ context through EGL on `device` (an EGL device index; default
+    $SUMIE_EGL_DEVICE, else the first); a ToolkitError if the driver or device is missing."""
+    device = egl_device() if device is None else device
+    options = {} if device is None else {"device_index": device}
     try:
-        ctx = moderngl.create_context(standalone=True, backend="egl", require=330)
+        ctx = moderngl.create_context(standalone=True, backend="egl", require=330, **options)
     except Exception as exc:  # moderngl/glcontext raise plain Exceptions for missing EGL
-        raise ToolkitError("OpenGL", f"cannot create a headless EGL context ({exc}); "
+        where = "OpenGL" if device is None else f"OpenGL (EGL device {device})"
+        raise ToolkitError(where, f"cannot create a headless EGL context ({exc}); "
                            "install libegl1 and libgl1-mesa-dri") from None
     return ctx
 

@@ -1,0 +1,154 @@
+"""Engines: a local Dask cluster gives the rows a local run gives, inputs travel by content,
+a worker lost mid-cell is retried and reported, and devices and addresses fail clearly."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolkit.errors import ToolkitError
+from toolkit.experiment.config import load_experiment
+from toolkit.experiment.engines import Engine
+from toolkit.experiment.runner import run_experiment
+
+TINY = """
+name = "tiny"
+meshes = ["sphere-482", "cartoon-airplane"]
+recipes = ["none", "lowpoly-fix"]
+[render]
+width = 96
+height = 72
+frames = 2
+warmup = 1
+[sweep]
+"style.wobble" = [0.0, 1.0]
+[report]
+thumbnail = 48
+"""
+TIMING = {"frame_ms", "eval_s", "preprocess_s"}
+
+
+def _rows(out: Path) -> list[dict]:
+    with (out / "metrics.csv").open() as f:
+        return [{k: v for k, v in r.items() if k not in TIMING} for r in csv.DictReader(f)]
+
+
+def test_a_two_worker_dask_cluster_gives_the_rows_of_a_local_run(tmp_path):
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY)
+    experiment = load_experiment(config)
+    run_experiment(experiment, tmp_path / "local", quiet=True)
+    run_experiment(experiment, tmp_path / "dask", quiet=True, engine=Engine("dask", workers=2))
+    assert _rows(tmp_path / "dask") == _rows(tmp_path / "local")
+    assert len(list((tmp_path / "dask" / "renders").glob("*.png"))) == 8  # thumbnails came back over the wire
+    # Resuming on the other engine reuses every cell (same keys): nothing is re-run.
+    rows = run_experiment(experiment, tmp_path / "dask", quiet=True)
+    assert len(rows) == 8
+
+
+def test_handed_in_meshes_replace_the_workers_own_files():
+    from toolkit.experiment.worker import _WORKER, install_inputs, source_mesh
+    from toolkit.mesh.catalog import get_mesh
+
+    sphere = get_mesh("sphere-482")
+    saved = dict(_WORKER)
+    try:
+        install_inputs({"/nowhere/on/this/worker.obj": sphere}, None)
+        assert source_mesh("/nowhere/on/this/worker.obj") is sphere  # never opened: it came by content
+    finally:
+        _WORKER.clear()
+        _WORKER.update(saved)
+
+
+def test_a_cluster_worker_lost_mid_cell_is_retried_and_reported(tmp_path):
+    config = tmp_path / "many.toml"
+    config.write_text(TINY.replace("width = 96", "width = 480").replace("height = 72", "height = 360")
+                      .replace('"style.wobble" = [0.0, 1.0]', '"style.wobble" = [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]'))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "toolkit", "run", str(config), "--out", str(out),
+                             "--engine", "dask", "--workers", "2", "--quiet"], stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and len(list((out / "cells").glob("*.json"))) < 2:
+        time.sleep(0.05)
+    workers = _spawned_children(proc.pid)
+    assert len(workers) == 2, "expected two spawned worker processes"
+    os.kill(workers[0], signal.SIGKILL)  # both workers are busy: this one dies mid-cell
+    try:
+        _, err = proc.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("the run hung after a worker was killed")
+    assert proc.returncode == 0, err
+    assert len(list((out / "cells").glob("*.json"))) == 24  # every cell finished, none lost
+    retried = [line for line in err.splitlines() if "lost mid-cell" in line]
+    assert len(retried) == 1 and "rescheduled on another worker" in retried[0], err
+
+
+def _spawned_children(pid: int) -> list[int]:
+    """Spawned worker processes of `pid` (not multiprocessing's resource tracker)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmdline = (stat.parent / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and b"spawn_main" in cmdline and b"resource_tracker" not in cmdline:
+            found.append(int(stat.parent.name))
+    return sorted(found)
+
+
+def test_the_egl_device_variable_picks_the_device_and_a_missing_one_is_one_error(monkeypatch):
+    from toolkit.rendering.gl import create_context
+
+    monkeypatch.setenv("SUMIE_EGL_DEVICE", "0")
+    ctx = create_context()
+    assert ctx.version_code >= 330
+    ctx.release()
+    monkeypatch.setenv("SUMIE_EGL_DEVICE", "99")
+    with pytest.raises(ToolkitError, match="EGL device 99"):
+        create_context()
+    monkeypatch.setenv("SUMIE_EGL_DEVICE", "gpu0")
+    with pytest.raises(ToolkitError, match="SUMIE_EGL_DEVICE"):
+        create_context()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--engine", "local", "--address", "tcp://127.0.0.1:9"], "--address and --egl-devices need --engine dask"),
+    (["--engine", "dask", "--egl-devices", "0,0"], "expected distinct indices"),
+    (["--engine", "ray"], "invalid choice: 'ray'"),
+])
+def test_bad_engine_arguments_are_one_line(tmp_path, args, message):
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY)
+    proc = subprocess.run([sys.executable, "-m", "toolkit", "run", str(config), "--out", str(tmp_path / "o"), *args],
+                          capture_output=True, text=True, check=False)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr
+    assert not (tmp_path / "o" / "cells").exists()
+
+
+def test_an_unreachable_scheduler_is_one_error_naming_it(tmp_path):
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY)
+    with pytest.raises(ToolkitError, match=r"--address tcp://127\.0\.0\.1:9.*cannot reach"):
+        run_experiment(load_experiment(config), tmp_path / "o", quiet=True,
+                       engine=Engine("dask", address="tcp://127.0.0.1:9"))
+    assert not list((tmp_path / "o").glob("cells/*.json"))
+
+
+def test_one_worker_per_listed_egl_device_renders(tmp_path):
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY.replace('recipes = ["none", "lowpoly-fix"]', 'recipes = ["none"]'))
+    rows = run_experiment(load_experiment(config), tmp_path / "o", quiet=True,
+                          engine=Engine("dask", egl_devices=(0,)))
+    assert len(rows) == 4 and all(np.isfinite(r["edge_f1"]) for r in rows)
