@@ -61,7 +61,7 @@ def test_handed_in_meshes_replace_the_workers_own_files():
     sphere = get_mesh("sphere-482")
     saved = dict(_WORKER)
     try:
-        install_inputs({"/nowhere/on/this/worker.obj": sphere}, None)
+        install_inputs({"/nowhere/on/this/worker.obj": sphere})
         assert source_mesh("/nowhere/on/this/worker.obj") is sphere  # never opened: it came by content
     finally:
         _WORKER.clear()

@@ -342,3 +342,35 @@ def test_a_stale_shipped_profile_is_refused(tmp_path, monkeypatch):
     monkeypatch.setattr(references, "SHIPPED_PROFILE", path)
     with pytest.raises(ToolkitError, match="stale"):
         references.load_profile(None)
+
+
+def test_a_copy_of_the_target_painting_is_closer_to_it_than_a_render(gl, small_renderer, profile, references_dir):
+    from toolkit.camera import Camera
+    from toolkit.evaluation.references import target_features
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.style import Style
+
+    name = sorted(profile["images"])[1]
+    targets = target_features(references_dir / name)
+    painting = read_image(references_dir / name)
+    h, w = painting.shape[:2]
+    copy = cv2.resize(painting[h // 50: h - h // 50, w // 50: w - w // 50], None, fx=0.8, fy=0.8,
+                      interpolation=cv2.INTER_AREA)  # photographed again: other framing, other size
+    near = lk.likeness_to(describe_tone(copy, border=0.03)[0]["features"], targets, profile)
+    render = small_renderer.render(small_renderer.upload(get_mesh("cow")), Style(), Camera())
+    far = lk.likeness_to(describe_tone(render)[0]["features"], targets, profile)
+    assert near["target_distance"] < far["target_distance"]
+    assert near["target_likeness"] >= 0.9 > far["target_likeness"] + 0.3
+    itself = lk.likeness_to(targets[name], targets, profile)
+    assert itself == {"target_distance": 0.0, "target_likeness": 1.0}
+
+
+def test_a_rescaled_painting_stays_near_itself_despite_pixel_quantised_stroke_widths(profile, references_dir):
+    # Stroke widths step by whole pixels and most references share one value: without a floor
+    # at that step, a 0.8x copy of a painting was farther from it than half the other paintings.
+    for name in sorted(profile["images"])[:4]:
+        painting = read_image(references_dir / name)
+        small = cv2.resize(painting, None, fx=0.8, fy=0.8, interpolation=cv2.INTER_AREA)
+        got = lk.likeness_to(describe_tone(small, border=0.03)[0]["features"],
+                             {name: profile["images"][name]["features"]}, profile)
+        assert got["target_likeness"] == 1.0, name

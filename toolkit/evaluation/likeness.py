@@ -103,15 +103,23 @@ def _matrix(profile: dict, exclude: str | None = None) -> tuple[list[str], np.nd
     return names, np.array([[profile["images"][n]["features"][f] for f in FEATURES] for n in names], float)
 
 
+# The smallest step a feature can take: stroke widths come from a distance transform on the
+# pixel grid (2, 2.83, 4 ... px) and empty cells count whole cells of the 4 x 4 grid. Most
+# references share one value of each, so their MAD is 0; without this floor one step (a
+# slightly rescaled copy of a painting) was 8 standard units away.
+RESOLUTION = {"stroke_width_median": 1.0, "empty_cells": 1 / 16}
+
+
 def _standardise(refs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     centre = np.median(refs, axis=0)
     mad = 1.4826 * np.median(np.abs(refs - centre), axis=0)
-    return centre, np.maximum(mad, np.maximum(0.05 * np.abs(centre), 1e-3))
+    floor = np.array([RESOLUTION.get(f, 1e-3) for f in FEATURES])
+    return centre, np.maximum(mad, np.maximum(0.05 * np.abs(centre), floor))
 
 
-def _distance(z: np.ndarray, others: np.ndarray) -> float:
+def _distance(z: np.ndarray, others: np.ndarray, k: int = K) -> float:
     d = np.sort(np.linalg.norm(others - z, axis=1) / np.sqrt(len(FEATURES)))
-    return float(d[:K].mean())
+    return float(d[:k].mean())
 
 
 def reference_spread(profile: dict, exclude: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -138,3 +146,21 @@ def painting_likeness(features: dict[str, float], profile: dict, *, exclude: str
     likeness = float(np.mean(loo > distance))
     return {"painting_likeness": likeness, "likeness_distance": distance,
             "inside_references": float(likeness >= np.percentile(own, INSIDE_PERCENTILE))}
+
+
+def likeness_to(features: dict[str, float], targets: dict[str, dict[str, float]], profile: dict) -> dict[str, float]:
+    """How close an image's style is to chosen paintings (`targets`: name -> features), in the
+    profile's standardised feature space: target_distance = mean distance to the K (or fewer)
+    nearest targets; target_likeness = fraction of the profile's other paintings that lie
+    farther from the targets than the image does (1 = closer than every other painting)."""
+    _, refs = _matrix(profile)
+    centre, scale = _standardise(refs)
+
+    def z(f: dict[str, float]) -> np.ndarray:
+        return np.clip((np.array([f[name] for name in FEATURES]) - centre) / scale, -10, 10)
+
+    z_targets = np.array([z(f) for f in targets.values()])
+    k = min(K, len(targets))
+    distance = _distance(z(features), z_targets, k)
+    others = [_distance(z(v["features"]), z_targets, k) for n, v in profile["images"].items() if n not in targets]
+    return {"target_distance": distance, "target_likeness": float(np.mean(np.array(others) > distance))}

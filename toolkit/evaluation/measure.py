@@ -9,6 +9,7 @@ import numpy as np
 
 from toolkit.camera import Camera, Light
 from toolkit.evaluation import metrics as ev
+from toolkit.evaluation.likeness import likeness_to
 from toolkit.evaluation.linetruth import image_lines
 from toolkit.rendering.style import Style
 
@@ -41,7 +42,10 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
         density, _ = ev.ink_density(lines_only)
     if "tone" in metrics:
         tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
-        row.update(score(tone, profile or load_profile(None)))
+        profile = profile or load_profile(None)
+        row.update(score(tone, profile))
+        if profile.get("targets"):  # paintings a style is tuned towards (evaluation.targets)
+            row.update(likeness_to(tone["features"], profile["targets"], profile))
     if "strokes" in metrics:
         row.update(ev.strokes(density, threshold=line_threshold))
     if "edges" in metrics:

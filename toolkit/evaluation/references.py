@@ -87,6 +87,20 @@ def load_profile(folder: str | None) -> dict:
     return profile
 
 
+def target_features(path: str | Path) -> dict[str, dict[str, float]]:
+    """Style features of the painting(s) a style is tuned towards: one image, or a folder's."""
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    elif path.is_file() and path.suffix.lower() in IMAGE_SUFFIXES:
+        files = [path]
+    else:
+        raise ToolkitError(str(path), "target painting not found (an image .jpg/.png, or a folder of them)")
+    if not files:
+        raise ToolkitError(str(path), "no target paintings (.jpg/.png) in the folder")
+    return {p.name: describe_tone(read_image(p), border=BORDER)[0]["features"] for p in files}
+
+
 def leave_one_out(profile: dict) -> np.ndarray:
     """Each reference's median EMD to all the others."""
     hists = [np.array(v["hist"]) for v in profile["images"].values()]

@@ -50,6 +50,7 @@ class EvaluationConfig:
 
     metrics: tuple[str, ...] = METRIC_GROUPS
     references: str = ""               # folder of paintings; "" = the shipped profile
+    targets: str = ""                  # painting or folder a style is tuned towards (target_likeness)
     ground_truth: dict[str, str] = field(default_factory=dict)  # mesh -> mesh rendered as truth
     tolerance_px: float = 2.0
     line_threshold: float = 0.5        # ink density that counts as a drawn line
@@ -115,7 +116,8 @@ class Experiment:
         from toolkit.cache import code_hash
 
         payload = json.dumps([self.seed, asdict(self.render), asdict(self.evaluation), self.report.thumbnail,
-                              references_fingerprint(self.evaluation.references), code_hash()], sort_keys=True,
+                              references_fingerprint(self.evaluation.references),
+                              targets_fingerprint(self.evaluation.targets), code_hash()], sort_keys=True,
                              default=str)
         return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
@@ -131,6 +133,21 @@ def references_fingerprint(folder: str) -> str:
     if not path.is_dir():
         raise ToolkitError(f"evaluation.references = {folder!r}", "references folder not found")
     return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
+
+
+def targets_fingerprint(target: str) -> str:
+    """Content hash of the target painting(s), "" when none are named."""
+    from toolkit.cache import file_hash
+    from toolkit.evaluation.references import IMAGE_SUFFIXES
+
+    if not target:
+        return ""
+    path = Path(target)
+    if path.is_dir():
+        return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
+    if not path.is_file():
+        raise ToolkitError(f"evaluation.targets = {target!r}", "target painting not found")
+    return file_hash(path)
 
 
 @dataclass(frozen=True)

@@ -10,12 +10,14 @@ from __future__ import annotations
 import multiprocessing as mp
 import sys
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.cells import cell_result
 from toolkit.experiment.config import Cell, Experiment
+from toolkit.experiment.worker import evaluation_profile
 from toolkit.rendering.gl import EGL_DEVICE_ENV
 
 ENGINES = ("local", "dask")
@@ -43,28 +45,75 @@ class Engine:
         return len(self.egl_devices) or self.workers
 
 
-def run_cells(engine: Engine, experiment: Experiment, cells: list[Cell]) -> Iterator[dict]:
-    """Rows of `cells` as they finish, on `engine` (each row may carry a `thumbnail` array)."""
+class Session(Protocol):
+    """An open engine: `rows(cells)` yields their rows as they finish (each may carry a
+    `thumbnail` array), as often as asked; workers, contexts and sent inputs persist between
+    calls. `size` is how many cells run at once; `close` stops the workers it started."""
+
+    size: int
+
+    def rows(self, cells: list[Cell]) -> Iterator[dict]: ...
+
+    def close(self) -> None: ...
+
+
+class InProcess:
+    """Cells one after another in this process (its own GL context)."""
+
+    size = 1
+
+    def __init__(self, experiment: Experiment) -> None:
+        self.experiment = experiment
+
+    def rows(self, cells: list[Cell]) -> Iterator[dict]:
+        return (cell_result(self.experiment, cell) for cell in cells)
+
+    def close(self) -> None:
+        """Nothing to stop: the context stays for the next run in this process."""
+
+
+@contextmanager
+def open_engine(engine: Engine, experiment: Experiment) -> Iterator[Session]:
+    """A session on `engine` for cells of `experiment`, closed (workers stopped) on exit."""
     if engine.kind == "dask":
-        yield from _on_dask(engine, experiment, cells)
-    elif engine.workers > 1 and len(cells) > 1:
-        yield from _in_processes(experiment, cells, engine.workers)
+        session: Session = DaskSession(engine, experiment)
+    elif engine.workers > 1:
+        session = ProcessPool(experiment, engine.workers)
     else:
-        yield from (cell_result(experiment, cell) for cell in cells)
+        session = InProcess(experiment)
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+def run_cells(engine: Engine, experiment: Experiment, cells: list[Cell]) -> Iterator[dict]:
+    """Rows of `cells` as they finish, on a session of `engine` opened for them."""
+    if not cells:
+        return
+    with open_engine(engine if len(cells) > 1 or engine.kind == "dask" else Engine(), experiment) as session:
+        yield from session.rows(cells)
 
 
 def _pool_job(args: tuple[Experiment, Cell]) -> dict:
     return cell_result(*args)
 
 
-def _in_processes(experiment: Experiment, cells: list[Cell], workers: int) -> Iterator[dict]:
-    """Rows from `workers` spawned processes, as they finish. A worker that dies (killed, out of
-    memory) is one error naming its cell: rows finished before it are kept."""
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
+class ProcessPool:
+    """Spawned local processes. A worker that dies (killed, out of memory) is one error naming
+    its cell: rows finished before it are kept."""
 
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-        pending = {pool.submit(_pool_job, (experiment, cell)): cell for cell in cells}
+    def __init__(self, experiment: Experiment, workers: int) -> None:
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.experiment, self.size = experiment, workers
+        self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"))
+
+    def rows(self, cells: list[Cell]) -> Iterator[dict]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        pending = {self.pool.submit(_pool_job, (self.experiment, cell)): cell for cell in cells}
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in finished:
@@ -78,6 +127,9 @@ def _in_processes(experiment: Experiment, cells: list[Cell], workers: int) -> It
                                        "a worker process died (killed or out of memory); finished cells are "
                                        "kept, run again to resume") from None
 
+    def close(self) -> None:
+        self.pool.shutdown(cancel_futures=True)
+
 
 # ---- Dask ------------------------------------------------------------------------------------
 
@@ -86,7 +138,7 @@ def dask_cell(experiment: Experiment, cell: Cell, meshes: dict[str, Any], profil
     worker's GL thread (its EGL context, renderer and resident meshes persist between tasks)."""
     from toolkit.experiment.worker import install_inputs, on_gl_thread
 
-    install_inputs(meshes, profile)
+    install_inputs(meshes, profile, experiment)
     return on_gl_thread(cell_result, experiment, cell)
 
 
@@ -125,34 +177,36 @@ def _connect(engine: Engine):
     return Client(cluster), cluster
 
 
-def cell_inputs(experiment: Experiment, cells: list[Cell]) -> tuple[dict[str, Any], dict]:
-    """Every mesh the cells name (ground truth included), keyed by name, and the profile."""
-    from toolkit.evaluation.references import load_profile
-    from toolkit.mesh.catalog import get_mesh
+class DaskSession:
+    """Cells on a Dask cluster. Meshes (ground truth included) and the profile travel to workers
+    once, scattered under their content hashes; a cell whose worker died is rescheduled by the
+    scheduler and reported here; a cell that kills every worker it meets is one error."""
 
-    names = {c.mesh for c in cells} | {experiment.evaluation.ground_truth.get(c.mesh, c.mesh) for c in cells}
-    return {n: get_mesh(n) for n in sorted(names)}, load_profile(experiment.evaluation.references or None)
+    def __init__(self, engine: Engine, experiment: Experiment) -> None:
+        self.experiment = experiment
+        self.client, self.cluster = _connect(engine)
+        self.size = len(self.client.scheduler_info()["workers"]) or 1
+        [self.profile] = self.client.scatter([evaluation_profile(experiment)], broadcast=True)
+        self.meshes: dict[str, Any] = {}  # name -> future of the mesh, under its content hash
 
+    def _send(self, cells: list[Cell]) -> dict[str, Any]:
+        from toolkit.mesh.catalog import get_mesh, mesh_fingerprint
 
-def _on_dask(engine: Engine, experiment: Experiment, cells: list[Cell]) -> Iterator[dict]:
-    """Rows from a Dask cluster. Meshes and the profile travel to workers once, by content hash
-    (scattered under their hashes); a cell whose worker died is rescheduled by the scheduler
-    and reported here; a cell that kills every worker it meets is one error."""
-    from distributed import as_completed
-    from distributed.scheduler import KilledWorker
+        ground = self.experiment.evaluation.ground_truth
+        names = {c.mesh for c in cells} | {ground.get(c.mesh, c.mesh) for c in cells}
+        new = {n: get_mesh(n) for n in sorted(names - set(self.meshes))}
+        if new:
+            sent = self.client.scatter({f"mesh-{mesh_fingerprint(n)}": m for n, m in new.items()})
+            self.meshes.update({n: sent[f"mesh-{mesh_fingerprint(n)}"] for n in new})
+        return dict(self.meshes)
 
-    from toolkit.mesh.catalog import mesh_fingerprint
+    def rows(self, cells: list[Cell]) -> Iterator[dict]:
+        from distributed import as_completed
+        from distributed.scheduler import KilledWorker
 
-    if not cells:
-        return
-    meshes, profile = cell_inputs(experiment, cells)
-    client, cluster = _connect(engine)
-    try:
-        sent = client.scatter({f"mesh-{mesh_fingerprint(n)}": m for n, m in meshes.items()}, broadcast=False)
-        by_name = {n: sent[f"mesh-{mesh_fingerprint(n)}"] for n in meshes}
-        [profile_future] = client.scatter([profile], broadcast=True)
-        futures = {client.submit(dask_cell, experiment, cell, by_name, profile_future, key=f"cell-{cell.key}",
-                                 pure=False): cell for cell in cells}
+        meshes = self._send(cells)
+        futures = {self.client.submit(dask_cell, self.experiment, cell, meshes, self.profile, key=f"cell-{cell.key}",
+                                      pure=False): cell for cell in cells}
         for future in as_completed(futures):
             cell = futures[future]
             try:
@@ -161,15 +215,15 @@ def _on_dask(engine: Engine, experiment: Experiment, cells: list[Cell]) -> Itera
                 raise ToolkitError(f"cell {cell.key} ({cell.mesh}, {cell.part})",
                                    "killed every worker that ran it (crash or out of memory); finished cells "
                                    "are kept, run again to resume") from None
-            lost = client.run_on_scheduler(_times_lost, key=future.key)
+            lost = self.client.run_on_scheduler(_times_lost, key=future.key)
             if lost:
                 print(f"sumie: warning: cell {cell.key} ({cell.mesh}, {cell.part}): its worker was lost mid-cell "
                       f"{lost} time(s); rescheduled on another worker", file=sys.stderr, flush=True)
                 row = {**row, "_retries": lost}
             future.release()
             yield row
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()

@@ -35,13 +35,16 @@ def renderer_for(experiment: Experiment):
     return _WORKER["renderer"]
 
 
-def install_inputs(meshes: dict[str, Any], profile: dict | None) -> None:
-    """Use these meshes (by the name cells give them) and this reference profile instead of
-    loading them here: on a cluster they arrive from the client by content hash."""
-    if _WORKER.get("inputs") is not meshes:
-        _WORKER["inputs"] = meshes
-    if profile is not None:
-        _WORKER["profile"] = profile
+def install_inputs(meshes: dict[str, Any], profile: dict | None = None, experiment: Experiment | None = None) -> None:
+    """Use these meshes (by the name cells give them) and `experiment`'s reference profile instead
+    of loading them here: on a cluster they arrive from the client by content hash."""
+    _WORKER["inputs"] = meshes
+    if profile is not None and experiment is not None:
+        _WORKER.update(profile=profile, profile_settings=_profile_settings(experiment))
+
+
+def _profile_settings(experiment: Experiment) -> tuple[str, str]:
+    return experiment.evaluation.references, experiment.evaluation.targets
 
 
 def source_mesh(name: str):
@@ -67,11 +70,21 @@ def resident(renderer, name: str, steps: list[Step]):
     return entries[key]
 
 
-def profile_for(experiment: Experiment) -> dict:
-    from toolkit.evaluation.references import load_profile
+def evaluation_profile(experiment: Experiment) -> dict:
+    """The reference profile the experiment scores against, with its target paintings' features
+    when it names targets (what a cluster's client sends its workers)."""
+    from toolkit.evaluation.references import load_profile, target_features
 
-    if "profile" not in _WORKER:
-        _WORKER["profile"] = load_profile(experiment.evaluation.references or None)
+    profile = load_profile(experiment.evaluation.references or None)
+    if experiment.evaluation.targets:
+        profile["targets"] = target_features(experiment.evaluation.targets)
+    return profile
+
+
+def profile_for(experiment: Experiment) -> dict:
+    settings = _profile_settings(experiment)
+    if _WORKER.get("profile_settings") != settings or "profile" not in _WORKER:
+        _WORKER.update(profile=evaluation_profile(experiment), profile_settings=settings)
     return _WORKER["profile"]
 
 
