@@ -11,20 +11,20 @@ from toolkit.errors import ToolkitError
 def cmd_animate(args: argparse.Namespace) -> None:
     import numpy as np
 
-    from toolkit.cli.args import camera_from_args, texture_overrides
+    from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.animation import frame_params, write_video
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import load_scene
-    from toolkit.rendering.style import style_from_pairs
+
 
     if args.frames < 2:
         raise ToolkitError("--frames", "an animation needs at least 2 frames")
     if Path(args.output).suffix.lower() not in {".gif", ".mp4"}:
         raise ToolkitError(args.output, "animation output must be .gif or .mp4")
     camera, light = camera_from_args(args)
-    base = style_from_pairs(args.set)
+    base = style_from_args(args)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, base)

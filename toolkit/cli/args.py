@@ -76,9 +76,27 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--distance", type=float, default=cam.distance, help="in unit-box sizes")
     p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
     p.add_argument("--light", type=vec3, default=light.position, help="world position x,y,z")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter")
+    p.add_argument("--config", metavar="TOML", help="start from the [style] table of a config (e.g. a tune's best.toml)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter (over --config)")
     p.add_argument("--texture", action="append", default=[], metavar="NAME=PNG",
                    help="replace a procedural texture (paper, tone, brush-0..2) with an image file")
+
+
+def style_from_args(args: argparse.Namespace):
+    """The style of --config's [style] table (defaults without one), with --set pairs on top."""
+    from toolkit.files import read_toml
+    from toolkit.rendering.style import style_from_dict, style_from_pairs
+
+    if not args.config:
+        return style_from_pairs(args.set)
+    table = read_toml(args.config, "config").get("style", {})
+    if not isinstance(table, dict):
+        raise ToolkitError(f"{args.config}: style", "expected a table of style keys")
+    try:
+        base = style_from_dict(table)
+    except ToolkitError as exc:
+        raise ToolkitError(f"{args.config}: {exc.where}", exc.problem) from None
+    return style_from_pairs(args.set, base)
 
 
 def texture_overrides(pairs: list[str]) -> dict:

@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Modules that add their own subcommands: each has register(subparsers), called as the parser
 # is built (the viewer's window libraries load only when `sumie view` runs).
-COMMAND_MODULES = ("preprocess", "evaluate", "validate", "run", "animate", "view")
+COMMAND_MODULES = ("preprocess", "evaluate", "validate", "run", "tune", "animate", "view")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from toolkit.cli.args import camera_from_args, texture_overrides
+from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
 
 
 def cmd_meshes(args: argparse.Namespace) -> None:
@@ -34,10 +34,9 @@ def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import load_scene
-    from toolkit.rendering.style import style_from_pairs
 
     check_output(args.output)
-    style = style_from_pairs(args.set)
+    style = style_from_args(args)
     camera, light = camera_from_args(args)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
@@ -56,9 +55,8 @@ def cmd_render(args: argparse.Namespace) -> None:
 def cmd_bench(args: argparse.Namespace) -> None:
     from toolkit.rendering.bench import bench_meshes
 
-    style_pairs = args.set
     camera, light = camera_from_args(args)
-    for row in bench_meshes(args.meshes, style_pairs, camera, light, args.width, args.height,
+    for row in bench_meshes(args.meshes, style_from_args(args), camera, light, args.width, args.height,
                             frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture)):
         print(f"{row['mesh']:24} {row['vertices']:9d} vertices  median {row['median_ms']:9.2f} ms/frame  "
               f"({row['fps']:.1f} fps, {row['frames']} frames, {row['renderer']})")

@@ -365,6 +365,14 @@ def load_experiment(path: str | Path, overrides: list[str] | None = None) -> Exp
         raise _fail(f"{path}: {exc.where}", exc.problem) from None
 
 
+def experiment_from_table(data: dict, where: str) -> Experiment:
+    """Validate a config built in code (a tuning study's) exactly as a file's; errors name `where`."""
+    try:
+        return _experiment(data, Path(where))
+    except ToolkitError as exc:
+        raise _fail(f"{where}: {exc.where}", exc.problem) from None
+
+
 def _apply_override(data: dict, text: str, where: str) -> None:
     if "=" not in text:
         raise _fail(f"{where}: --set {text}", "expected dotted.key=value")

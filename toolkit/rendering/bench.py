@@ -9,7 +9,7 @@ from toolkit.camera import Camera, Light
 from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.gl import create_context, renderer_info
 from toolkit.rendering.renderer import GpuMesh, Renderer
-from toolkit.rendering.style import Style, style_from_pairs
+from toolkit.rendering.style import Style
 
 
 def time_frames(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, light: Light,
@@ -33,11 +33,10 @@ def median_frame_ms(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Came
     return statistics.median(time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=warmup))
 
 
-def bench_meshes(names: list[str], style_pairs: list[str], camera: Camera, light: Light,
+def bench_meshes(names: list[str], style: Style, camera: Camera, light: Light,
                  width: int, height: int, *, frames: int = 60, warmup: int = 5,
                  texture_set: dict | None = None) -> list[dict]:
     """One row per mesh: vertex count and median frame time over `frames` frames."""
-    style = style_from_pairs(style_pairs)
     ctx = create_context()
     renderer = Renderer(ctx, width, height, texture_set=texture_set)
     info = renderer_info(ctx)

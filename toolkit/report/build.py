@@ -141,7 +141,7 @@ def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
         fig.tight_layout()
-        _save(fig, out / "charts" / f"{_file(x)}-vs-{_file(y)}")
+        save_figure(fig, out / "charts" / f"{_file(x)}-vs-{_file(y)}")
         plt.close(fig)
     if any("sweep:preprocess.faces" in r and r["sweep:preprocess.faces"] != "" for r in rows):
         write_pareto(out, rows, plt)
@@ -152,7 +152,7 @@ def _file(name: str) -> str:
     return name.replace("sweep:", "").replace(":", "-").replace("/", "-")
 
 
-def _save(fig, stem: Path) -> None:
+def save_figure(fig, stem: Path) -> None:
     """PNG for reading and PDF for print, beside each other."""
     from toolkit.files import atomic_path
 
@@ -188,7 +188,7 @@ def write_pareto(out: Path, rows: list[dict], plt) -> None:
             ax.legend(fontsize=7)
         fig.suptitle(f"{mesh}: accuracy vs frame time over face budgets")
         fig.tight_layout()
-        _save(fig, out / "charts" / f"pareto-{_file(mesh)}")
+        save_figure(fig, out / "charts" / f"pareto-{_file(mesh)}")
         plt.close(fig)
 
 

@@ -23,6 +23,7 @@ METRIC_LABELS: dict[str, tuple[str, str, str]] = {
     "endpoints_per_100px": ("stroke endpoints", "/100 px", DOWN), "stroke_count": ("strokes", "", ""),
     "temporal_ratio": ("temporal ratio", "", DOWN), "warping_error": ("warping error", "", DOWN),
     "flicker_ratio": ("flicker ratio", "", ""), "budget_faces": ("budget", "faces", ""),
+    "target_distance": ("style distance to the painting", "", DOWN), "target_likeness": ("likeness to the painting", "", UP),
 }
 DECIMALS = {"vertices": 0, "faces": 0, "thesis_vertices": 0, "thesis_fps": 0, "budget_faces": 0, "frame_ms": 2,
             "psnr_db": 1, "preprocess_s": 2, "eval_s": 2}

@@ -1,0 +1,58 @@
+"""`sumie tune MESH --reference IMG|DIR --trials N`: a style tuned towards a painting."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+
+def cmd_tune(args: argparse.Namespace) -> None:
+    from tqdm import tqdm
+
+    from toolkit.cli.args import engine_from_args
+    from toolkit.errors import ToolkitError
+    from toolkit.experiment.engines import open_engine
+    from toolkit.experiment.tuning import TuneSettings, run_tune, tune_experiment, write_outputs
+    from toolkit.files import run_lock
+    from toolkit.rendering.style import style_from_pairs
+
+    if not Path(args.reference).exists():
+        raise ToolkitError(args.reference, "reference painting not found (an image, or a folder of them)")
+    fixed = {k: v for k, v in vars(style_from_pairs(args.set)).items() if k in {p.split("=", 1)[0].strip() for p in args.set}}
+    settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
+                            args.frames, args.seed, args.min_edge_f1)
+    out = Path(args.out or Path("results") / f"tune_{settings.name}")
+    out.mkdir(parents=True, exist_ok=True)
+    engine = engine_from_args(args)
+    with run_lock(out), open_engine(engine, tune_experiment(settings)) as session, \
+            tqdm(total=settings.trials, unit="trial", file=sys.stderr, disable=True if args.quiet else None) as bar:
+        study, experiment, min_f1 = run_tune(settings, out, session, bar)
+    command = "sumie " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    summary = write_outputs(study, experiment, settings, out, min_f1, command=command, engine=engine.kind)
+    print(f"{out}: {summary['trials']} trials; likeness to {summary['reference']} "
+          f"{summary['start']['target_likeness']} -> {summary['best']['target_likeness']} "
+          f"(distance {summary['start']['target_distance']} -> {summary['best']['target_distance']}); best.toml")
+
+
+def register(sub) -> None:
+    from toolkit.cli.args import add_engine, count
+    from toolkit.experiment.tuning import DEFAULT_KEYS
+
+    p = sub.add_parser("tune", help="tune style parameters towards a reference painting (Optuna)")
+    p.add_argument("mesh", help="catalogue name or mesh file")
+    p.add_argument("--reference", required=True, metavar="IMG|DIR", help="the painting (or folder) to look like")
+    p.add_argument("--trials", type=count(2), default=40)
+    p.add_argument("--keys", type=lambda t: [k.strip() for k in t.split(",") if k.strip()], default=list(DEFAULT_KEYS),
+                   help=f"style keys to tune, comma-separated (default: {','.join(DEFAULT_KEYS)})")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a fixed style value")
+    p.add_argument("--min-edge-f1", type=float, help="edge F1 constraint (default: the starting style's)")
+    p.add_argument("--width", type=count(512), default=1024)
+    p.add_argument("--height", type=count(16), default=768)
+    p.add_argument("--frames", type=count(1), default=5, help="timed frames per trial")
+    p.add_argument("--seed", type=count(0), default=0)
+    p.add_argument("--out", help="default: results/tune_<mesh>-<reference>")
+    p.add_argument("--quiet", action="store_true")
+    add_engine(p)
+    p.set_defaults(func=cmd_tune)
