@@ -4,6 +4,7 @@ arguments, texture overrides and logging."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import sys
 import warnings
 
@@ -89,7 +90,7 @@ def style_from_args(args: argparse.Namespace):
 
     if not args.config:
         return style_from_pairs(args.set)
-    table = read_toml(args.config, "config").get("style", {})
+    table = read_toml(Path(args.config), "config").get("style", {})
     if not isinstance(table, dict):
         raise ToolkitError(f"{args.config}: style", "expected a table of style keys")
     try:
