@@ -152,3 +152,55 @@ def test_one_worker_per_listed_egl_device_renders(tmp_path):
     rows = run_experiment(load_experiment(config), tmp_path / "o", quiet=True,
                           engine=Engine("dask", egl_devices=(0,)))
     assert len(rows) == 4 and all(np.isfinite(r["edge_f1"]) for r in rows)
+
+
+SCENE = """
+[effects]
+depth_prepass = true
+[[object]]
+mesh = "{mesh}"
+position = [-0.4, 0.0, 0.0]
+scale = 0.5
+[[object]]
+mesh = "sphere-482"
+position = [0.5, 0.0, -0.5]
+scale = 0.4
+"""
+
+
+def _scene_config(tmp_path: Path, mesh: str = "cartoon-airplane") -> Path:
+    scene = tmp_path / "pair.toml"
+    scene.write_text(SCENE.format(mesh=mesh))
+    config = tmp_path / "scene.toml"
+    config.write_text(TINY.replace('meshes = ["sphere-482", "cartoon-airplane"]', f'meshes = ["{scene}"]')
+                      .replace('recipes = ["none", "lowpoly-fix"]', 'recipes = ["none"]'))
+    return config
+
+
+def test_scene_cells_measure_every_placed_object_and_run_the_same_on_a_cluster(tmp_path):
+    from toolkit.mesh.catalog import get_mesh
+
+    experiment = load_experiment(_scene_config(tmp_path))
+    local = run_experiment(experiment, tmp_path / "local", quiet=True)
+    run_experiment(experiment, tmp_path / "dask", quiet=True, engine=Engine("dask", workers=2))
+    assert _rows(tmp_path / "dask") == _rows(tmp_path / "local")  # the scene file travelled as data
+    assert {r["faces"] for r in local} == {get_mesh("cartoon-airplane").face_count + get_mesh("sphere-482").face_count}
+    assert all(0.2 < r["edge_f1"] <= 1.0 and r["coverage"] > 0.01 for r in local)
+
+
+def test_a_changed_mesh_inside_a_scene_is_another_cell(tmp_path):
+    from toolkit.experiment.config import expand
+
+    mesh = tmp_path / "part.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    config = _scene_config(tmp_path, str(mesh))
+    before = [c.key for c in expand(load_experiment(config))]
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n")
+    assert not set(before) & {c.key for c in expand(load_experiment(config))}
+
+
+def test_a_face_sweep_over_a_scene_is_refused_naming_the_key(tmp_path):
+    config = _scene_config(tmp_path)
+    config.write_text(config.read_text().replace('"style.wobble" = [0.0, 1.0]', '"preprocess.faces" = [500]'))
+    with pytest.raises(ToolkitError, match="sweep: a face sweep needs meshes, not scenes"):
+        load_experiment(config)

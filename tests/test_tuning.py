@@ -91,3 +91,13 @@ def test_bad_tune_input_is_one_line(tmp_path, args, message):
 def test_a_folder_of_other_settings_is_refused(tuned):
     proc = _tune(tuned, 5, "--seed", "7")
     assert proc.returncode == 2 and "holds a study of other settings" in proc.stderr
+
+
+def test_a_scene_can_be_tuned(tmp_path):
+    scene = Path(__file__).resolve().parents[1] / "meshes" / "scene_bamboo_bunnies.toml"
+    out = tmp_path / "scene"
+    proc = subprocess.run([sys.executable, "-m", "toolkit", "tune", str(scene), "--reference", str(PAINTING),
+                           "--trials", "2", "--out", str(out), "--quiet", *SMALL], capture_output=True, text=True,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert len(_trials(out)) == 2 and load_experiment(out / "best.toml").parts[0].meshes == (str(scene),)

@@ -1,4 +1,4 @@
-"""`sumie tune MESH --reference IMG|DIR --trials N`: a style tuned towards a painting."""
+"""`sumie tune MESH|SCENE --reference IMG|DIR --trials N`: a style tuned towards a painting."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def register(sub) -> None:
     from toolkit.experiment.tuning import DEFAULT_KEYS
 
     p = sub.add_parser("tune", help="tune style parameters towards a reference painting (Optuna)")
-    p.add_argument("mesh", help="catalogue name or mesh file")
+    p.add_argument("mesh", help="catalogue name, mesh file or scene .toml (the scene's own styles refine each trial's)")
     p.add_argument("--reference", required=True, metavar="IMG|DIR", help="the painting (or folder) to look like")
     p.add_argument("--trials", type=count(2), default=40)
     p.add_argument("--keys", type=lambda t: [k.strip() for k in t.split(",") if k.strip()], default=list(DEFAULT_KEYS),

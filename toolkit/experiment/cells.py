@@ -7,7 +7,7 @@ import time
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment
-from toolkit.experiment.worker import profile_for, renderer_for, resident
+from toolkit.experiment.worker import profile_for, renderer_for, resident, resident_scene, scene_table
 
 
 def lod_budget(mesh) -> int:
@@ -23,16 +23,23 @@ def run_cell(experiment: Experiment, cell: Cell) -> dict:
     """Preprocess, render, time and evaluate one cell; returns its row (with its thumbnail image
     under `thumbnail`, which the collecting process writes: workers need not share its disk)."""
     from toolkit.mesh.catalog import TABLE_4_1
-    from toolkit.rendering.bench import median_frame_ms
+    from toolkit.rendering.bench import median_frame_ms, median_scene_ms
+    from toolkit.rendering.scene import is_scene
 
     renderer = renderer_for(experiment)
     camera, light = cell.camera(), cell.lamp()
-    mesh, reports, gpu = resident(renderer, cell.mesh, cell.steps())
-    frame_ms = median_frame_ms(renderer, gpu, cell.style, camera, light,
-                               frames=experiment.render.frames, warmup=experiment.render.warmup)
-    image = renderer.render(gpu, cell.style, camera, light)
+    timing = {"frames": experiment.render.frames, "warmup": experiment.render.warmup}
+    if is_scene(cell.mesh):
+        mesh, reports, gpu, objects, effects = scene_cell(renderer, cell)
+        frame_ms = median_scene_ms(renderer, objects, camera, light, effects, **timing)
+        renderer.draw_scene(objects, camera, light, effects)
+        image, style = renderer.read(), effects
+    else:
+        mesh, reports, gpu = resident(renderer, cell.mesh, cell.steps())
+        frame_ms = median_frame_ms(renderer, gpu, cell.style, camera, light, **timing)
+        image, style = renderer.render(gpu, cell.style, camera, light), cell.style
     start = time.perf_counter()
-    metrics = evaluate_cell(experiment, cell, renderer, gpu, image, camera, light)
+    metrics = evaluate_cell(experiment, cell, renderer, gpu, image, style, camera, light)
     eval_s = time.perf_counter() - start
     thumbnail = None
     if experiment.report.thumbnail:
@@ -52,13 +59,27 @@ def run_cell(experiment: Experiment, cell: Cell) -> dict:
             "frame_ms": frame_ms, "eval_s": eval_s, **metrics, "thumbnail": thumbnail}
 
 
-def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, camera, light) -> dict:
-    """The configured metric groups for one render (ground truth from the reference pass)."""
+def scene_cell(renderer, cell: Cell):
+    """A scene cell's merged mesh, step reports, merged GpuMesh, its objects to draw and its
+    effects style: the cell's style is the base that the scene's own effects and object styles
+    refine, as `sumie render SCENE --set` does."""
+    from toolkit.rendering.renderer import SceneObject
+    from toolkit.rendering.scene import load_scene
+
+    mesh, reports, gpu, parts = resident_scene(renderer, cell.mesh, cell.steps())
+    placements, effects = load_scene(cell.mesh, cell.style, table=scene_table(cell.mesh))
+    return mesh, reports, gpu, [SceneObject(parts[p.mesh], p.style, p.model) for p in placements], effects
+
+
+def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, style, camera, light) -> dict:
+    """The configured metric groups for one render (ground truth from the reference pass; a
+    scene is judged on its merged objects, drawn in its effects style)."""
     from toolkit.evaluation.measure import measure_render
+    from toolkit.rendering.scene import is_scene
 
     cfg = experiment.evaluation
-    _, _, truth_gpu = resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])
-    return measure_render(renderer, gpu, truth_gpu, image, cell.style, camera, light, metrics=cfg.metrics,
+    truth_gpu = gpu if is_scene(cell.mesh) else resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])[2]
+    return measure_render(renderer, gpu, truth_gpu, image, style, camera, light, metrics=cfg.metrics,
                           profile=profile_for(experiment), tolerance_px=cfg.tolerance_px,
                           line_threshold=cfg.line_threshold)
 

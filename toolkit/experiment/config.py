@@ -135,6 +135,28 @@ def references_fingerprint(folder: str) -> str:
     return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
 
 
+def scene_meshes(path: str) -> list[str]:
+    """The distinct meshes a scene file places, in order (the scene is validated on the way)."""
+    from toolkit.rendering.scene import load_scene
+
+    placements, _ = load_scene(path)
+    return list(dict.fromkeys(p.mesh for p in placements))
+
+
+def subject_fingerprint(name: str) -> str:
+    """What a cell's mesh or scene is made from: a mesh's fingerprint, or a scene file's bytes
+    with the fingerprints of every mesh it places."""
+    from toolkit.cache import file_hash
+    from toolkit.mesh.catalog import mesh_fingerprint
+    from toolkit.rendering.scene import is_scene
+
+    if not is_scene(name):
+        return mesh_fingerprint(name)
+    if not Path(name).is_file():
+        raise ToolkitError(name, "scene file not found")
+    return file_hash(Path(name)) + "".join(mesh_fingerprint(m) for m in scene_meshes(name))
+
+
 def targets_fingerprint(target: str) -> str:
     """Content hash of the target painting(s), "" when none are named."""
     from toolkit.cache import file_hash
@@ -349,6 +371,8 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
         raise _fail(f"{where}.zip", "zipped lists must all have the same length")
     if set(zipped) & set(sweep):
         raise _fail(f"{where}.zip", "a key cannot be both swept and zipped")
+    if any(m.lower().endswith(".toml") for m in meshes) and "preprocess.faces" in {**sweep, **zipped}:
+        raise _fail(f"{where}.sweep", "a face sweep needs meshes, not scenes (decimate the scene's meshes instead)")
     name = _check_name(merged.get("name", "main"), f"{where}.name")
     return Part(name, tuple(meshes), tuple(recipes), style, sweep, tuple(views), light, zipped)
 
@@ -424,10 +448,8 @@ def _experiment(data: dict, path: Path) -> Experiment:
 
 def expand(experiment: Experiment) -> list[Cell]:
     """Every cell with its key, in a fixed order: parts, meshes, recipes, sweep points, views."""
-    from toolkit.mesh.catalog import mesh_fingerprint
-
     run = experiment.fingerprint()
-    meshes = {m: mesh_fingerprint(m) for part in experiment.parts for m in part.meshes}
+    meshes = {m: subject_fingerprint(m) for part in experiment.parts for m in part.meshes}
     cells = []
     for part in experiment.parts:
         for mesh in part.meshes:

@@ -12,6 +12,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 from toolkit.errors import ToolkitError
@@ -133,12 +134,12 @@ class ProcessPool:
 
 # ---- Dask ------------------------------------------------------------------------------------
 
-def dask_cell(experiment: Experiment, cell: Cell, meshes: dict[str, Any], profile: dict) -> dict:
+def dask_cell(experiment: Experiment, cell: Cell, inputs: dict[str, Any], profile: dict) -> dict:
     """A cluster task: install the inputs the client sent by content, then run the cell on this
     worker's GL thread (its EGL context, renderer and resident meshes persist between tasks)."""
     from toolkit.experiment.worker import install_inputs, on_gl_thread
 
-    install_inputs(meshes, profile, experiment)
+    install_inputs(inputs, profile, experiment)
     return on_gl_thread(cell_result, experiment, cell)
 
 
@@ -187,25 +188,34 @@ class DaskSession:
         self.client, self.cluster = _connect(engine)
         self.size = len(self.client.scheduler_info()["workers"]) or 1
         [self.profile] = self.client.scatter([evaluation_profile(experiment)], broadcast=True)
-        self.meshes: dict[str, Any] = {}  # name -> future of the mesh, under its content hash
+        self.inputs: dict[str, Any] = {}  # name -> future of its mesh or scene table, under its content hash
 
     def _send(self, cells: list[Cell]) -> dict[str, Any]:
-        from toolkit.mesh.catalog import get_mesh, mesh_fingerprint
+        """Futures of every input the cells need, by the name cells use: meshes (ground truth and
+        a scene's objects included) under their fingerprints, scene files as their tables."""
+        from toolkit.experiment.config import scene_meshes, subject_fingerprint
+        from toolkit.files import read_toml
+        from toolkit.mesh.catalog import get_mesh
+        from toolkit.rendering.scene import is_scene
 
         ground = self.experiment.evaluation.ground_truth
         names = {c.mesh for c in cells} | {ground.get(c.mesh, c.mesh) for c in cells}
-        new = {n: get_mesh(n) for n in sorted(names - set(self.meshes))}
+        names |= {m for n in names if is_scene(n) for m in scene_meshes(n)}
+        new = {}
+        for name in sorted(names - set(self.inputs)):
+            data = read_toml(Path(name), "scene") if is_scene(name) else get_mesh(name)
+            new[f"{'scene' if is_scene(name) else 'mesh'}-{subject_fingerprint(name)}"] = (name, data)
         if new:
-            sent = self.client.scatter({f"mesh-{mesh_fingerprint(n)}": m for n, m in new.items()})
-            self.meshes.update({n: sent[f"mesh-{mesh_fingerprint(n)}"] for n in new})
-        return dict(self.meshes)
+            sent = self.client.scatter({key: data for key, (_, data) in new.items()})
+            self.inputs.update({name: sent[key] for key, (name, _) in new.items()})
+        return dict(self.inputs)
 
     def rows(self, cells: list[Cell]) -> Iterator[dict]:
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        meshes = self._send(cells)
-        futures = {self.client.submit(dask_cell, self.experiment, cell, meshes, self.profile, key=f"cell-{cell.key}",
+        inputs = self._send(cells)
+        futures = {self.client.submit(dask_cell, self.experiment, cell, inputs, self.profile, key=f"cell-{cell.key}",
                                       pure=False): cell for cell in cells}
         for future in as_completed(futures):
             cell = futures[future]

@@ -31,7 +31,7 @@ FEATURE_WIDTH = 512  # thumbnails at the likeness feature scale: the client re-s
 
 @dataclass(frozen=True)
 class TuneSettings:
-    """What to tune: a mesh towards a painting (or a folder of them), over `keys`, with `fixed`
+    """What to tune: a mesh or scene towards a painting (or a folder of them), over `keys`, with `fixed`
     style values, `trials` trials at width x height, sampler seeded by `seed`."""
 
     mesh: str
@@ -85,12 +85,12 @@ def tune_experiment(settings: TuneSettings) -> Experiment:
 
 def trial_cell(experiment: Experiment, params: dict[str, Any]) -> Cell:
     """The cell that renders and scores one trial's style values."""
-    from toolkit.mesh.catalog import mesh_fingerprint
+    from toolkit.experiment.config import subject_fingerprint
 
     part = experiment.parts[0]
     cell = Cell("tune", part.meshes[0], "none", replace(Style(), **{**part.style, **params}), {}, {},
                 {f"style.{k}": v for k, v in sorted(params.items())}, {})
-    return replace(cell, key=cell_key(cell, mesh_fingerprint(cell.mesh), experiment.fingerprint()))
+    return replace(cell, key=cell_key(cell, subject_fingerprint(cell.mesh), experiment.fingerprint()))
 
 
 def _sampler(settings: TuneSettings, asked: int):

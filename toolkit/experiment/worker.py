@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 from typing import Any
 
 from toolkit.experiment.config import Experiment
@@ -26,19 +27,21 @@ def renderer_for(experiment: Experiment):
     if _WORKER.get("key") != key:
         for _, _, gpu in _WORKER.get("gpus", {}).values():  # the old renderer's meshes and targets
             gpu.release()
+        for scene in _WORKER.get("scenes", {}).values():
+            _release_scene(scene)
         if "renderer" in _WORKER:
             _WORKER["renderer"].release()
         ctx = _WORKER.get("ctx") or create_context()
         make_current(ctx)
         _WORKER.update(ctx=ctx, key=key, renderer=Renderer(ctx, *key[:2], seed=experiment.seed), gpus={},
-                       info=renderer_info(ctx))
+                       scenes={}, info=renderer_info(ctx))
     return _WORKER["renderer"]
 
 
-def install_inputs(meshes: dict[str, Any], profile: dict | None = None, experiment: Experiment | None = None) -> None:
+def install_inputs(inputs: dict[str, Any], profile: dict | None = None, experiment: Experiment | None = None) -> None:
     """Use these meshes (by the name cells give them) and `experiment`'s reference profile instead
     of loading them here: on a cluster they arrive from the client by content hash."""
-    _WORKER["inputs"] = meshes
+    _WORKER["inputs"] = inputs
     if profile is not None and experiment is not None:
         _WORKER.update(profile=profile, profile_settings=_profile_settings(experiment))
 
@@ -53,6 +56,42 @@ def source_mesh(name: str):
 
     handed = _WORKER.get("inputs", {})
     return handed[name] if name in handed else get_mesh(name)
+
+
+def scene_table(path: str) -> dict:
+    """A scene file's content: handed in by the client, else read here."""
+    from toolkit.files import read_toml
+
+    handed = _WORKER.get("inputs", {})
+    return handed[path] if path in handed else read_toml(Path(path), "scene")
+
+
+def resident_scene(renderer, path: str, steps: list[Step]):
+    """(merged mesh, step reports, merged GpuMesh, {object mesh: GpuMesh}) for a scene whose
+    object meshes went through `steps`: the objects are drawn as the scene places them, the
+    merged mesh (world coordinates) is what line truth and the measuring renders use."""
+    from toolkit.mesh.core import merge_placed
+    from toolkit.preprocessing.recipes import run_steps
+    from toolkit.rendering.scene import load_scene
+
+    key = (path, tuple(s.key() for s in steps))
+    scenes = _WORKER["scenes"]
+    if key not in scenes:
+        if len(scenes) >= 2:
+            _release_scene(scenes.pop(next(iter(scenes))))
+        placements, _ = load_scene(path, table=scene_table(path))
+        processed = {name: run_steps(source_mesh(name), steps) for name in dict.fromkeys(p.mesh for p in placements)}
+        merged = merge_placed(Path(path).stem, [processed[p.mesh][0] for p in placements], [p.model for p in placements])
+        reports = [r for _, rs in processed.values() for r in rs]
+        scenes[key] = (merged, reports, renderer.upload(merged),
+                       {name: renderer.upload(mesh) for name, (mesh, _) in processed.items()})
+    return scenes[key]
+
+
+def _release_scene(scene) -> None:
+    scene[2].release()
+    for gpu in scene[3].values():
+        gpu.release()
 
 
 def resident(renderer, name: str, steps: list[Step]):

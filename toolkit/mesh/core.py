@@ -185,3 +185,19 @@ def split_corners(vertices: np.ndarray, faces: np.ndarray, *attributes: np.ndarr
         out.append(unique[:, start:start + a.shape[1]].astype(np.float32))
         start += a.shape[1]
     return vertices[unique[:, 0].astype(np.int64)], new_faces, out
+
+
+def merge_placed(name: str, meshes: list[Mesh], models: list[np.ndarray]) -> Mesh:
+    """One mesh of several placed by 4x4 model matrices (rotation, translation, uniform scale):
+    a scene's geometry in world coordinates, for its line truth and measuring renders. UVs and
+    textures are dropped (each object has its own). Plain array concatenation, so by hand."""
+    vertices, normals, faces, offset = [], [], [], 0
+    for mesh, model in zip(meshes, models):
+        model = np.asarray(model, np.float64)
+        vertices.append(mesh.vertices @ model[:3, :3].T + model[:3, 3])
+        turned = mesh.normals @ model[:3, :3].T
+        normals.append(turned / np.maximum(np.linalg.norm(turned, axis=1, keepdims=True), 1e-12))
+        faces.append(mesh.faces + offset)
+        offset += len(mesh.vertices)
+    return make_mesh(name, np.concatenate(vertices), np.concatenate(faces), normals=np.concatenate(normals),
+                     normals_from="supplied", source=f"scene of {len(meshes)} objects")

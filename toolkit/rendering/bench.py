@@ -4,24 +4,24 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 
 from toolkit.camera import Camera, Light
 from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.gl import create_context, renderer_info
-from toolkit.rendering.renderer import GpuMesh, Renderer
+from toolkit.rendering.renderer import GpuMesh, Renderer, SceneObject
 from toolkit.rendering.style import Style
 
 
-def time_frames(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, light: Light,
-                *, frames: int, warmup: int) -> list[float]:
-    """Per-frame wall times in ms of draw + glFinish, after `warmup` untimed frames."""
+def time_draws(renderer: Renderer, draw: Callable[[], None], *, frames: int, warmup: int) -> list[float]:
+    """Per-frame wall times in ms of `draw()` + glFinish, after `warmup` untimed frames."""
     for _ in range(warmup):
-        renderer.draw(gpu, style, camera, light)
+        draw()
     renderer.finish()
     times = []
     for _ in range(frames):
         start = time.perf_counter()
-        renderer.draw(gpu, style, camera, light)
+        draw()
         renderer.finish()
         times.append((time.perf_counter() - start) * 1e3)
     return times
@@ -30,7 +30,15 @@ def time_frames(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, 
 def median_frame_ms(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, light: Light,
                     *, frames: int, warmup: int) -> float:
     """The reported frame time: median of `frames` GPU-synchronised frames after the warm-up."""
-    return statistics.median(time_frames(renderer, gpu, style, camera, light, frames=frames, warmup=warmup))
+    return statistics.median(time_draws(renderer, lambda: renderer.draw(gpu, style, camera, light),
+                                        frames=frames, warmup=warmup))
+
+
+def median_scene_ms(renderer: Renderer, objects: list[SceneObject], camera: Camera, light: Light, effects: Style,
+                    *, frames: int, warmup: int) -> float:
+    """The same for a scene: median frame time of drawing all its objects."""
+    return statistics.median(time_draws(renderer, lambda: renderer.draw_scene(objects, camera, light, effects),
+                                        frames=frames, warmup=warmup))
 
 
 def bench_meshes(names: list[str], style: Style, camera: Camera, light: Light,

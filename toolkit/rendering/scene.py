@@ -43,12 +43,13 @@ def model_matrix(position: tuple[float, float, float] = (0, 0, 0), yaw: float = 
     return m
 
 
-def load_scene(path: str | Path, base: Style | None = None) -> tuple[list[Placement], Style]:
-    """Objects and the scene-wide effects style; errors name the file and the key."""
+def load_scene(path: str | Path, base: Style | None = None, table: dict | None = None) -> tuple[list[Placement], Style]:
+    """Objects and the scene-wide effects style; errors name the file and the key. `table` is
+    the file's content when it was read elsewhere (a cluster worker is sent it, not the path)."""
     from toolkit.files import read_toml
 
     path = Path(path)
-    data = read_toml(path, "scene")
+    data = read_toml(path, "scene") if table is None else table
     unknown = set(data) - {"object", "effects"}
     if unknown:
         raise ToolkitError(f"{path}: {sorted(unknown)[0]}", "unknown key (known: object, effects)")
@@ -79,6 +80,11 @@ def load_scene(path: str | Path, base: Style | None = None) -> tuple[list[Placem
     if not objects:
         raise ToolkitError(str(path), "a scene needs at least one [[object]]")
     return objects, effects
+
+
+def is_scene(name: str) -> bool:
+    """Whether a mesh argument names a scene file rather than a mesh."""
+    return name.lower().endswith(".toml")
 
 
 def _finite(value: Any) -> bool:
