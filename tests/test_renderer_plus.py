@@ -158,3 +158,34 @@ def test_screen_paper_alone_is_not_a_silent_no_op(gl, small_renderer):
     world = small_renderer.render(gpu, Style(), Camera())
     screen = small_renderer.render(gpu, Style(paper_space="screen"), Camera())
     assert np.abs(world.astype(int) - screen).max() > 2
+
+
+def test_post_passes_cover_the_projected_mesh_not_its_bounding_sphere(gl, small_renderer):
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.post import screen_rect
+
+    mesh = get_mesh("bunny")
+    x, y, w, h = screen_rect(Camera(), [small_renderer.upload(mesh).extremes[:, :3]], 1024, 768, margin=0)
+    assert w * h < 0.6 * 1024 * 768  # the sphere's rectangle was 97% of the frame
+    # Every projected vertex lies inside it.
+    cam = Camera()
+    clip = np.c_[mesh.vertices, np.ones(len(mesh.vertices))] @ (cam.projection(1024 / 768) @ cam.view()).T
+    px = np.clip((clip[:, :2] / clip[:, 3:] + 1) / 2 * [1024, 768], 0, [1024, 768])  # on screen
+    assert px[:, 0].min() >= x and px[:, 0].max() <= x + w and px[:, 1].min() >= y and px[:, 1].max() <= y + h
+
+
+def test_ink_from_an_earlier_frame_does_not_bleed_into_the_next(gl):
+    # A tight rectangle leaves the ink target's texels outside it untouched: ink.frag reads
+    # past its rectangle by the bleed radius, so the target is cleared each frame.
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    style = Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5)
+    with Renderer(gl, 512, 384) as used, Renderer(gl, 512, 384) as fresh:
+        used.render(used.upload(get_mesh("bunny")), style, Camera(yaw=40.0))
+        after = used.render(used.upload(get_mesh("bamboo")), style, Camera()).astype(int)
+        alone = fresh.render(fresh.upload(get_mesh("bamboo")), style, Camera()).astype(int)
+    assert np.abs(after - alone).max() <= 1

@@ -18,23 +18,18 @@ BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
 
 
-def screen_rect(camera: Camera, spheres: list[tuple[np.ndarray, float]], width: int, height: int,
+def screen_rect(camera: Camera, extremes: list[np.ndarray], width: int, height: int,
                 margin: int) -> tuple[int, int, int, int]:
-    """Pixel rectangle (x, y, w, h; GL's bottom-left origin) covering every bounding sphere
-    (world centre, radius) as projected, plus `margin` pixels."""
-    view, f = camera.view(), 1.0 / math.tan(math.radians(camera.fov) / 2)
-    lo, hi = np.array([np.inf, np.inf]), np.array([-np.inf, -np.inf])
-    for centre, radius in spheres:
-        c = (view @ [*centre, 1.0])[:3]
-        depth = -c[2]
-        if depth <= radius * 1.01:  # the sphere reaches the camera: use the whole screen
-            return 0, 0, width, height
-        spread = radius / math.sqrt(depth * depth - radius * radius)  # tan of the angular radius
-        ndc = np.array([c[0] / depth * f / (width / height), c[1] / depth * f])
-        reach = np.array([spread * f / (width / height), spread * f]) * 1.05
-        lo, hi = np.minimum(lo, ndc - reach), np.maximum(hi, ndc + reach)
-    lo = np.clip(np.floor((lo + 1) / 2 * [width, height]) - margin, 0, [width, height]).astype(int)
-    hi = np.clip(np.ceil((hi + 1) / 2 * [width, height]) + margin, 0, [width, height]).astype(int)
+    """Pixel rectangle (x, y, w, h; GL's bottom-left origin) covering every object's projected
+    extreme points (world space: its hull's vertices, `GpuMesh.extremes`), plus `margin` pixels.
+    Not the bounding sphere: at the default view the bunny's sphere covered 97% of the frame."""
+    clip = np.concatenate(extremes) @ (camera.projection(width / height) @ camera.view()).T[:3] \
+        + (camera.projection(width / height) @ camera.view())[:, 3]
+    if np.any(clip[:, 3] <= camera.near):  # the object reaches behind the near plane: the whole screen
+        return 0, 0, width, height
+    ndc = clip[:, :2] / clip[:, 3:4]
+    lo = np.clip(np.floor((ndc.min(axis=0) + 1) / 2 * [width, height]) - margin, 0, [width, height]).astype(int)
+    hi = np.clip(np.ceil((ndc.max(axis=0) + 1) / 2 * [width, height]) + margin, 0, [width, height]).astype(int)
     return int(lo[0]), int(lo[1]), int(max(hi[0] - lo[0], 0)), int(max(hi[1] - lo[1], 0))
 
 
@@ -94,7 +89,7 @@ class PostPasses:
         self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
 
     def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
-            radii: list[float], *,
+            radii: list[float], extremes: list[np.ndarray], *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
             brush: moderngl.Texture, paper: moderngl.TextureCube) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> strokes -> ink; returns the framebuffer holding the image.
@@ -104,7 +99,7 @@ class PostPasses:
         """
         w, h = self.size
         margin = int(math.ceil(style.line_width + 2 * style.bleed)) + 4
-        rect = screen_rect(camera, [((m @ [0, 0, 0, 1.0])[:3], r) for m, r in zip(models, radii)], w, h, margin)
+        rect = screen_rect(camera, extremes, w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
             rect = (0, 0, w, h)
         self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
@@ -132,6 +127,10 @@ class PostPasses:
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
         compose = not style.ink_effects
+        if not compose:  # ink.frag reads up to the bleed radius past the rectangle: no stale texels there
+            self.ink_fbo.scissor = None
+            self.ink_fbo.use()
+            self.ink_fbo.clear(0.0, 0.0, 0.0, 0.0)
         self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, rect, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": style.line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,

@@ -39,6 +39,21 @@ class GpuMesh:
         """Bounding-sphere radius about the model origin (the mesh is normalised around it)."""
         return float(np.linalg.norm(self.mesh.vertices, axis=1).max())
 
+    @functools.cached_property
+    def extremes(self) -> np.ndarray:
+        """(K, 4) homogeneous model-space points whose projection bounds the mesh's on screen:
+        its convex hull's vertices (a perspective division is quasi-linear, so its extremes over
+        the mesh lie on them), or its bounding box's corners where the hull is degenerate (flat)."""
+        from scipy.spatial import ConvexHull, QhullError
+
+        vertices = self.mesh.vertices.astype(np.float64)
+        try:
+            points = vertices[ConvexHull(vertices).vertices]
+        except (QhullError, ValueError):
+            lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+            points = np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
+        return np.c_[points, np.ones(len(points))]
+
     def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
         key = id(program)
         if key not in self.vaos:
@@ -287,7 +302,8 @@ class Renderer:
                                         self.paper_flat, self.paper_stats)
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
-                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], colour_fbo=self.fbo,
+                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
+                [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
                 g_normal=gbuffer.color_attachments[0], g_depth=gbuffer.color_attachments[1],
                 brush=self.brushes[effects.brush], paper=self.paper)
 
