@@ -129,3 +129,23 @@ def test_high_wobble_scores_as_more_broken(gl, ctx, name):
         endpoints.append(row["endpoints_per_100px"])
     assert breaks[1] > breaks[0] * 1.02
     assert endpoints[1] > endpoints[0] * 1.02
+
+
+def test_fast_lightness_and_seal_mask_match_scikit_image_within_stated_tolerances(references_dir):
+    # ink_density's L* and seal mask moved from scikit-image's float64 rgb2lab/rgb2hsv to a
+    # uint8 table + float32 (3x faster): L* within 1e-5, seal masks on 99.9% of pixels.
+    from scipy import ndimage
+    from skimage import color
+
+    from toolkit.evaluation import metrics as ev
+    from toolkit.images import read_rgb
+
+    rng = np.random.default_rng(3)
+    images = [rng.integers(0, 256, (120, 160, 3)).astype(np.uint8), rng.random((40, 50, 3))]
+    images += [read_rgb(p) for p in sorted(references_dir.glob("*.jpg"))[:5]]
+    for image in images:
+        f = image.astype(float) / 255 if image.dtype == np.uint8 else image
+        assert np.abs(ev.lightness(image) - color.rgb2lab(f)[..., 0] / 100).max() < 1e-5
+        hsv = color.rgb2hsv(f)
+        red = ((hsv[..., 0] < 0.05) | (hsv[..., 0] > 0.92)) & (hsv[..., 1] > 0.35) & (hsv[..., 2] > 0.2)
+        assert np.mean(ev.seal_mask(image) != ndimage.binary_dilation(red, iterations=2)) < 1e-3

@@ -39,6 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("meshes", nargs="+")
     p.add_argument("--frames", type=count(1), default=60)
     p.add_argument("--warmup", type=count(0), default=5)
+    p.add_argument("--passes", action="store_true", help="also time each pass (GL timer queries, else glFinish brackets)")
+    p.add_argument("--record", metavar="FILE.json", help="write the rows (and pass times) as JSON")
     add_view_args(p)
     p.set_defaults(func=cmd_bench)
 

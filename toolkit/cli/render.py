@@ -56,7 +56,20 @@ def cmd_bench(args: argparse.Namespace) -> None:
     from toolkit.rendering.bench import bench_meshes
 
     camera, light = camera_from_args(args)
-    for row in bench_meshes(args.meshes, style_from_args(args), camera, light, args.width, args.height,
-                            frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture)):
+    rows = bench_meshes(args.meshes, style_from_args(args), camera, light, args.width, args.height,
+                        frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture),
+                        passes=args.passes)
+    for row in rows:
         print(f"{row['mesh']:24} {row['vertices']:9d} vertices  median {row['median_ms']:9.2f} ms/frame  "
               f"({row['fps']:.1f} fps, {row['frames']} frames, {row['renderer']})")
+        for name, ms in row.get("passes", {}).items():
+            print(f"    {name:24} {ms:9.2f} ms  {100 * ms / max(sum(row['passes'].values()), 1e-9):5.1f}%")
+        if "pass_method" in row:
+            print(f"    (per pass: median of {row['frames']} frames, {row['pass_method']})")
+    if args.record:
+        import json
+
+        from toolkit.files import write_text_atomic
+
+        write_text_atomic(args.record, json.dumps(rows, indent=1))
+        print(f"{args.record}: {len(rows)} rows")

@@ -4,6 +4,9 @@ this module gathers their inputs: buffers of the reference pass and reference re
 
 from __future__ import annotations
 
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -18,16 +21,20 @@ METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 
 def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                    metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
-                   tolerance_px: float = 2.0, line_threshold: float = 0.5) -> dict[str, float]:
+                   tolerance_px: float = 2.0, line_threshold: float = 0.5,
+                   timings: dict[str, float] | None = None) -> dict[str, float]:
     """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh.
 
     tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
     shading: against the ground-truth mesh rendered in the same style; leak: against the
-    front-only render."""
+    front-only render. `timings`, when given, receives each step's seconds (the metric timing
+    table of the performance experiment)."""
     from toolkit.evaluation.references import describe_tone, load_profile, score
 
+    clock = _Clock(timings)
     row: dict[str, float] = {}
-    truth = renderer.gbuffer(truth_gpu, camera)
+    with clock("truth buffers (GL + readback)"):
+        truth = renderer.gbuffer(truth_gpu, camera)
     cached = [truth] if gpu is truth_gpu else []
 
     def own_buffers():  # the rendered mesh's own buffers, drawn once and only when needed
@@ -38,28 +45,52 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     if {"strokes", "edges"} & set(metrics):
         # Edges are judged on the edges alone: the same style with listing 1's white interior,
         # so dark shading is not mistaken for drawn lines.
-        lines_only = renderer.render(gpu, style.updated(interior=False), camera, light)
-        density, _ = ev.ink_density(lines_only)
+        with clock("lines-only render (GL + readback)"):
+            lines_only = renderer.render(gpu, style.updated(interior=False), camera, light)
+        with clock("ink density of the lines"):
+            density, _ = ev.ink_density(lines_only)
     if "tone" in metrics:
-        tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
-        profile = profile or load_profile(None)
-        row.update(score(tone, profile))
-        if profile.get("targets"):  # paintings a style is tuned towards (evaluation.targets)
-            row.update(likeness_to(tone["features"], profile["targets"], profile))
+        with clock("tone: features, histogram, likeness"):
+            tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
+            profile = profile or load_profile(None)
+            row.update(score(tone, profile))
+            if profile.get("targets"):  # paintings a style is tuned towards (evaluation.targets)
+                row.update(likeness_to(tone["features"], profile["targets"], profile))
     if "strokes" in metrics:
-        row.update(ev.strokes(density, threshold=line_threshold))
+        with clock("strokes: skeleton, counts"):
+            row.update(ev.strokes(density, threshold=line_threshold))
     if "edges" in metrics:
-        lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
-        gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
-                         pixel_angle=camera.pixel_angle(renderer.height))
-        row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
-        row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
+        with clock("edges: line truth"):
+            lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
+            gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
+                             pixel_angle=camera.pixel_angle(renderer.height))
+        with clock("edges: accuracy, continuity"):
+            row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
+            row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
     if "shading" in metrics:
-        reference = renderer.render(truth_gpu, style, camera, light)
-        row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
-        buffers = own_buffers()
-        row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
+        with clock("shading: reference render (GL + readback)"):
+            reference = renderer.render(truth_gpu, style, camera, light)
+        with clock("shading: SSIM, PSNR, faceting"):
+            row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
+            buffers = own_buffers()
+            row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
     if "leak" in metrics:
-        front = renderer.render(gpu, style, camera, light, front_only=True)
-        row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
+        with clock("leak: front-only render (GL + readback)"):
+            front = renderer.render(gpu, style, camera, light, front_only=True)
+        with clock("leak: difference"):
+            row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
     return {k: float(v) for k, v in row.items()}
+
+
+class _Clock:
+    """Adds each named block's wall seconds to `timings` (nothing when it is None)."""
+
+    def __init__(self, timings: dict[str, float] | None) -> None:
+        self.timings = timings
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        start = time.perf_counter()
+        yield
+        if self.timings is not None:
+            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - start

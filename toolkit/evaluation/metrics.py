@@ -23,14 +23,40 @@ def seal_mask(image: np.ndarray, *, min_saturation: float = 0.35) -> np.ndarray:
     """Red seals and red inscriptions: saturated pixels with a red hue (HSV h < 0.05 or > 0.92).
 
     Yellowed silk is orange and unsaturated (s < 0.35), so it is not masked. The mask is
-    dilated by 2 px to cover anti-aliased seal borders.
+    dilated by 2 px (4-connected) to cover anti-aliased seal borders. HSV from OpenCV in
+    float32: scikit-image's float64 rgb2hsv cost 140 ms a 1024x768 image for the same mask.
     """
-    rgb = as_float(image)
-    if rgb.ndim == 2:
-        return np.zeros(rgb.shape, bool)
-    hsv = color.rgb2hsv(rgb)
-    red = ((hsv[..., 0] < 0.05) | (hsv[..., 0] > 0.92)) & (hsv[..., 1] > min_saturation) & (hsv[..., 2] > 0.2)
-    return ndimage.binary_dilation(red, iterations=2)
+    import cv2
+
+    image = np.asarray(image)
+    if image.ndim == 2:
+        return np.zeros(image.shape, bool)
+    rgb = image.astype(np.float32) / 255.0 if image.dtype == np.uint8 else image.astype(np.float32)
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)  # h in degrees [0, 360), s and v in [0, 1]
+    red = ((hsv[..., 0] < 0.05 * 360) | (hsv[..., 0] > 0.92 * 360)) & (hsv[..., 1] > min_saturation) & (hsv[..., 2] > 0.2)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    return cv2.dilate(red.astype(np.uint8), cross, iterations=2).astype(bool)
+
+
+def lightness(image: np.ndarray) -> np.ndarray:
+    """CIE L* / 100 (D65) of an RGB or grey image, float32. L* depends on luminance Y alone, so
+    this is Y from the sRGB-linearised channels (a 256-entry table for uint8) and the L* curve:
+    scikit-image's rgb2lab gives the same values through the whole Lab transform in float64."""
+    image = np.asarray(image)
+    if image.ndim == 2:
+        image = image[..., None]
+    if image.dtype == np.uint8:
+        linear = _SRGB_LINEAR[image]
+    else:
+        c = image.astype(np.float32)
+        linear = np.where(c > 0.04045, ((c + 0.055) / 1.055) ** 2.4, c / 12.92).astype(np.float32)
+    y = linear[..., 0] if linear.shape[-1] == 1 else linear @ _Y_FROM_RGB
+    return np.where(y > 0.008856, np.cbrt(y), 7.787 * y + 16.0 / 116.0).astype(np.float32) * 1.16 - 0.16
+
+
+_codes = np.arange(256) / 255.0
+_SRGB_LINEAR = np.where(_codes > 0.04045, ((_codes + 0.055) / 1.055) ** 2.4, _codes / 12.92).astype(np.float32)
+_Y_FROM_RGB = np.array([0.212671, 0.715160, 0.072169], np.float32)  # scikit-image's xyz_from_rgb, row Y
 
 
 INK = 0.1  # ink density above which a pixel counts as inked (coverage, inked-pixel tone)
@@ -75,22 +101,21 @@ def ink_density(image: np.ndarray, *, paper: float | None = None, border: float 
 
     Returns
     -------
-    density : ndarray of shape (H, W), float64 in [0, 1]
+    density : ndarray of shape (H, W), float32 in [0, 1]
         ``clip((P - L) / P, 0, 1)``, L the CIE L* lightness / 100 and P the paper tone.
     mask : ndarray of shape (H, W), bool
         The pixels that count.
     """
-    rgb = as_float(image)
-    lightness = color.rgb2lab(np.repeat(rgb[..., None], 3, -1) if rgb.ndim == 2 else rgb)[..., 0] / 100.0
-    valid = ~seal_mask(rgb) if mask_seals else np.ones(lightness.shape, bool)
+    light = lightness(image)
+    valid = ~seal_mask(image) if mask_seals else np.ones(light.shape, bool)
     if border > 0:
-        h, w = lightness.shape
+        h, w = light.shape
         bh, bw = int(h * border), int(w * border)
         trim = np.zeros_like(valid)
         trim[bh:h - bh, bw:w - bw] = True
         valid &= trim
-    p = paper_tone(lightness, valid) if paper is None else paper
-    density = np.clip((p - lightness) / max(p, 1e-6), 0.0, 1.0)
+    p = paper_tone(light, valid) if paper is None else paper
+    density = np.clip((p - light) / max(p, 1e-6), 0.0, 1.0)
     return density, valid
 
 

@@ -9,6 +9,7 @@ from collections.abc import Callable
 from toolkit.camera import Camera, Light
 from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.gl import create_context, renderer_info
+from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.renderer import GpuMesh, Renderer, SceneObject
 from toolkit.rendering.style import Style
 
@@ -41,10 +42,25 @@ def median_scene_ms(renderer: Renderer, objects: list[SceneObject], camera: Came
                                         frames=frames, warmup=warmup))
 
 
+def pass_breakdown(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camera, light: Light, *,
+                   frames: int) -> tuple[dict[str, float], str]:
+    """Median ms of each pass over `frames` frames, and how they were measured (timer queries
+    or glFinish brackets). Timed separately from the frame time: the brackets add syncs."""
+    renderer.timer = PassTimer(renderer.ctx)
+    try:
+        for _ in range(frames):
+            renderer.draw(gpu, style, camera, light)
+        renderer.finish()
+        return renderer.timer.medians(), renderer.timer.method
+    finally:
+        renderer.timer = None
+
+
 def bench_meshes(names: list[str], style: Style, camera: Camera, light: Light,
                  width: int, height: int, *, frames: int = 60, warmup: int = 5,
-                 texture_set: dict | None = None) -> list[dict]:
-    """One row per mesh: vertex count and median frame time over `frames` frames."""
+                 texture_set: dict | None = None, passes: bool = False) -> list[dict]:
+    """One row per mesh: vertex count and median frame time over `frames` frames (and, with
+    `passes`, the median time of each pass)."""
     ctx = create_context()
     renderer = Renderer(ctx, width, height, texture_set=texture_set)
     info = renderer_info(ctx)
@@ -55,6 +71,9 @@ def bench_meshes(names: list[str], style: Style, camera: Camera, light: Light,
         median = median_frame_ms(renderer, gpu, style, camera, light, frames=frames, warmup=warmup)
         rows.append({"mesh": mesh.name, "vertices": mesh.position_count, "faces": mesh.face_count,
                      "median_ms": median, "fps": 1e3 / median, "frames": frames,
-                     "renderer": info["GL_RENDERER"]})
+                     "renderer": info["GL_RENDERER"], "width": width, "height": height})
+        if passes:
+            rows[-1]["passes"], rows[-1]["pass_method"] = pass_breakdown(renderer, gpu, style, camera, light,
+                                                                         frames=frames)
         gpu.release()
     return rows

@@ -4,6 +4,7 @@ them, ink bleeding, paper granulation and atmospheric depth (shaders/edges, dist
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import moderngl
@@ -57,6 +58,7 @@ class PostPasses:
         self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
         self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
         self._vaos: dict[int, moderngl.VertexArray] = {}
+        self.timed = lambda name: contextlib.nullcontext()  # the renderer's pass timer, when it has one
 
     def release(self) -> None:
         """Free the intermediate targets and vertex arrays (programs belong to the cache)."""
@@ -86,7 +88,8 @@ class PostPasses:
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         if id(program) not in self._vaos:
             self._vaos[id(program)] = self.ctx.vertex_array(program, [])
-        self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
+        with self.timed(frag):
+            self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
 
     def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
             radii: list[float], extremes: list[np.ndarray], *,
@@ -102,7 +105,8 @@ class PostPasses:
         rect = screen_rect(camera, extremes, w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
             rect = (0, 0, w, h)
-        self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
+        with self.timed("copy colour"):
+            self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
         view = camera.view()
         inv_view_proj = mat4_bytes(camera.ray_matrix(w / h))
         centres = [-(view @ m @ [0, 0, 0, 1.0])[2] for m in models]

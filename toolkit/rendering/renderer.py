@@ -7,6 +7,7 @@ and state; `read` is the only place pixels come back.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +19,7 @@ from toolkit.camera import Camera, Light
 from toolkit.mesh import textures
 from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
+from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 
@@ -142,8 +144,13 @@ class Renderer:
                  texture_set: dict[str, np.ndarray] | None = None, shader_dir: Path = SHADER_DIR,
                  seed: int = 0) -> None:
         self.ctx, self.width, self.height, self.seed = ctx, width, height, seed
+        self.timer: PassTimer | None = None  # set by `sumie bench --passes`: times each pass
         make_current(ctx)
         self._setup(texture_set, shader_dir)
+
+    def timed(self, name: str):
+        """A context timing the pass `name` when a PassTimer is set, else nothing."""
+        return self.timer.measure(name) if self.timer is not None else contextlib.nullcontext()
 
     def _setup(self, texture_set: dict[str, np.ndarray] | None, shader_dir: Path) -> None:
         """Textures, framebuffers and the skybox, created once with the context current."""
@@ -236,7 +243,8 @@ class Renderer:
             self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
                 color_attachments=[self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")],
                 depth_attachment=self.depth)
-        self._draw_gbuffer(self._scene_gbuffer, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
+        with self.timed("gbuffer (pre-pass)"):
+            self._draw_gbuffer(self._scene_gbuffer, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
         return self._scene_gbuffer
 
     def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool]],
@@ -288,10 +296,12 @@ class Renderer:
         self.fbo.use()
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
-        self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
+        with self.timed("paper (skybox)"):
+            self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
         self.ctx.depth_func = "<=" if prepass else "<"
-        for obj in objects:
-            self._colour_pass(obj, camera, light)
+        with self.timed("colour (sumie.frag)"):
+            for obj in objects:
+                self._colour_pass(obj, camera, light)
         self.ctx.depth_func = "<"
         self._result = self.fbo
         if effects.post_effects:
@@ -300,6 +310,7 @@ class Renderer:
 
                 self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
                                         self.paper_flat, self.paper_stats)
+            self._post.timed = self.timed
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
                 [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
