@@ -18,6 +18,18 @@ def test_remesh_reaches_target_edge_length_within_15_percent():
     assert abs(quality.mean_edge_length(out) - 0.02) / 0.02 < 0.15
 
 
+def test_meshlib_remesh_reaches_the_edge_length_keeps_the_surface_and_thins_slivers():
+    # method=meshlib: the fast path for million-face meshes (results/performance/remeshing.md).
+    mesh = get_mesh("sphere-58082")
+    out = op_remesh(mesh, {"edge": 0.01, "method": "meshlib", "drop_uvs": True})
+    assert abs(quality.mean_edge_length(out) - 0.01) / 0.01 < 0.15
+    assert quality.hausdorff_pct(mesh, out)[1] < 0.1
+    slivers = [np.mean(quality.triangle_angles(m).min(axis=1) < 30) for m in (mesh, out)]
+    assert slivers[1] < slivers[0]
+    with pytest.raises(ToolkitError, match="method='cgal'"):
+        op_remesh(mesh, {"edge": 0.01, "method": "cgal", "drop_uvs": True})
+
+
 @pytest.mark.parametrize("name, target", [("bunny", 5000), ("bunny10k", 3000), ("cow", 1500)])
 def test_decimation_hits_face_count_within_2_percent(name, target):
     out = op_decimate(get_mesh(name), {"faces": target})

@@ -112,11 +112,32 @@ def op_remesh(mesh: Mesh, params: dict) -> Mesh:
         raise ToolkitError("step remesh", "needs edge=UNITS or edge_px=PIXELS")
     if not 1e-4 <= edge <= 0.5:
         raise ToolkitError("step remesh", f"edge={edge} outside 0.0001..0.5 (unit-box units)")
+    method = params.get("method", "pymeshlab")
+    if method == "meshlib":
+        return _remesh_meshlib(mesh, edge)
+    if method != "pymeshlab":
+        raise ToolkitError("step remesh", f"method={method!r}: expected pymeshlab or meshlib")
     ms = to_meshset(mesh)
     ms.meshing_isotropic_explicit_remeshing(targetlen=pymeshlab.PureValue(edge),
                                             iterations=int(params.get("iterations", 10)),
                                             featuredeg=float(params.get("featuredeg", 30.0)))
     return from_meshset(ms, mesh, keep_uvs=False)
+
+
+def _remesh_meshlib(mesh: Mesh, edge: float) -> Mesh:
+    """MeshLib's remeshing (split, collapse, flip, relax, projected onto the input): the one
+    library that remeshed a 1M-face sphere within 30 s here (8 s; pymeshlab > 150 s;
+    results/performance/remeshing.md). Coarser meshes keep more slivers than pymeshlab's."""
+    from meshlib import mrmeshnumpy, mrmeshpy
+
+    m = mrmeshnumpy.meshFromFacesVerts(mesh.faces.astype(np.int32), mesh.vertices.astype(np.float32))
+    settings = mrmeshpy.RemeshSettings()
+    settings.targetEdgeLen = float(edge)
+    settings.projectOnOriginalMesh = True
+    settings.packMesh = True
+    settings.finalRelaxIters = 2
+    mrmeshpy.remesh(m, settings)
+    return make_mesh(mesh.name, mrmeshnumpy.getNumpyVerts(m), mrmeshnumpy.getNumpyFaces(m.topology), source=mesh.source)
 
 
 def op_smooth(mesh: Mesh, params: dict) -> Mesh:
@@ -355,7 +376,8 @@ OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
     "lowpoly_shading": op_lowpoly_shading, "resample": op_resample,
 }
 PARAMS: dict[str, set[str]] = {
-    "repair": {"max_hausdorff_pct"}, "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs"},
+    "repair": {"max_hausdorff_pct"}, "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs",
+                                                   "method"},
     "smooth": {"method", "lambda", "mu", "steps"}, "smooth_normals": {"steps"},
     "subdivide": {"scheme", "iterations", "drop_uvs"}, "decimate": {"faces", "ratio", "method"},
     "normals": {"crease", "drop_uvs"}, "lowpoly_shading": {"crease", "iterations", "edge_px"},

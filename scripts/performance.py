@@ -1,0 +1,202 @@
+"""The performance experiment, one run -> results/performance/: the ratio table against a
+single-pass moderngl renderer and PyVista (interleaved), the per-pass breakdown, the
+resolution sweep, the metric timing table and start-up; the remeshing table comes from
+scripts/remesh_bench.py (run it first: this README quotes its remeshing.md).
+
+Usage: .venv/bin/python scripts/performance.py [--repeats 2] [--out results/performance]
+Peers need their own venv (../shared/peers/README.md): .peers-venv/bin/python.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PEERS = ROOT.parent / "shared" / "peers"
+PEER_PYTHON = ROOT / ".peers-venv" / "bin" / "python"
+FULL = {"depth_prepass": True, "screen_edges": True, "bleed": 2.0, "granulation": 0.5}
+LINES = {"depth_prepass": True, "screen_edges": True}
+ISSUE_RATIOS = {"toolkit faithful": 1.26, "toolkit lines": 5.0, "toolkit full": 7.4, "PyVista silhouette + toon": 6.9,
+                "Blender 5.0 Cycles 4 spp + Freestyle": 67.5}  # the performance issue's table, x proto
+
+
+def toolkit_frame_ms(renderer, gpu, style) -> float:
+    """Median of 5 frames with readback, the camera turned 2..10 degrees (the peers' protocol)."""
+    from toolkit.camera import Camera
+
+    renderer.render(gpu, style, Camera())
+    times = []
+    for yaw in (2.0, 4.0, 6.0, 8.0, 10.0):
+        start = time.perf_counter()
+        renderer.render(gpu, style, Camera(yaw=Camera().yaw + yaw))
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times)
+
+
+def peer_frame_ms(script: str, *args: str) -> float | None:
+    """A peer's median frame ms (its RESULT line), or None without the peers' venv."""
+    if not PEER_PYTHON.is_file():
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "out").mkdir()
+        proc = subprocess.run([str(PEER_PYTHON), str(PEERS / script), *args], cwd=tmp, capture_output=True, text=True,
+                              check=True)
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("RESULT"))
+    return json.loads(line.split(" ", 1)[1])["median5_s"] * 1e3
+
+
+def ratio_table(repeats: int) -> list[dict]:
+    """Bunny, 1024x768, interleaved A B A B: every renderer's median ms and its ratio to proto."""
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.gl import create_context
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    renderer = Renderer(create_context(), 1024, 768)
+    gpu = renderer.upload(get_mesh("bunny"))
+    runs: dict[str, list[float]] = {}
+    for _ in range(repeats):
+        for name, measure in (("proto (one moderngl pass)", lambda: peer_frame_ms("render_proto.py", "bunny")),
+                              ("toolkit faithful", lambda: toolkit_frame_ms(renderer, gpu, Style())),
+                              ("toolkit lines", lambda: toolkit_frame_ms(renderer, gpu, Style(**LINES))),
+                              ("toolkit full", lambda: toolkit_frame_ms(renderer, gpu, Style(**FULL))),
+                              ("PyVista silhouette + toon",
+                               lambda: peer_frame_ms("render_pyvista.py", "bunny", "none"))):
+            value = measure()
+            if value is not None:
+                runs.setdefault(name, []).append(value)
+    proto = statistics.median(runs["proto (one moderngl pass)"]) if "proto (one moderngl pass)" in runs else None
+    return [{"renderer": name, "median_ms": statistics.median(v), "runs_ms": " ".join(f"{x:.1f}" for x in v),
+             "x_proto": statistics.median(v) / proto if proto else None, "x_proto_issue": ISSUE_RATIOS.get(name)}
+            for name, v in runs.items()]
+
+
+def pass_table(meshes: list[str]) -> list[dict]:
+    """`sumie bench --passes` of the full pipeline at 1024x768."""
+    from toolkit.camera import Camera, Light
+    from toolkit.rendering.bench import bench_meshes
+    from toolkit.rendering.style import Style
+
+    return bench_meshes(meshes, Style(**FULL), Camera(), Light(), 1024, 768, frames=10, warmup=2, passes=True)
+
+
+def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[dict]:
+    """Faithful and full frame ms (draw + finish) per mesh and size, and their ratio."""
+    from toolkit.camera import Camera, Light
+    from toolkit.rendering.bench import bench_meshes
+    from toolkit.rendering.style import Style
+
+    rows = []
+    for w, h in sizes:
+        faithful = bench_meshes(meshes, Style(), Camera(), Light(), w, h, frames=10, warmup=2)
+        full = bench_meshes(meshes, Style(**FULL), Camera(), Light(), w, h, frames=10, warmup=2)
+        rows += [{"mesh": a["mesh"], "size": f"{w}x{h}", "faithful_ms": a["median_ms"], "full_ms": b["median_ms"],
+                  "full_x_faithful": b["median_ms"] / a["median_ms"]} for a, b in zip(faithful, full)]
+    return rows
+
+
+def metric_timings(repeats: int = 3) -> dict[str, float]:
+    """measure_render's steps on one 1024x768 bunny render (default style), median of `repeats`."""
+    from toolkit.camera import Camera, Light
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.evaluation.references import load_profile
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.gl import create_context
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    renderer = Renderer(create_context(), 1024, 768)
+    gpu, profile = renderer.upload(get_mesh("bunny")), load_profile(None)
+    image = renderer.render(gpu, Style(), Camera())
+    measure_render(renderer, gpu, gpu, image, Style(), Camera(), Light(), profile=profile)  # caches warm
+    runs = []
+    for _ in range(repeats):
+        timings: dict[str, float] = {}
+        measure_render(renderer, gpu, gpu, image, Style(), Camera(), Light(), profile=profile, timings=timings)
+        runs.append(timings)
+    return {k: statistics.median(r[k] for r in runs) * 1e3 for k in runs[0]}
+
+
+BARE = """import moderngl, numpy
+ctx = moderngl.create_context(standalone=True, backend="egl")
+fbo = ctx.simple_framebuffer((1024, 768)); fbo.use(); ctx.clear(1, 1, 1, 1); fbo.read()"""
+
+
+def startup(repeats: int) -> dict[str, float]:
+    """Wall seconds of `sumie render sphere-482` against a bare moderngl process (medians)."""
+    def wall(cmd: list[str]) -> float:
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return time.perf_counter() - start
+
+    with tempfile.TemporaryDirectory() as tmp:
+        sumie = [wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"])
+                 for _ in range(repeats)]
+        bare = [wall([sys.executable, "-c", BARE]) for _ in range(repeats)]
+    return {"sumie_render_s": statistics.median(sumie), "bare_moderngl_s": statistics.median(bare),
+            "ratio": statistics.median(sumie) / statistics.median(bare)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--out", default="results/performance")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meshes = ["bunny", "bamboo", "cartoon-airplane-855k"]
+    data = {"ratios": ratio_table(args.repeats), "passes": pass_table(meshes),
+            "resolution": resolution_sweep(meshes, [(512, 384), (1024, 768), (2048, 1536)]),
+            "metrics_ms": metric_timings(), "startup": startup(3), "cpus": os.cpu_count()}
+    from toolkit.files import write_text_atomic
+
+    write_text_atomic(out / "performance.json", json.dumps(data, indent=1, default=str))
+    write_text_atomic(out / "tables.md", tables(data, args))
+    print(out / "tables.md")
+
+
+def tables(data: dict, args: argparse.Namespace) -> str:
+    """The run's tables as Markdown (results/README quotes them)."""
+    from toolkit.report.tables import markdown_table
+
+    def fmt(rows: list[dict], keys: list[str]) -> str:
+        shown = [{k: (f"{r[k]:.2f}" if isinstance(r.get(k), float) else ("" if r.get(k) is None else r[k])) for k in keys}
+                 for r in rows]
+        return markdown_table(shown, keys)
+
+    passes = []
+    for row in data["passes"]:
+        total = sum(row["passes"].values())
+        passes += [{"mesh": row["mesh"], "pass": name, "ms": ms, "share": f"{100 * ms / total:.1f}%"}
+                   for name, ms in row["passes"].items()]
+    metrics = [{"step": k, "ms": v} for k, v in data["metrics_ms"].items()]
+    metrics.append({"step": "total", "ms": sum(data["metrics_ms"].values())})
+    s = data["startup"]
+    return "\n".join([
+        f"# Performance tables (`.venv/bin/python scripts/performance.py --repeats {args.repeats}`)", "",
+        f"Machine: {data['cpus']} CPU cores, llvmpipe; ratios measured side by side in this run.", "",
+        "## Ratio table: bunny, 1024x768, median of 5 frames with readback (peers' protocol), interleaved", "",
+        fmt(data["ratios"], ["renderer", "median_ms", "x_proto", "x_proto_issue", "runs_ms"]), "",
+        "`x_proto_issue`: the performance issue's measurement (before this round's changes).", "",
+        "## Per pass: full pipeline, 1024x768 (`sumie bench MESH --passes` with the full style)", "",
+        fmt(passes, ["mesh", "pass", "ms", "share"]), "",
+        f"Method: {data['passes'][0]['pass_method']}.", "",
+        "## Resolution sweep: draw + finish, median of 10 frames", "",
+        fmt(data["resolution"], ["mesh", "size", "faithful_ms", "full_ms", "full_x_faithful"]), "",
+        "## Metrics of one 1024x768 render (bunny, default style, all groups), median of 3", "",
+        fmt(metrics, ["step", "ms"]), "",
+        "## Start-up (median of 3 processes)", "",
+        f"`sumie render sphere-482`: {s['sumie_render_s']:.2f} s; a bare moderngl process (context, one "
+        f"1024x768 frame read back): {s['bare_moderngl_s']:.2f} s; ratio {s['ratio']:.2f}x.", ""])
+
+
+if __name__ == "__main__":
+    main()
