@@ -46,7 +46,8 @@ def peer_frame_ms(script: str, *args: str) -> float | None:
     if not PEER_PYTHON.is_file():
         return None
     with tempfile.TemporaryDirectory() as tmp:
-        (Path(tmp) / "out").mkdir()
+        for folder in ("out", "work"):  # where the peer scripts save their images
+            (Path(tmp) / folder).mkdir()
         proc = subprocess.run([str(PEER_PYTHON), str(PEERS / script), *args], cwd=tmp, capture_output=True, text=True,
                               check=True)
     line = next(x for x in proc.stdout.splitlines() if x.startswith("RESULT"))
