@@ -114,3 +114,16 @@ def test_evaluate_json_has_one_object_per_image(capsys, tmp_path):
     assert row["stroke_count"] == 1 and 0 <= row["tone_emd_median"] <= 1
     # A flat black bar on white is no painting: far from every reference, so outside them.
     assert 0.0 <= row["painting_likeness"] <= 0.1 and row["inside_references"] == 0.0
+
+
+def test_building_the_parser_imports_no_stage():
+    # Start-up: `sumie render` paid for scikit-image, Optuna and Dask when a subcommand's
+    # register() imported its stage (the tune command's default keys came from the tuning module).
+    import subprocess
+    import sys
+
+    code = ("import sys; from toolkit.cli.main import build_parser; build_parser(); "
+            "print(' '.join(m for m in ('skimage', 'scipy', 'moderngl', 'optuna', 'distributed', 'open3d', "
+            "'pymeshlab', 'cv2') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == ""

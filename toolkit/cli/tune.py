@@ -38,14 +38,14 @@ def cmd_tune(args: argparse.Namespace) -> None:
 
 def register(sub) -> None:
     from toolkit.cli.args import add_engine, count
-    from toolkit.experiment.tuning import DEFAULT_KEYS
+    from toolkit.rendering.style import LOOK_KEYS
 
     p = sub.add_parser("tune", help="tune style parameters towards a reference painting (Optuna)")
     p.add_argument("mesh", help="catalogue name, mesh file or scene .toml (the scene's own styles refine each trial's)")
     p.add_argument("--reference", required=True, metavar="IMG|DIR", help="the painting (or folder) to look like")
     p.add_argument("--trials", type=count(2), default=40)
-    p.add_argument("--keys", type=lambda t: [k.strip() for k in t.split(",") if k.strip()], default=list(DEFAULT_KEYS),
-                   help=f"style keys to tune, comma-separated (default: {','.join(DEFAULT_KEYS)})")
+    p.add_argument("--keys", type=lambda t: [k.strip() for k in t.split(",") if k.strip()], default=list(LOOK_KEYS),
+                   help=f"style keys to tune, comma-separated (default: {','.join(LOOK_KEYS)})")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a fixed style value")
     p.add_argument("--min-edge-f1", type=float, help="edge F1 constraint (default: the starting style's)")
     p.add_argument("--width", type=count(512), default=1024)

@@ -19,13 +19,9 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment, cell_key, experiment_from_table
-from toolkit.rendering.style import STYLE_FIELDS, Style
+from toolkit.rendering.style import LOOK_KEYS, STYLE_FIELDS, Style
 from toolkit.report.tune import SCORES
 
-# The look's parameters (style.py gives their ranges): outline thresholds, brush and wobble,
-# shading form, screen-space lines and their taper and pressure, ink bleed and paper grain.
-DEFAULT_KEYS = ("unlit_outline", "lit_outline", "wobble", "brush", "cel_shader", "screen_edges", "line_width",
-                "taper", "pressure", "bleed", "granulation")
 FEATURE_WIDTH = 512  # thumbnails at the likeness feature scale: the client re-scores them on other paintings
 
 
@@ -37,7 +33,7 @@ class TuneSettings:
     mesh: str
     reference: str
     trials: int = 40
-    keys: tuple[str, ...] = DEFAULT_KEYS
+    keys: tuple[str, ...] = LOOK_KEYS
     fixed: dict[str, Any] = field(default_factory=dict)
     width: int = 1024
     height: int = 768

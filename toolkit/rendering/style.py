@@ -79,6 +79,10 @@ class Style:
 
 
 STYLE_FIELDS = {f.name: f for f in fields(Style)}
+# The look's parameters, what `sumie tune` searches by default: outline thresholds, brush and
+# wobble, shading form, screen-space lines with their taper and pressure, bleed and paper grain.
+LOOK_KEYS = ("unlit_outline", "lit_outline", "wobble", "brush", "cel_shader", "screen_edges", "line_width",
+             "taper", "pressure", "bleed", "granulation")
 
 
 def check_value(key: str, value: Any) -> None:
