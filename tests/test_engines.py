@@ -13,27 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import TIMING, TINY, spawned_children
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import load_experiment
 from toolkit.experiment.engines import Engine
 from toolkit.experiment.runner import run_experiment
-
-TINY = """
-name = "tiny"
-meshes = ["sphere-482", "cartoon-airplane"]
-recipes = ["none", "lowpoly-fix"]
-[render]
-width = 96
-height = 72
-frames = 2
-warmup = 1
-[sweep]
-"style.wobble" = [0.0, 1.0]
-[report]
-thumbnail = 48
-"""
-TIMING = {"frame_ms", "eval_s", "preprocess_s"}
 
 
 def _rows(out: Path) -> list[dict]:
@@ -79,7 +64,7 @@ def test_a_cluster_worker_lost_mid_cell_is_retried_and_reported(tmp_path):
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and len(list((out / "cells").glob("*.json"))) < 2:
         time.sleep(0.05)
-    workers = _spawned_children(proc.pid)
+    workers = spawned_children(proc.pid)
     assert len(workers) == 2, "expected two spawned worker processes"
     os.kill(workers[0], signal.SIGKILL)  # both workers are busy: this one dies mid-cell
     try:
@@ -91,20 +76,6 @@ def test_a_cluster_worker_lost_mid_cell_is_retried_and_reported(tmp_path):
     assert len(list((out / "cells").glob("*.json"))) == 24  # every cell finished, none lost
     retried = [line for line in err.splitlines() if "lost mid-cell" in line]
     assert len(retried) == 1 and "rescheduled on another worker" in retried[0], err
-
-
-def _spawned_children(pid: int) -> list[int]:
-    """Spawned worker processes of `pid` (not multiprocessing's resource tracker)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-            cmdline = (stat.parent / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if int(fields[1]) == pid and b"spawn_main" in cmdline and b"resource_tracker" not in cmdline:
-            found.append(int(stat.parent.name))
-    return sorted(found)
 
 
 def test_the_egl_device_variable_picks_the_device_and_a_missing_one_is_one_error(monkeypatch):

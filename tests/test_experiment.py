@@ -8,6 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from support import TIMING, TINY
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import expand, load_experiment
@@ -15,21 +16,6 @@ from toolkit.experiment.engines import Engine
 from toolkit.experiment.runner import report_for, run_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
-TINY = """
-name = "tiny"
-meshes = ["sphere-482", "cartoon-airplane"]
-recipes = ["none", "lowpoly-fix"]
-[render]
-width = 96
-height = 72
-frames = 2
-warmup = 1
-[sweep]
-"style.wobble" = [0.0, 1.0]
-[report]
-thumbnail = 48
-"""
-TIMING = {"frame_ms", "eval_s", "preprocess_s"}
 
 
 @pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.toml")), ids=lambda p: p.stem)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import spawned_children
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import expand, load_experiment
@@ -191,7 +192,7 @@ def test_a_killed_worker_ends_the_run_with_one_error_and_keeps_finished_cells(tm
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and not list((out / "cells").glob("*.json")):
         time.sleep(0.2)
-    children = _children(proc.pid)
+    children = spawned_children(proc.pid)
     assert children, "no worker processes found"
     os.kill(children[0], signal.SIGKILL)
     try:
@@ -205,20 +206,6 @@ def test_a_killed_worker_ends_the_run_with_one_error_and_keeps_finished_cells(tm
     assert kept and not (out / ".lock").exists()
     rows = run_experiment(load_experiment(config), out, quiet=True)  # resumes to completion
     assert len(rows) == 16
-
-
-def _children(pid: int) -> list[int]:
-    """Worker processes of `pid` (spawned pool workers, not multiprocessing's resource tracker)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-            cmdline = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ")
-        except OSError:
-            continue
-        if int(fields[1]) == pid and b"spawn_main" in cmdline and b"resource_tracker" not in cmdline:
-            found.append(int(stat.parent.name))
-    return sorted(found)
 
 
 def test_a_second_run_into_the_same_folder_is_refused(tmp_path):
