@@ -175,3 +175,15 @@ def test_a_face_sweep_over_a_scene_is_refused_naming_the_key(tmp_path):
     config.write_text(config.read_text().replace('"style.wobble" = [0.0, 1.0]', '"preprocess.faces" = [500]'))
     with pytest.raises(ToolkitError, match="sweep: a face sweep needs meshes, not scenes"):
         load_experiment(config)
+
+
+def test_a_run_joins_a_running_scheduler_by_address(tmp_path):
+    from distributed import LocalCluster
+
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY.replace('recipes = ["none", "lowpoly-fix"]', 'recipes = ["none"]'))
+    experiment = load_experiment(config)
+    run_experiment(experiment, tmp_path / "local", quiet=True)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        run_experiment(experiment, tmp_path / "joined", quiet=True, engine=Engine("dask", address=cluster.scheduler_address))
+    assert _rows(tmp_path / "joined") == _rows(tmp_path / "local")

@@ -33,8 +33,9 @@ def write_trials(out: Path, trials: list[dict], params: list[str]) -> None:
 
 
 def write_pareto_chart(out: Path, trials: list[dict], title: str) -> None:
-    """Style distance to the painting against frame time: every trial, feasible ones filled,
-    the feasible Pareto front joined, the starting style and the chosen best marked."""
+    """Likeness to the painting (left) and the style distance it ranks (right) against frame
+    time: every trial, feasible ones filled, the feasible Pareto front joined, the starting
+    style and the chosen best marked."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -42,23 +43,25 @@ def write_pareto_chart(out: Path, trials: list[dict], title: str) -> None:
 
     from toolkit.report.build import save_figure
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
-    x = np.array([t["frame_ms"] for t in trials])
-    y = np.array([t["target_distance"] for t in trials])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
     feasible = np.array([t["feasible"] for t in trials])
-    ax.scatter(x[~feasible], y[~feasible], facecolors="none", edgecolors="grey", s=22, label="edge F1 below the bound")
-    ax.scatter(x[feasible], y[feasible], c="tab:blue", s=22, label="feasible trial")
     front = sorted((t for t in trials if t["pareto"]), key=lambda t: t["frame_ms"])
-    ax.plot([t["frame_ms"] for t in front], [t["target_distance"] for t in front], "k--", lw=0.9, label="Pareto front")
     start = next(t for t in trials if t["number"] == 0)
     best = next(t for t in trials if t.get("best"))
-    ax.scatter([start["frame_ms"]], [start["target_distance"]], marker="s", s=70, c="orange", label="starting style")
-    ax.scatter([best["frame_ms"]], [best["target_distance"]], marker="*", s=180, c="red", label="best (most alike)")
-    ax.set_xlabel(label("frame_ms"))
-    ax.set_ylabel(label("target_distance"))
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    x = np.array([t["frame_ms"] for t in trials])
+    for ax, metric in zip(axes, ("target_likeness", "target_distance")):
+        y = np.array([t[metric] for t in trials])
+        ax.scatter(x[~feasible], y[~feasible], facecolors="none", edgecolors="grey", s=22,
+                   label="edge F1 below the bound")
+        ax.scatter(x[feasible], y[feasible], c="tab:blue", s=22, label="feasible trial")
+        ax.plot([t["frame_ms"] for t in front], [t[metric] for t in front], "k--", lw=0.9, label="Pareto front")
+        ax.scatter([start["frame_ms"]], [start[metric]], marker="s", s=70, c="orange", label="starting style")
+        ax.scatter([best["frame_ms"]], [best[metric]], marker="*", s=180, c="red", label="best (most alike)")
+        ax.set_xlabel(label("frame_ms"))
+        ax.set_ylabel(label(metric))
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     save_figure(fig, out / "pareto")
     plt.close(fig)
