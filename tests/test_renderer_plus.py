@@ -189,3 +189,31 @@ def test_ink_from_an_earlier_frame_does_not_bleed_into_the_next(gl):
         after = used.render(used.upload(get_mesh("bamboo")), style, Camera()).astype(int)
         alone = fresh.render(fresh.upload(get_mesh("bamboo")), style, Camera()).astype(int)
     assert np.abs(after - alone).max() <= 1
+
+
+def test_releasing_a_mesh_of_another_context_leaves_the_current_one_intact(gl):
+    # A mesh released while another context was current deleted that context's objects with the
+    # same GL names (the runner's worker renderer, released from a test or the API, took the
+    # session renderer's stroke-pass vertex array: no strokes, GL_INVALID_OPERATION).
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.gl import create_context, make_current
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    style = Style(depth_prepass=True, screen_edges=True)
+    other = create_context()
+    with Renderer(other, 64, 48) as elsewhere, Renderer(gl, 160, 120) as here:
+        theirs = elsewhere.upload(get_mesh("sphere-482"))
+        elsewhere.render(theirs, style, Camera())
+        mine = here.upload(get_mesh("bunny"))
+        before = here.render(mine, style, Camera())
+        make_current(gl)
+        theirs.release()  # the other context's names, while this one is current
+        make_current(gl)
+        _ = gl.error
+        after = here.render(mine, style, Camera())
+        assert gl.error == "GL_NO_ERROR"
+        assert np.array_equal(after, before)
+    other.release()
+    make_current(gl)

@@ -67,6 +67,10 @@ class GpuMesh:
         return self.vaos[key]
 
     def release(self) -> None:
+        """Free the buffers, texture and vertex arrays in their own context (made current: GL
+        deletes by name in whichever context is current, so releasing with another one current
+        deleted that context's objects of the same names). Leaves this mesh's context current."""
+        make_current(self.vbo.ctx)
         for vao in self.vaos.values():
             vao.release()
         for obj in (self.vbo, self.ibo, self.texture):
