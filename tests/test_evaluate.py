@@ -149,3 +149,27 @@ def test_fast_lightness_and_seal_mask_match_scikit_image_within_stated_tolerance
         hsv = color.rgb2hsv(f)
         red = ((hsv[..., 0] < 0.05) | (hsv[..., 0] > 0.92)) & (hsv[..., 1] > 0.35) & (hsv[..., 2] > 0.2)
         assert np.mean(ev.seal_mask(image) != ndimage.binary_dilation(red, iterations=2)) < 1e-3
+
+
+def test_metrics_computed_on_the_objects_box_equal_the_whole_frame():
+    # edge accuracy, contour continuity, SSIM/PSNR and leak now work on the bounding box of
+    # what they count (2x faster at the default view): padding the frame must change nothing.
+    from toolkit.evaluation import metrics as ev
+
+    rng = np.random.default_rng(5)
+    truth = np.zeros((60, 80), bool)
+    truth[20, 10:60] = truth[20:45, 10] = True
+    lines = np.roll(truth, 1, axis=0) & (rng.random(truth.shape) > 0.2)
+    mask = np.zeros((60, 80), bool)
+    mask[15:50, 5:65] = True
+    image = (rng.random((60, 80, 3)) * 255).astype(np.uint8)
+    other = np.clip(image.astype(int) + rng.integers(-20, 20, image.shape), 0, 255).astype(np.uint8)
+
+    def pad(a: np.ndarray) -> np.ndarray:
+        return np.pad(a, [(30, 25), (40, 35)] + [(0, 0)] * (a.ndim - 2), constant_values=0)
+
+    for f, args in ((ev.edge_accuracy, (lines, truth)), (ev.contour_continuity, (lines, truth))):
+        assert f(*args) == f(*(pad(a) for a in args))
+    got, padded = ev.shading_fidelity(image, other, mask=mask), ev.shading_fidelity(pad(image), pad(other), mask=pad(mask))
+    assert got == pytest.approx(padded, abs=1e-12)
+    assert ev.back_face_leak(image, other, mask=mask) == ev.back_face_leak(pad(image), pad(other), mask=pad(mask))

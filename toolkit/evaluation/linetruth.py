@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.camera import Camera
+from toolkit.evaluation.metrics import bounding_slices
 from toolkit.mesh.core import Mesh, face_normals
 
 DEPTH_JUMP = 0.02  # relative depth step beyond the surface's own slope: an occlusion
@@ -227,6 +228,9 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     pair_keys = _adjacent_keys(table, len(facing))
     cos_view = np.abs(np.einsum("ij,ij->i", normals, to_eye)) / np.maximum(np.linalg.norm(to_eye, axis=1), 1e-30)
 
+    full = face_id.shape
+    box = bounding_slices(face_id >= 0, 1)  # lines lie on the object; its neighbours are in the box
+    face_id, depth = face_id[box], depth[box]
     on = face_id >= 0
     f = np.where(on, face_id, 0)
     d = np.where(on, depth, 0.0).astype(np.float64)  # off-object pixels are excluded by `on`
@@ -254,7 +258,11 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
             if shift == 1:
                 bent = np.einsum("...i,...i->...", n_view[f], n_view[q_f]) < cos_limit
                 crease |= on & other & (bent | (table.component[f] != table.component[q_f]))
-    return LineTruth(contour, crease & ~contour)
+    # Where the box was cut by the growing margin rather than the frame, its edge pixels are
+    # off the object: the frame-border rule (`inside`) only ever applies at the real frame.
+    out_contour, out_crease = np.zeros(full, bool), np.zeros(full, bool)
+    out_contour[box], out_crease[box] = contour, crease & ~contour
+    return LineTruth(out_contour, out_crease)
 
 
 def agreement(renderer, mesh: Mesh, camera: Camera, *, crease_angle: float = 60.0,

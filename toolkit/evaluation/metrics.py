@@ -59,6 +59,17 @@ _SRGB_LINEAR = np.where(_codes > 0.04045, ((_codes + 0.055) / 1.055) ** 2.4, _co
 _Y_FROM_RGB = np.array([0.212671, 0.715160, 0.072169], np.float32)  # scikit-image's xyz_from_rgb, row Y
 
 
+def bounding_slices(mask: np.ndarray, margin: int) -> tuple[slice, slice]:
+    """Row and column slices of `mask`'s bounding box grown by `margin` pixels (clipped to the
+    image): metrics whose every input lies in it give the same values on the crop, at the cost
+    of the crop (the object covers a third of a default frame)."""
+    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    if not len(rows):
+        return slice(0, 0), slice(0, 0)
+    return (slice(max(rows[0] - margin, 0), rows[-1] + margin + 1),
+            slice(max(cols[0] - margin, 0), cols[-1] + margin + 1))
+
+
 INK = 0.1  # ink density above which a pixel counts as inked (coverage, inked-pixel tone)
 PAPER_DEFAULT = 0.95  # paper lightness assumed when an image shows no paper at all
 
@@ -226,6 +237,8 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
         uncovered contour pixels per 100 contour pixels.
     """
     n = max(int(contour.sum()), 1)
+    box = bounding_slices(lines | contour, 0)  # every line component and contour pixel lies in it
+    lines, contour = lines[box], contour[box]
     labels = measure.label(lines, connectivity=2)
     if labels.max() == 0:
         return {"contour_covered_by_one": 0.0, "contour_breaks_per_100px": 100.0 * measure.label(contour, connectivity=2).max() / n}
@@ -262,6 +275,8 @@ def edge_accuracy(lines: np.ndarray, truth: np.ndarray, *, tolerance: float = 2.
     if not lines.any() or not truth.any():
         both_empty = not lines.any() and not truth.any()
         return {"precision": float(both_empty), "recall": float(both_empty), "f1": float(both_empty)}
+    box = bounding_slices(lines | truth, 0)  # every pixel and its nearest partner lie in it
+    lines, truth = lines[box], truth[box]
     to_truth = ndimage.distance_transform_edt(~truth)
     to_lines = ndimage.distance_transform_edt(~lines)
     precision = float((to_truth[lines] <= tolerance).mean())
@@ -284,8 +299,9 @@ def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarr
     Both images grey in [0, 1]; the SSIM map and squared error are averaged over `mask`
     eroded by 3 px (so outlines do not count). PSNR = 10 log10(1 / MSE), capped at 100 dB.
     """
-    a, b = grey(image), grey(reference)
     inner = ndimage.binary_erosion(mask, iterations=3)
+    box = bounding_slices(inner, 4)  # SSIM's 7x7 window reaches 3 px past the counted pixels
+    a, b, inner = grey(image[box]), grey(reference[box]), inner[box]
     _, ssim_map = metrics.structural_similarity(a, b, data_range=1.0, full=True)
     mse = float(((a - b) ** 2)[inner].mean()) if inner.any() else 0.0
     return {"ssim": float(ssim_map[inner].mean()) if inner.any() else 1.0,
@@ -319,6 +335,8 @@ def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarra
     that shades only the front-most surface: colour that came from a surface behind it."""
     if not mask.any():
         return 0.0
+    box = bounding_slices(mask, 0)
+    image, front_only, mask = image[box], front_only[box], mask[box]
     diff = np.abs(as_float(image) - as_float(front_only))
     diff = diff.max(-1) if diff.ndim == 3 else diff
     return float((diff > tolerance)[mask].mean())
