@@ -187,3 +187,14 @@ def test_a_run_joins_a_running_scheduler_by_address(tmp_path):
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         run_experiment(experiment, tmp_path / "joined", quiet=True, engine=Engine("dask", address=cluster.scheduler_address))
     assert _rows(tmp_path / "joined") == _rows(tmp_path / "local")
+
+
+def test_the_manifest_names_the_gl_renderer_of_the_workers(tmp_path):
+    import json
+
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY.replace('recipes = ["none", "lowpoly-fix"]', 'recipes = ["none"]'))
+    run_experiment(load_experiment(config), tmp_path / "o", quiet=True, engine=Engine("dask", workers=2))
+    manifest = json.loads((tmp_path / "o" / "manifest.json").read_text())
+    assert manifest["engine"] == "dask" and manifest["workers"] == 2
+    assert manifest["gl_workers"] and all(r == manifest["gl"]["GL_RENDERER"] for r in manifest["gl_workers"])

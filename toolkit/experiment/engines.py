@@ -55,6 +55,8 @@ class Session(Protocol):
 
     def rows(self, cells: list[Cell]) -> Iterator[dict]: ...
 
+    def gl_renderers(self) -> list[str]: ...
+
     def close(self) -> None: ...
 
 
@@ -68,6 +70,9 @@ class InProcess:
 
     def rows(self, cells: list[Cell]) -> Iterator[dict]:
         return (cell_result(self.experiment, cell) for cell in cells)
+
+    def gl_renderers(self) -> list[str]:
+        return _renderer_of_this_process()
 
     def close(self) -> None:
         """Nothing to stop: the context stays for the next run in this process."""
@@ -88,12 +93,11 @@ def open_engine(engine: Engine, experiment: Experiment) -> Iterator[Session]:
         session.close()
 
 
-def run_cells(engine: Engine, experiment: Experiment, cells: list[Cell]) -> Iterator[dict]:
-    """Rows of `cells` as they finish, on a session of `engine` opened for them."""
-    if not cells:
-        return
-    with open_engine(engine if len(cells) > 1 or engine.kind == "dask" else Engine(), experiment) as session:
-        yield from session.rows(cells)
+def _renderer_of_this_process() -> list[str]:
+    """The GL renderer string of this process's worker context, [] before it rendered a cell."""
+    from toolkit.experiment.worker import _WORKER
+
+    return [_WORKER["info"]["GL_RENDERER"]] if "info" in _WORKER else []
 
 
 def _pool_job(args: tuple[Experiment, Cell]) -> dict:
@@ -127,6 +131,12 @@ class ProcessPool:
                     raise ToolkitError(f"cell {cell.key} ({cell.mesh}, {cell.part})",
                                        "a worker process died (killed or out of memory); finished cells are "
                                        "kept, run again to resume") from None
+
+    def gl_renderers(self) -> list[str]:
+        """The pool's processes share this machine's driver: the renderer this process would get."""
+        from toolkit.rendering.gl import create_context, renderer_info
+
+        return _renderer_of_this_process() or [renderer_info(create_context())["GL_RENDERER"]]
 
     def close(self) -> None:
         self.pool.shutdown(cancel_futures=True)
@@ -232,6 +242,10 @@ class DaskSession:
                 row = {**row, "_retries": lost}
             future.release()
             yield row
+
+    def gl_renderers(self) -> list[str]:
+        """The GL renderer of every worker that ran a cell (for the manifest: which GPUs)."""
+        return sorted({r for rs in self.client.run(_renderer_of_this_process).values() for r in rs})
 
     def close(self) -> None:
         self.client.close()

@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment, expand
-from toolkit.experiment.engines import Engine, run_cells
+from toolkit.experiment.engines import Engine, open_engine
 from toolkit.experiment.worker import _WORKER
 from toolkit.files import run_lock, write_text_atomic
 
@@ -60,7 +60,11 @@ def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, engine:
     # tqdm: elapsed and ETA on a terminal; silent in a log file (disable=None) or with --quiet.
     with tqdm(total=len(cells), initial=len(cells) - len(unfinished), unit="cell", file=sys.stderr,
               disable=True if quiet else None) as progress:
-        stage["retried_cells"] = collect(run_cells(engine, experiment, todo), out, progress)
+        stage["retried_cells"], stage["gl_workers"] = [], []
+        if todo:
+            with open_engine(engine if len(todo) > 1 or engine.kind == "dask" else Engine(), experiment) as session:
+                stage["retried_cells"] = collect(session.rows(todo), out, progress)
+                stage["gl_workers"] = session.gl_renderers()
     stage["run_s"] = time.perf_counter() - start
     stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
     rows = [json.loads(cell_file(out, c.key).read_text()) for c in cells if cell_file(out, c.key).is_file()]
@@ -142,6 +146,6 @@ def write_manifest(experiment: Experiment, out: Path, stage: dict, engine: Engin
         "packages": packages, "python": platform.python_version(),
         "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                     "cpus": os.cpu_count()},
-        "engine": engine.kind, "workers": engine.size, "wall": stage,
+        "engine": engine.kind, "workers": engine.size, "gl_workers": stage.pop("gl_workers", []), "wall": stage,
         "timing_note": "frame_ms: median of render.frames draw+glFinish after render.warmup; "
                        "with workers > 1 cells share the CPU, so compare timings only within a serial run"})
