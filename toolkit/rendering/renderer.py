@@ -174,6 +174,7 @@ class Renderer:
         self._gbuffer_fbo: moderngl.Framebuffer | None = None
         self._scene_gbuffer: moderngl.Framebuffer | None = None
         self._lines_fbo: moderngl.Framebuffer | None = None
+        self._depth_fbo: moderngl.Framebuffer | None = None
         self._post = None
         self._result = self.fbo
         self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
@@ -251,12 +252,21 @@ class Renderer:
             self._draw_gbuffer(self._scene_gbuffer, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
         return self._scene_gbuffer
 
+    def _depth_prepass(self, objects: list[SceneObject], camera: Camera) -> None:
+        """Depth alone into the colour pass's depth buffer: the pre-pass when no screen-space
+        pass needs the G-buffer's normals (writing them cost as much as the colour pass)."""
+        if self._depth_fbo is None:
+            self._depth_fbo = self.ctx.framebuffer(depth_attachment=self.depth)
+        with self.timed("depth pre-pass"):
+            self._draw_gbuffer(self._depth_fbo, [(o.gpu, o.model, o.style.culling) for o in objects], camera,
+                               frag="depth.frag")
+
     def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool]],
-                      camera: Camera) -> None:
-        """gbuffer.frag for (mesh, model, culling) items into `fbo`: front-most normals and depth."""
+                      camera: Camera, frag: str = "gbuffer.frag") -> None:
+        """`frag` (gbuffer.frag: front-most normals and depth) for (mesh, model, culling) items into `fbo`."""
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        program = self.programs.get("sumie.vert", "gbuffer.frag")
+        program = self.programs.get("sumie.vert", frag)
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.depth_func = "<"
         self.ctx.disable(moderngl.BLEND)
@@ -296,7 +306,9 @@ class Renderer:
         With them off this is exactly the faithful pipeline."""
         effects = effects or objects[0].style
         prepass = effects.depth_prepass
-        gbuffer = self._scene_gbuffer_pass(objects, camera) if prepass or effects.post_effects else None
+        gbuffer = self._scene_gbuffer_pass(objects, camera) if effects.post_effects else None
+        if prepass and gbuffer is None:
+            self._depth_prepass(objects, camera)
         self.fbo.use()
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
@@ -417,7 +429,7 @@ class Renderer:
         for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.depth, self.fbo, self._sky_vao,
                     *self.fbo.color_attachments]:
             obj.release()
-        for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo):
+        for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo, self._depth_fbo):
             if fbo is not None:
                 for attachment in [*fbo.color_attachments, fbo.depth_attachment]:
                     if attachment is not None and attachment is not self.depth:
@@ -426,7 +438,7 @@ class Renderer:
         if self._post is not None:
             self._post.release()
         self.programs.release()
-        self._gbuffer_fbo = self._scene_gbuffer = self._lines_fbo = self._post = None
+        self._gbuffer_fbo = self._scene_gbuffer = self._lines_fbo = self._depth_fbo = self._post = None
 
     def __enter__(self) -> Renderer:
         return self
