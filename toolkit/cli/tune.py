@@ -16,11 +16,12 @@ def cmd_tune(args: argparse.Namespace) -> None:
     from toolkit.experiment.engines import open_engine
     from toolkit.experiment.tuning import TuneSettings, run_tune, tune_experiment, write_outputs
     from toolkit.files import run_lock
-    from toolkit.rendering.style import style_from_pairs
+    from toolkit.rendering.style import parse_value, style_from_pairs
 
     if not Path(args.reference).exists():
         raise ToolkitError(args.reference, "reference painting not found (an image, or a folder of them)")
-    fixed = {k: v for k, v in vars(style_from_pairs(args.set)).items() if k in {p.split("=", 1)[0].strip() for p in args.set}}
+    style_from_pairs(args.set)  # validates every pair (keys, types, ranges) with one-line errors
+    fixed = {key.strip(): parse_value(key.strip(), text) for key, _, text in (p.partition("=") for p in args.set)}
     settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
                             args.frames, args.seed, args.min_edge_f1)
     out = Path(args.out or Path("results") / f"tune_{settings.name}")
