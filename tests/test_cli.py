@@ -127,3 +127,18 @@ def test_building_the_parser_imports_no_stage():
             "'pymeshlab', 'cv2') if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == ""
+
+
+def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path):
+    # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
+    # for one blur) at every start, 0.58 s against 0.36 s from the texture cache.
+    import subprocess
+    import sys
+
+    code = ("import sys; from toolkit.cli.main import main; main(['render', 'sphere-482', '-o', sys.argv[1], "
+            "'--width', '64', '--height', '48']); "
+            "print('MODULES:' + ' '.join(m for m in ('skimage', 'scipy') if m in sys.modules))")
+    for _ in range(2):  # the first run fills the caches
+        proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "x.png")], capture_output=True, text=True,
+                              check=True)
+    assert proc.stdout.strip().splitlines()[-1] == "MODULES:"

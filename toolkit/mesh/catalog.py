@@ -56,7 +56,7 @@ def _bunny_2503() -> Mesh:
 def _sphere(segments: int, rings: int, name: str) -> Callable[[], Mesh]:
     def build() -> Mesh:
         v, f, uv = procedural.uv_sphere(segments, rings)
-        return normalise(make_mesh(name, v, f, uvs=uv, texture=textures.orange_peel(),
+        return normalise(make_mesh(name, v, f, uvs=uv, texture=textures.built("orange-peel"),
                                    source=f"procedural UV sphere {segments} segments x {rings} rings, orange-peel texture"))
     return build
 
@@ -70,7 +70,7 @@ def _airplane(levels: dict[str, int], name: str, note: str) -> Callable[[], Mesh
 
 def _bamboo() -> Mesh:
     v, f, uv = procedural.bamboo(seed=0)
-    return normalise(make_mesh("bamboo", v, f, uvs=uv, texture=textures.bamboo_culm(),
+    return normalise(make_mesh("bamboo", v, f, uvs=uv, texture=textures.built("bamboo-culm"),
                                source="procedural bamboo (seed 0): 5 stalks, node rings, 403 leaves, culm texture"))
 
 

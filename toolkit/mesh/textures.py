@@ -10,7 +10,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from skimage.filters import gaussian
 
 from toolkit.images import read_rgb
 
@@ -40,6 +39,8 @@ def paper(seed: int = 0, size: int = 512) -> np.ndarray:
         pts = np.stack([px, py], 1).astype(np.int32)
         cv2.polylines(fibres, [pts], False, float(rng.uniform(0.3, 1.0)), 1, cv2.LINE_AA)
     tiles = fibres.reshape(3, size, 3, size).sum(axis=(0, 2))  # fold the 3x3 canvas: fibres wrap
+    from skimage.filters import gaussian  # here, not at import: start-up reads cached textures
+
     fibre = gaussian(tiles, sigma=0.7, mode="wrap")
     grain = _periodic_noise(rng, size, 0.8)
     lum = 0.90 + 0.05 * cloud + 0.03 * np.clip(fibre, 0, 1) - 0.03 * grain
@@ -93,6 +94,8 @@ def orange_peel(seed: int = 0, size: int = 512) -> np.ndarray:
     pores = np.zeros((size, size), np.float32)
     for x, y in rng.uniform(0, size, (2600, 2)):
         cv2.circle(pores, (int(x), int(y)), int(rng.integers(1, 4)), 1.0, -1, cv2.LINE_AA)
+    from skimage.filters import gaussian
+
     pores = gaussian(pores, sigma=1.5, mode="wrap")
     shade = 0.8 + 0.2 * _periodic_noise(rng, size, 20) - 0.35 * np.clip(pores, 0, 1)
     base = np.array([0.98, 0.55, 0.12])
