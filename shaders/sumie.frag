@@ -47,7 +47,12 @@ uniform sampler2D mesh_texture;   // 1x1 white when the mesh has none (listing 8
 uniform sampler2D tone_texture;
 uniform float tone_size;          // texels along u
 
-out vec4 frag_color;
+layout(location = 0) out vec4 frag_color;
+// The screen-space passes' G-buffer, written here when they run (multiple render targets; an
+// attachment-less framebuffer drops them): as gbuffer.frag, view-space normal (w = 1 on the
+// object) and linear depth. Alpha 1, so blending leaves them the front-most surface's values.
+layout(location = 1) out vec4 gbuffer_normal;
+layout(location = 2) out vec4 gbuffer_depth;
 
 // Table 3.1: ten grey levels chosen by light intensity (listing 8, lines 66-107).
 vec4 cel_shade(float intensity) {
@@ -83,6 +88,8 @@ vec2 sphere_map_uv() {
 }
 
 void main() {
+    gbuffer_normal = vec4(normalize(v_view_normal), 1.0);
+    gbuffer_depth = vec4(-v_view_pos.z, 0.0, 0.0, 1.0);
     vec3 n = normalize(v_world_normal);
     vec3 l = normalize(light_pos - v_world_pos);
     vec3 v = normalize(view_pos - v_world_pos);

@@ -233,3 +233,19 @@ def test_the_depth_only_pre_pass_gives_the_g_buffer_pre_pass_image(gl, small_ren
     with_normals = small_renderer.render(gpu, style, Camera())
     assert np.array_equal(depth_only, with_normals)
     assert not np.array_equal(depth_only, small_renderer.render(gpu, style.updated(depth_prepass=False), Camera()))
+
+
+@pytest.mark.parametrize("style", [
+    Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5),
+    Style(screen_edges=True),
+    Style(alpha=True, alpha_threshold=0.9, culling=False, screen_edges=True, bleed=1.0),
+    Style(atmosphere=0.8, cel_shader=False),
+], ids=["full", "lines-no-prepass", "alpha-lines", "atmosphere"])
+def test_the_colour_pass_g_buffer_gives_the_separate_passes_image(gl, small_renderer, monkeypatch, style):
+    # Normals and depth now come from extra targets of the colour pass (the 855k airplane's full
+    # frame 0.75x): the image must be the one a G-buffer pass of its own gave, bit for bit.
+    gpu = small_renderer.upload(get_mesh("cartoon-airplane"))
+    together = small_renderer.render(gpu, style, Camera(yaw=20))
+    monkeypatch.setattr(small_renderer, "gbuffer_in_colour_pass", lambda objects: False)
+    separate = small_renderer.render(gpu, style, Camera(yaw=20))
+    assert np.array_equal(together, separate)

@@ -175,6 +175,8 @@ class Renderer:
         self._scene_gbuffer: moderngl.Framebuffer | None = None
         self._lines_fbo: moderngl.Framebuffer | None = None
         self._depth_fbo: moderngl.Framebuffer | None = None
+        self._mrt_fbo: moderngl.Framebuffer | None = None      # colour + G-buffer targets (their textures
+        self._gbuffer_clear: moderngl.Framebuffer | None = None  # belong to self.fbo and _scene_gbuffer)
         self._post = None
         self._result = self.fbo
         self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
@@ -240,17 +242,41 @@ class Renderer:
             else:
                 program[name].value = value
 
-    def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> moderngl.Framebuffer:
-        """Front-most normals and depth of all objects into textures, sharing the colour pass's
-        depth buffer: it is the depth pre-pass and the screen-space passes' input at once."""
+    def _scene_gbuffer_fbo(self) -> moderngl.Framebuffer:
+        """The scene G-buffer: normals and depth textures sharing the colour pass's depth buffer."""
         if self._scene_gbuffer is None:
             size = (self.width, self.height)
             self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
                 color_attachments=[self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")],
                 depth_attachment=self.depth)
-        with self.timed("gbuffer (pre-pass)"):
-            self._draw_gbuffer(self._scene_gbuffer, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
         return self._scene_gbuffer
+
+    def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> moderngl.Framebuffer:
+        """Front-most normals and depth of all objects in a pass of their own: the pre-pass and
+        the screen-space passes' input at once, where a colour pass may discard fragments."""
+        fbo = self._scene_gbuffer_fbo()
+        with self.timed("gbuffer (pre-pass)"):
+            self._draw_gbuffer(fbo, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
+        return fbo
+
+    def _colour_targets(self) -> moderngl.Framebuffer:
+        """The colour pass's framebuffer with the scene G-buffer's textures as extra targets
+        (sumie.frag writes normals and depth there), the G-buffer cleared for the frame."""
+        if self._mrt_fbo is None:
+            normal, depth = self._scene_gbuffer_fbo().color_attachments
+            self._mrt_fbo = self.ctx.framebuffer(color_attachments=[self.fbo.color_attachments[0], normal, depth],
+                                                 depth_attachment=self.depth)
+            self._gbuffer_clear = self.ctx.framebuffer(color_attachments=[normal, depth])
+        self._gbuffer_clear.use()
+        self._gbuffer_clear.clear(0.0, 0.0, 0.0, 0.0)
+        return self._mrt_fbo
+
+    @staticmethod
+    def gbuffer_in_colour_pass(objects: list[SceneObject]) -> bool:
+        """Whether the screen-space passes' normals and depth can come from the colour pass
+        itself (extra targets: 0.75-0.94x the full frame, the same image): not where a style
+        discards fragments there (alpha skip), which a pass of their own still sees."""
+        return not any(o.style.alpha and o.style.alpha_skip > 0 for o in objects)
 
     def _depth_prepass(self, objects: list[SceneObject], camera: Camera) -> None:
         """Depth alone into the colour pass's depth buffer: the pre-pass when no screen-space
@@ -306,14 +332,18 @@ class Renderer:
         With them off this is exactly the faithful pipeline."""
         effects = effects or objects[0].style
         prepass = effects.depth_prepass
-        gbuffer = self._scene_gbuffer_pass(objects, camera) if effects.post_effects else None
-        if prepass and gbuffer is None:
+        own_pass = effects.post_effects and not self.gbuffer_in_colour_pass(objects)
+        gbuffer = self._scene_gbuffer_pass(objects, camera) if own_pass else None
+        if prepass and not own_pass:
             self._depth_prepass(objects, camera)
         self.fbo.use()
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
         with self.timed("paper (skybox)"):
             self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
+        if effects.post_effects and not own_pass:
+            gbuffer = self._scene_gbuffer_fbo()
+            self._colour_targets().use()
         self.ctx.depth_func = "<=" if prepass else "<"
         with self.timed("colour (sumie.frag)"):
             for obj in objects:
@@ -435,10 +465,14 @@ class Renderer:
                     if attachment is not None and attachment is not self.depth:
                         attachment.release()
                 fbo.release()
+        for fbo in (self._mrt_fbo, self._gbuffer_clear):  # attachments released with their owners
+            if fbo is not None:
+                fbo.release()
         if self._post is not None:
             self._post.release()
         self.programs.release()
         self._gbuffer_fbo = self._scene_gbuffer = self._lines_fbo = self._depth_fbo = self._post = None
+        self._mrt_fbo = self._gbuffer_clear = None
 
     def __enter__(self) -> Renderer:
         return self
