@@ -240,7 +240,8 @@ def test_the_depth_only_pre_pass_gives_the_g_buffer_pre_pass_image(gl, small_ren
     Style(screen_edges=True),
     Style(alpha=True, alpha_threshold=0.9, culling=False, screen_edges=True, bleed=1.0),
     Style(atmosphere=0.8, cel_shader=False),
-], ids=["full", "lines-no-prepass", "alpha-lines", "atmosphere"])
+    Style(alpha_threshold=0.9, alpha_skip=0.3, culling=False, screen_edges=True),  # discards without blending
+], ids=["full", "lines-no-prepass", "alpha-lines", "atmosphere", "skip-without-blending"])
 def test_the_colour_pass_g_buffer_gives_the_separate_passes_image(gl, small_renderer, monkeypatch, style):
     # Normals and depth now come from extra targets of the colour pass (the 855k airplane's full
     # frame 0.75x): the image must be the one a G-buffer pass of its own gave, bit for bit.

@@ -24,8 +24,8 @@ def screen_rect(camera: Camera, extremes: list[np.ndarray], width: int, height: 
     """Pixel rectangle (x, y, w, h; GL's bottom-left origin) covering every object's projected
     extreme points (world space: its hull's vertices, `GpuMesh.extremes`), plus `margin` pixels.
     Not the bounding sphere: at the default view the bunny's sphere covered 97% of the frame."""
-    clip = np.concatenate(extremes) @ (camera.projection(width / height) @ camera.view()).T[:3] \
-        + (camera.projection(width / height) @ camera.view())[:, 3]
+    view_proj = camera.projection(width / height) @ camera.view()
+    clip = np.concatenate(extremes) @ view_proj[:, :3].T + view_proj[:, 3]
     if np.any(clip[:, 3] <= camera.near):  # the object reaches behind the near plane: the whole screen
         return 0, 0, width, height
     ndc = clip[:, :2] / clip[:, 3:4]

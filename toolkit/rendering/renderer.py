@@ -251,13 +251,12 @@ class Renderer:
                 depth_attachment=self.depth)
         return self._scene_gbuffer
 
-    def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> moderngl.Framebuffer:
+    def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> None:
         """Front-most normals and depth of all objects in a pass of their own: the pre-pass and
         the screen-space passes' input at once, where a colour pass may discard fragments."""
-        fbo = self._scene_gbuffer_fbo()
         with self.timed("gbuffer (pre-pass)"):
-            self._draw_gbuffer(fbo, [(o.gpu, o.model, o.style.culling) for o in objects], camera)
-        return fbo
+            self._draw_gbuffer(self._scene_gbuffer_fbo(), [(o.gpu, o.model, o.style.culling) for o in objects],
+                               camera)
 
     def _colour_targets(self) -> moderngl.Framebuffer:
         """The colour pass's framebuffer with the scene G-buffer's textures as extra targets
@@ -274,9 +273,10 @@ class Renderer:
     @staticmethod
     def gbuffer_in_colour_pass(objects: list[SceneObject]) -> bool:
         """Whether the screen-space passes' normals and depth can come from the colour pass
-        itself (extra targets: 0.75-0.94x the full frame, the same image): not where a style
-        discards fragments there (alpha skip), which a pass of their own still sees."""
-        return not any(o.style.alpha and o.style.alpha_skip > 0 for o in objects)
+        itself (extra targets: 0.75-0.94x the full frame, the same image): not where sumie.frag
+        may discard fragments (alpha skip, with or without blending: the average-colour alpha is
+        computed either way), which a pass of their own still sees."""
+        return not any(o.style.alpha_skip > 0 for o in objects)
 
     def _depth_prepass(self, objects: list[SceneObject], camera: Camera) -> None:
         """Depth alone into the colour pass's depth buffer: the pre-pass when no screen-space
@@ -333,8 +333,9 @@ class Renderer:
         effects = effects or objects[0].style
         prepass = effects.depth_prepass
         own_pass = effects.post_effects and not self.gbuffer_in_colour_pass(objects)
-        gbuffer = self._scene_gbuffer_pass(objects, camera) if own_pass else None
-        if prepass and not own_pass:
+        if own_pass:
+            self._scene_gbuffer_pass(objects, camera)  # also the pre-pass
+        elif prepass:
             self._depth_prepass(objects, camera)
         self.fbo.use()
         if not prepass:
@@ -342,7 +343,6 @@ class Renderer:
         with self.timed("paper (skybox)"):
             self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
         if effects.post_effects and not own_pass:
-            gbuffer = self._scene_gbuffer_fbo()
             self._colour_targets().use()
         self.ctx.depth_func = "<=" if prepass else "<"
         with self.timed("colour (sumie.frag)"):
@@ -356,12 +356,13 @@ class Renderer:
 
                 self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
                                         self.paper_flat, self.paper_stats)
-            self._post.timed = self.timed
+                self._post.timed = self.timed
+            normal, depth = self._scene_gbuffer_fbo().color_attachments
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
                 [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
                 [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
-                g_normal=gbuffer.color_attachments[0], g_depth=gbuffer.color_attachments[1],
+                g_normal=normal, g_depth=depth,
                 brush=self.brushes[effects.brush], paper=self.paper)
 
     def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
