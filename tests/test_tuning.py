@@ -39,7 +39,8 @@ def tuned(tmp_path_factory) -> Path:
 
 
 def test_a_tune_writes_its_table_chart_sheet_and_best_config(tuned):
-    for name in ("trials.csv", "pareto.png", "pareto.pdf", "best.png", "best.toml", "README.md", "study.journal"):
+    for name in ("trials.csv", "pareto.png", "pareto.pdf", "best.png", "best.toml", "README.md", "study.journal",
+                 "manifest.json"):
         assert (tuned / name).is_file(), name
     rows = _trials(tuned)
     assert [int(r["number"]) for r in rows] == [0, 1, 2, 3, 4]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+import time
 from pathlib import Path
 
 
@@ -14,6 +15,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
     from toolkit.cli.args import engine_from_args
     from toolkit.errors import ToolkitError
     from toolkit.experiment.engines import open_engine
+    from toolkit.experiment.runner import write_manifest
     from toolkit.experiment.tuning import TuneSettings, run_tune, tune_experiment, write_outputs
     from toolkit.files import run_lock
     from toolkit.rendering.style import parse_value, style_from_pairs
@@ -26,10 +28,14 @@ def cmd_tune(args: argparse.Namespace) -> None:
                             args.frames, args.seed, args.min_edge_f1)
     out = Path(args.out or Path("results") / f"tune_{settings.name}")
     out.mkdir(parents=True, exist_ok=True)
-    engine = engine_from_args(args)
-    with run_lock(out), open_engine(engine, tune_experiment(settings)) as session, \
+    engine, experiment = engine_from_args(args), tune_experiment(settings)
+    start = time.perf_counter()
+    with run_lock(out), open_engine(engine, experiment) as session, \
             tqdm(total=settings.trials, unit="trial", file=sys.stderr, disable=True if args.quiet else None) as bar:
-        study, experiment, min_f1 = run_tune(settings, out, session, bar)
+        study, min_f1 = run_tune(settings, experiment, out, session, bar)
+        gl_workers = session.gl_renderers()
+    write_manifest(experiment, out, {"trials": settings.trials, "run_s": time.perf_counter() - start}, engine,
+                   gl_workers)
     command = "sumie " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     summary = write_outputs(study, experiment, settings, out, min_f1, command=command, engine=engine.kind)
     print(f"{out}: {summary['trials']} trials; likeness to {summary['reference']} "

@@ -122,17 +122,26 @@ class Experiment:
         return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
+def _images_hash(path: Path) -> str:
+    """Content hash of one image file, or of a folder's images (reference or target paintings)."""
+    from toolkit.cache import file_hash
+    from toolkit.evaluation.references import IMAGE_SUFFIXES
+
+    if path.is_dir():
+        return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
+    return file_hash(path)
+
+
 def references_fingerprint(folder: str) -> str:
     """Content hash of a reference folder's images, or of the shipped profile."""
     from toolkit.cache import file_hash
-    from toolkit.evaluation.references import IMAGE_SUFFIXES, SHIPPED_PROFILE
+    from toolkit.evaluation.references import SHIPPED_PROFILE
 
     if not folder:
         return file_hash(SHIPPED_PROFILE)
-    path = Path(folder)
-    if not path.is_dir():
+    if not Path(folder).is_dir():
         raise ToolkitError(f"evaluation.references = {folder!r}", "references folder not found")
-    return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
+    return _images_hash(Path(folder))
 
 
 def scene_meshes(path: str) -> list[str]:
@@ -159,17 +168,11 @@ def subject_fingerprint(name: str) -> str:
 
 def targets_fingerprint(target: str) -> str:
     """Content hash of the target painting(s), "" when none are named."""
-    from toolkit.cache import file_hash
-    from toolkit.evaluation.references import IMAGE_SUFFIXES
-
     if not target:
         return ""
-    path = Path(target)
-    if path.is_dir():
-        return file_hash(*sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
-    if not path.is_file():
+    if not Path(target).exists():
         raise ToolkitError(f"evaluation.targets = {target!r}", "target painting not found")
-    return file_hash(path)
+    return _images_hash(Path(target))
 
 
 @dataclass(frozen=True)

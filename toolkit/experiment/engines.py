@@ -2,8 +2,8 @@
 
 Dask distributed, not Ray: a pure-Python wheel whose local cluster starts in about half a
 second with spawned workers, runs unchanged against a real scheduler's address, and already
-reschedules a task whose worker died. Every engine calls the same `run_cell`, so rows are the
-same whichever runs them."""
+reschedules a task whose worker died. Every engine calls the same `cell_result`, so rows are
+the same whichever runs them."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol
 
 from toolkit.errors import ToolkitError
@@ -100,10 +99,6 @@ def _renderer_of_this_process() -> list[str]:
     return [_WORKER["info"]["GL_RENDERER"]] if "info" in _WORKER else []
 
 
-def _pool_job(args: tuple[Experiment, Cell]) -> dict:
-    return cell_result(*args)
-
-
 class ProcessPool:
     """Spawned local processes. A worker that dies (killed, out of memory) is one error naming
     its cell: rows finished before it are kept."""
@@ -118,7 +113,7 @@ class ProcessPool:
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
-        pending = {self.pool.submit(_pool_job, (self.experiment, cell)): cell for cell in cells}
+        pending = {self.pool.submit(cell_result, self.experiment, cell): cell for cell in cells}
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in finished:
@@ -133,10 +128,9 @@ class ProcessPool:
                                        "kept, run again to resume") from None
 
     def gl_renderers(self) -> list[str]:
-        """The pool's processes share this machine's driver: the renderer this process would get."""
-        from toolkit.rendering.gl import create_context, renderer_info
-
-        return _renderer_of_this_process() or [renderer_info(create_context())["GL_RENDERER"]]
+        """Not asked of the pool's processes: they share this machine's driver, which the
+        manifest's `gl` already names."""
+        return []
 
     def close(self) -> None:
         self.pool.shutdown(cancel_futures=True)
@@ -204,8 +198,7 @@ class DaskSession:
         """Futures of every input the cells need, by the name cells use: meshes (ground truth and
         a scene's objects included) under their fingerprints, scene files as their tables."""
         from toolkit.experiment.config import scene_meshes, subject_fingerprint
-        from toolkit.files import read_toml
-        from toolkit.mesh.catalog import get_mesh
+        from toolkit.experiment.worker import scene_table, source_mesh
         from toolkit.rendering.scene import is_scene
 
         ground = self.experiment.evaluation.ground_truth
@@ -213,7 +206,7 @@ class DaskSession:
         names |= {m for n in names if is_scene(n) for m in scene_meshes(n)}
         new = {}
         for name in sorted(names - set(self.inputs)):
-            data = read_toml(Path(name), "scene") if is_scene(name) else get_mesh(name)
+            data = scene_table(name) if is_scene(name) else source_mesh(name)
             new[f"{'scene' if is_scene(name) else 'mesh'}-{subject_fingerprint(name)}"] = (name, data)
         if new:
             sent = self.client.scatter({key: data for key, (_, data) in new.items()})

@@ -60,11 +60,11 @@ def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, engine:
     # tqdm: elapsed and ETA on a terminal; silent in a log file (disable=None) or with --quiet.
     with tqdm(total=len(cells), initial=len(cells) - len(unfinished), unit="cell", file=sys.stderr,
               disable=True if quiet else None) as progress:
-        stage["retried_cells"], stage["gl_workers"] = [], []
+        stage["retried_cells"], gl_workers = [], []
         if todo:
             with open_engine(engine if len(todo) > 1 or engine.kind == "dask" else Engine(), experiment) as session:
                 stage["retried_cells"] = collect(session.rows(todo), out, progress)
-                stage["gl_workers"] = session.gl_renderers()
+                gl_workers = session.gl_renderers()
     stage["run_s"] = time.perf_counter() - start
     stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
     rows = [json.loads(cell_file(out, c.key).read_text()) for c in cells if cell_file(out, c.key).is_file()]
@@ -73,7 +73,7 @@ def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, engine:
 
         _write_json(out / "temporal.json", turntable_metrics(experiment))
     write_metrics_csv(out / "metrics.csv", rows)
-    write_manifest(experiment, out, stage, engine)
+    write_manifest(experiment, out, stage, engine, gl_workers)
     report_for(experiment, out)
     return rows
 
@@ -103,7 +103,7 @@ def write_metrics_csv(path: Path, rows: list[dict]) -> None:
     write_text_atomic(path, buf.getvalue())
 
 
-def collect(results, out: Path, progress) -> list[str]:
+def collect(results, out: Path, progress=None) -> list[str]:
     """Write each finished row as its cell file (what resuming reads) and its thumbnail as it
     arrives; returns the keys of cells a cluster had to reschedule after losing a worker."""
     from toolkit.images import write_png
@@ -118,12 +118,15 @@ def collect(results, out: Path, progress) -> list[str]:
         if thumbnail is not None:
             write_png(out / "renders" / f"{row['key']}.png", thumbnail)
         _write_json(cell_file(out, row["key"]), row)
-        progress.update(1)
+        if progress is not None:
+            progress.update(1)
     return retried
 
 
-def write_manifest(experiment: Experiment, out: Path, stage: dict, engine: Engine) -> None:
-    """Versions, commit, GL renderer, seed, machine and wall times, for reproducibility."""
+def write_manifest(experiment: Experiment, out: Path, stage: dict, engine: Engine,
+                   gl_workers: list[str] | None = None) -> None:
+    """Versions, commit, GL renderer (this process's, and the cluster workers' when known), seed,
+    machine and wall times, for reproducibility."""
     from importlib import metadata
 
     from toolkit.rendering.gl import create_context, renderer_info
@@ -140,12 +143,13 @@ def write_manifest(experiment: Experiment, out: Path, stage: dict, engine: Engin
 
     info = _WORKER.get("info") or renderer_info(create_context())
     packages = {p: metadata.version(p) for p in ("numpy", "moderngl", "open3d", "pymeshlab", "fast-simplification",
-                                                 "scikit-image", "opencv-contrib-python-headless", "matplotlib")}
+                                                 "meshlib", "scikit-image", "opencv-contrib-python-headless",
+                                                 "matplotlib", "distributed", "optuna")}
     _write_json(out / "manifest.json", {
         "experiment": experiment.name, "seed": experiment.seed, "commit": commit(), "gl": info,
         "packages": packages, "python": platform.python_version(),
         "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                     "cpus": os.cpu_count()},
-        "engine": engine.kind, "workers": engine.size, "gl_workers": stage.pop("gl_workers", []), "wall": stage,
+        "engine": engine.kind, "workers": engine.size, "gl_workers": gl_workers or [], "wall": stage,
         "timing_note": "frame_ms: median of render.frames draw+glFinish after render.warmup; "
                        "with workers > 1 cells share the CPU, so compare timings only within a serial run"})

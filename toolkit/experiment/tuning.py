@@ -113,7 +113,8 @@ def open_study(settings: TuneSettings, out: Path):
     if study.user_attrs.get("settings", signature) != signature:
         raise ToolkitError(str(out), "holds a study of other settings (mesh, reference, keys, size, seed); "
                            "use another --out")
-    study.set_user_attr("settings", signature)
+    if "settings" not in study.user_attrs:
+        study.set_user_attr("settings", signature)
     return study
 
 
@@ -125,7 +126,7 @@ def _signature(settings: TuneSettings) -> str:
                                 settings.seed, settings.min_edge_f1)).encode()).hexdigest()[:16]
 
 
-def trial_rows(session, experiment: Experiment, cells: list[Cell], out: Path, progress) -> list[dict]:
+def trial_rows(session, experiment: Experiment, cells: list[Cell], out: Path, progress=None) -> list[dict]:
     """Rows of trial cells through an engine session; each finished cell is kept in `out`/cells
     (a resumed tune reuses it) with its thumbnail in `out`/renders."""
     import json
@@ -135,7 +136,8 @@ def trial_rows(session, experiment: Experiment, cells: list[Cell], out: Path, pr
     todo = [c for c in cells if not cell_file(out, c.key).is_file()]
     if todo:
         collect(session.rows(todo), out, progress)
-    progress.update(len(cells) - len(todo))
+    if progress is not None:
+        progress.update(len(cells) - len(todo))
     return [json.loads(cell_file(out, c.key).read_text()) for c in cells]
 
 
@@ -158,18 +160,19 @@ def _requeue_interrupted(study) -> None:
         study.enqueue_trial(frozen.params, skip_if_exists=False)
 
 
-def run_tune(settings: TuneSettings, out: Path, session, progress) -> tuple[Any, Experiment, float]:
-    """Run trials until `settings.trials` are complete; returns (study, experiment, min edge F1).
-    Trial 0 is the starting style (defaults with `fixed`), so the front always holds it."""
+def run_tune(settings: TuneSettings, experiment: Experiment, out: Path, session, progress) -> tuple[Any, float]:
+    """Run trials of `experiment` (`tune_experiment(settings)`) until `settings.trials` are
+    complete; returns (study, min edge F1). Trial 0 is the starting style (defaults with
+    `fixed`), so the front always holds it."""
     import optuna
 
-    experiment = tune_experiment(settings)
     space = search_space(settings.keys)
     study = open_study(settings, out)
     start = {k: getattr(trial_cell(experiment, {}).style, k) for k in settings.keys}
-    [baseline] = trial_rows(session, experiment, [trial_cell(experiment, start)], out, _Quiet())
+    [baseline] = trial_rows(session, experiment, [trial_cell(experiment, start)], out)  # not a trial: no progress
     min_f1 = float(baseline["edge_f1"]) if settings.min_edge_f1 is None else settings.min_edge_f1
-    study.set_user_attr("min_edge_f1", min_f1)
+    if study.user_attrs.get("min_edge_f1") != min_f1:
+        study.set_user_attr("min_edge_f1", min_f1)
     if not study.trials:
         study.enqueue_trial(start)
     _requeue_interrupted(study)
@@ -181,12 +184,7 @@ def run_tune(settings: TuneSettings, out: Path, session, progress) -> tuple[Any,
         cells = [trial_cell(experiment, t.params) for t in asked]
         for trial, row in zip(asked, trial_rows(session, experiment, cells, out, progress)):
             _tell(study, trial, row, min_f1)
-    return study, experiment, min_f1
-
-
-class _Quiet:
-    def update(self, n: int) -> None:
-        """The starting style's cell is not a trial: it moves no progress bar."""
+    return study, min_f1
 
 
 def complete_trials(study, min_f1: float) -> list[dict]:
@@ -200,9 +198,9 @@ def complete_trials(study, min_f1: float) -> list[dict]:
                "feasible": t.user_attrs["edge_f1"] >= min_f1}
               for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))]
     feasible = [t for t in trials if t["feasible"]] or trials
-    front = pareto_front(np.array([[t["target_distance"], t["frame_ms"]] for t in feasible]))
+    front = set(pareto_front(np.array([[t["target_distance"], t["frame_ms"]] for t in feasible])).tolist())
     for i, t in enumerate(feasible):
-        t["pareto"] = i in set(front.tolist())
+        t["pareto"] = i in front
     for t in trials:
         t.setdefault("pareto", False)
     min(feasible, key=lambda t: (t["target_distance"], t["frame_ms"]))["best"] = True

@@ -96,7 +96,8 @@ def write_readme(out: Path, summary: dict) -> None:
             "On the other reference paintings (each alone as the target; higher is more alike):", "",
             markdown_table(general, ["", "start", "best"]), "",
             f"Other paintings the best style is more alike than the start: {s['generalises']}.", "",
-            "Files: `trials.csv` (every complete trial), `pareto.png`/`.pdf` (the front), `best.png` "
+            "Files: `manifest.json` (commit, versions, GL renderers), `trials.csv` (every complete trial), "
+            "`pareto.png`/`.pdf` (the front), `best.png` "
             "(reference | start | best), `best.toml` (the best style as an experiment config; "
             "`sumie render MESH --config best.toml` renders with it).", ""]
     write_text_atomic(out / "README.md", "\n".join(text))
