@@ -16,13 +16,17 @@ uniform float atmosphere;
 uniform vec2 depth_range;
 uniform vec2 paper_stats;     // mean and spread of paper luminance, to centre the grain
 uniform int paper_screen;     // 1: paper fixed to the screen
+uniform vec3 paper_tint;      // the paper's colour
+uniform samplerCube stains;   // age stains, fixed to the world as the background paper is
+uniform float paper_age;
+uniform float ink_max;        // density of the darkest ink
 
 in vec2 v_uv;
 out vec4 frag_color;
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
-vec3 paper_at(vec2 uv, ivec2 p) {
+vec3 paper_texture(vec2 uv, ivec2 p) {
     if (paper_screen == 1) {
         return texture(paper_flat, vec2(p) / vec2(textureSize(paper_flat, 0))).rgb;
     }
@@ -43,8 +47,11 @@ vec3 paper_at(vec2 uv, ivec2 p) {
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     vec2 texel = 1.0 / vec2(textureSize(ink_tex, 0));
-    vec3 paper_rgb = paper_at(v_uv, p);
-    float grain = clamp((luminance(paper_rgb) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
+    vec3 paper_raw = paper_texture(v_uv, p);
+    vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
+    float stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
+    vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);
+    float grain = clamp((luminance(paper_raw) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
     vec2 here = texelFetch(ink_tex, p, 0).xy;
     float ink = here.x;
     if (bleed > 0.0) {
@@ -58,10 +65,11 @@ void main() {
         }
         ink = max(ink, 0.8 * spread / 8.0);
     }
-    ink *= 1.0 - granulation * 0.9 * (grain - 0.5);   // ink settles in darker fibres
+    // Pigment settles in the darker fibres; it shows in washes, dense strokes cover the grain.
+    ink *= 1.0 - granulation * 0.9 * (grain - 0.5) * (1.0 - 0.7 * clamp(ink, 0.0, 1.0));
     if (atmosphere > 0.0 && here.y > 0.5) {
         float depth = texelFetch(g_depth, p, 0).x;
         ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);
     }
-    frag_color = vec4(paper_rgb * (1.0 - clamp(ink, 0.0, 1.0)), 1.0);
+    frag_color = vec4(paper_rgb * (1.0 - ink_max * clamp(ink, 0.0, 1.0)), 1.0);
 }

@@ -6,6 +6,7 @@ uniform sampler2D colour;     // the faithful pass (paper skybox included)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
 uniform sampler2D brush_texture;
+uniform sampler2D path_ink;   // contour strokes (path.frag), when `paths`
 uniform samplerCube paper;
 uniform mat4 inv_view_proj;   // as skybox.vert: pixel -> world direction
 uniform int radius;
@@ -18,6 +19,10 @@ uniform vec3 light_dir_view;  // unit direction to the light, view space
 uniform vec2 depth_range;     // nearest and farthest object depth, for atmosphere
 uniform int screen_edges;     // 0: no lines, only the faithful ink passes through
 uniform int stroke_brush;
+uniform int paths;            // 1: add the contour strokes' ink
+uniform vec3 paper_tint;      // the paper's colour and age (skybox.frag draws the background with them)
+uniform samplerCube stains;
+uniform float paper_age;
 uniform int compose;          // 1: no ink pass follows; write the final colour (lines over the faithful image)
 
 in vec2 v_uv;
@@ -69,13 +74,22 @@ void main() {
     vec3 rgb = texelFetch(colour, p, 0).rgb;
     float on_object = texelFetch(g_normal, p, 0).w;
     float line = screen_edges == 1 ? line_ink(p, size, on_object) : 0.0;
+    if (paths == 1) {
+        line = 1.0 - (1.0 - line) * (1.0 - texelFetch(path_ink, p, 0).x);
+    }
     if (compose == 1) {  // lines alone: the faithful image darkened by the line ink
         out_ink = vec4(rgb * (1.0 - line), 1.0);
         return;
     }
     // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
     vec4 world = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
-    vec3 paper_rgb = texture(paper, normalize(world.xyz / world.w)).rgb;
+    vec3 ray = normalize(world.xyz / world.w);
+    // Behind the objects the paper as skybox.frag drew it (tone and age); an opaque object's
+    // shade was computed against white paper, so there the paper texture alone.
+    vec3 paper_rgb = texture(paper, ray).rgb;
+    if (on_object < 0.5) {
+        paper_rgb *= paper_tint * (1.0 - 0.3 * paper_age * (1.0 - texture(stains, ray).r));
+    }
     float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
     out_ink = vec4(1.0 - (1.0 - ink) * (1.0 - line), on_object, 0.0, 1.0);
 }

@@ -19,6 +19,9 @@
 #ifndef INTERIOR
 #error INTERIOR must be defined (1 shade the interior, 0 listing 1's white interior: edges alone)
 #endif
+#ifndef WASH
+#error WASH must be defined (1 soft ink washes with wet edges instead of bands or the tone texture)
+#endif
 #ifndef LISTING8
 #error LISTING8 must be defined (1 reproduce listing 8's sphere map and edge test literally)
 #endif
@@ -28,6 +31,7 @@ in vec3 v_world_normal;
 in vec3 v_view_pos;
 in vec3 v_view_normal;
 in vec2 v_uv;
+in vec3 v_model_pos;
 
 uniform mat4 view;
 uniform vec3 light_pos;        // world space
@@ -41,6 +45,8 @@ uniform float wobble;
 uniform float texture_luminance;
 uniform float alpha_threshold;
 uniform float alpha_skip;
+uniform float wet_edge;
+uniform float turbulence;
 
 uniform sampler2D brush_texture;
 uniform sampler2D mesh_texture;   // 1x1 white when the mesh has none (listing 8 samples it regardless)
@@ -87,6 +93,38 @@ vec2 sphere_map_uv() {
 #endif
 }
 
+#if WASH
+// Value noise in object space (it turns with the object): pigment turbulence.
+float hash3(vec3 p) { return fract(sin(dot(p, vec3(127.1, 311.7, 74.7))) * 43758.5453); }
+float noise3(vec3 p) {
+    vec3 i = floor(p), f = fract(p);
+    f = f * f * (3.0 - 2.0 * f);
+    return mix(mix(mix(hash3(i), hash3(i + vec3(1, 0, 0)), f.x), mix(hash3(i + vec3(0, 1, 0)), hash3(i + vec3(1, 1, 0)), f.x), f.y),
+               mix(mix(hash3(i + vec3(0, 0, 1)), hash3(i + vec3(1, 0, 1)), f.x), mix(hash3(i + vec3(0, 1, 1)), hash3(i + vec3(1, 1, 1)), f.x), f.y), f.z);
+}
+
+// Ink density of a first pale wash over the whole form and three more laid over it, each a soft layer where the form turns
+// from the light past its threshold, with pigment pooled in a band of a few pixels inside its
+// border (wet-edge darkening; fwidth makes the band a screen width on any tessellation). The
+// darkest layer is an accent where the surface faces away.
+float wash_density(float intensity) {
+    float dark = 0.5 - 0.5 * intensity;                                  // 0 lit .. 1 facing away
+    dark += turbulence * 0.22 * (noise3(v_model_pos * 7.0) + 0.5 * noise3(v_model_pos * 19.0) - 0.75);
+    const vec3 threshold = vec3(0.2, 0.42, 0.66);
+    const vec3 ink = vec3(0.12, 0.14, 0.2);
+    float pixel = max(fwidth(dark), 1e-4);
+    float density = 0.3;                                                 // the first wash: all of the form
+    for (int k = 0; k < 3; ++k) {
+        float soft = 0.035;
+        float layer = smoothstep(threshold[k] - soft, threshold[k] + soft, dark);
+        float inside = (dark - threshold[k] - soft) / (3.0 * pixel);     // pixels inside the border / 3
+        float pooled = wet_edge * layer * exp(-inside * inside);
+        density += ink[k] * layer + 0.12 * pooled;
+    }
+    return min(density, 0.75);
+}
+#endif
+
 void main() {
     gbuffer_normal = vec4(normalize(v_view_normal), 1.0);
     gbuffer_depth = vec4(-v_view_pos.z, 0.0, 0.0, 1.0);
@@ -113,6 +151,12 @@ void main() {
     } else {
 #if !INTERIOR
         color = vec4(1.0);                                            // listing 1: edges alone
+#elif WASH
+        float wash_light = intensity;
+#if MODEL_TEXTURE
+        wash_light *= texture_luminance * dot(texture(mesh_texture, v_uv).rgb, vec3(0.2126729, 0.7151522, 0.0721750));
+#endif
+        color = vec4(vec3(1.0 - wash_density(wash_light)), 1.0);
 #elif CEL_SHADER
         color = cel_shade(intensity);
 #else
@@ -127,7 +171,7 @@ void main() {
         // while u outside [0, 1] still wraps as the repeating texture of figure 3.7 does.
         color = texture(tone_texture, vec2(tone_u * (tone_size - 1.0) / tone_size + 0.5 / tone_size, 0.5));
 #endif
-#if MODEL_TEXTURE && INTERIOR
+#if MODEL_TEXTURE && INTERIOR && !WASH
         vec3 model_rgb = texture(mesh_texture, v_uv).rgb;             // listing 5 (Rec. 709 luminance)
         float bw = texture_luminance * dot(model_rgb, vec3(0.2126729, 0.7151522, 0.0721750));
         color = color * vec4(vec3(bw), 1.0);

@@ -14,6 +14,7 @@ out vec3 v_world_normal;
 out vec3 v_view_pos;
 out vec3 v_view_normal;
 out vec2 v_uv;
+out vec3 v_model_pos;  // object space: what turns with the object (the ink look's pigment)
 
 void main() {
     vec4 world = model * vec4(in_position, 1.0);
@@ -22,5 +23,6 @@ void main() {
     v_view_pos = (view * world).xyz;
     v_view_normal = mat3(view) * v_world_normal;
     v_uv = in_uv;
+    v_model_pos = in_position;
     gl_Position = proj * view * world;
 }

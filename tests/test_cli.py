@@ -136,7 +136,7 @@ def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tm
     import sys
 
     code = ("import sys; from toolkit.cli.main import main; main(['render', 'sphere-482', '-o', sys.argv[1], "
-            "'--width', '64', '--height', '48']); "
+            "'--width', '64', '--height', '48', '--preset', 'faithful']); "
             "print('MODULES:' + ' '.join(m for m in ('skimage', 'scipy') if m in sys.modules))")
     for _ in range(2):  # the first run fills the caches
         proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "x.png")], capture_output=True, text=True,

@@ -80,7 +80,7 @@ def test_api_takes_the_meshes_users_hold(gl):
     by_name = toolkit.render("sphere-482", width=64, height=48)
     with toolkit.Renderer(toolkit.create_context(), 64, 48) as renderer:  # the long path: same pixels
         gpu = renderer.upload(toolkit.as_mesh("sphere-482"))
-        long_path = renderer.render(gpu, toolkit.Style(), toolkit.Camera())
+        long_path = renderer.render(gpu, by_name.style, by_name.camera)  # the ink preset, framed
         gpu.release()
     assert np.array_equal(by_name.image, long_path)
     import trimesh

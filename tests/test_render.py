@@ -12,6 +12,7 @@ import pytest
 from toolkit.camera import Camera, Light
 from toolkit.errors import ToolkitError
 from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.paths import StrokeStyle
 from toolkit.rendering.renderer import style_defines
 from toolkit.rendering.shaders import SHADER_DIR, with_defines
 from toolkit.rendering.style import STYLE_FIELDS, Style
@@ -45,18 +46,25 @@ def test_style_keys_and_shader_uniforms_stay_in_sync(small_renderer):
     declared = set(re.findall(r"^uniform\s+\w+\s+(\w+);", src, re.MULTILINE))
     provided = set(small_renderer.frame_uniforms(Style(), Camera(), Light(), np.eye(4)))
     assert declared == provided
-    post_src = "".join((SHADER_DIR / f).read_text() for f in ("edges.frag", "strokes.frag", "ink.frag"))
+    post_src = "".join((SHADER_DIR / f).read_text() for f in ("edges.frag", "strokes.frag", "ink.frag", "path.frag"))
     post_declared = set(re.findall(r"^uniform\s+\w+\s+(\w+);", post_src, re.MULTILINE))
     post_styles = {"line_width": "line_width", "crease_angle": "crease_cos", "taper": "taper",
                    "pressure": "pressure", "bleed": "bleed", "granulation": "granulation",
                    "atmosphere": "atmosphere", "paper_space": "paper_screen", "stroke_brush": "stroke_brush",
-                   "screen_edges": "screen_edges"}
+                   "screen_edges": "screen_edges", "ink_max": "ink_max", "paper_age": "paper_age",
+                   "dry_brush": "dry"}
     assert set(post_styles.values()) <= post_declared
-    numeric_styles = {k for k, f in STYLE_FIELDS.items() if f.type == "float"} - set(post_styles)
+    # Stroke geometry is built on the CPU (paths.StrokeStyle); framing moves the camera.
+    cpu_styles = {"stroke_jitter": "jitter", "stroke_length": "length", "stroke_gaps": "gaps"}
+    assert set(cpu_styles.values()) <= set(StrokeStyle.__dataclass_fields__)
+    numeric_styles = ({k for k, f in STYLE_FIELDS.items() if f.type == "float"} - set(post_styles) - set(cpu_styles)
+                      - {"frame_fill"})
     assert numeric_styles <= declared
-    switch_styles = {"outline_texture", "cel_shader", "tone_form", "model_texture", "nongdam", "listing8", "interior"}
-    gl_state_styles = {"alpha", "culling", "brush", "depth_prepass"}
-    assert set(STYLE_FIELDS) == numeric_styles | switch_styles | gl_state_styles | set(post_styles)
+    switch_styles = {"outline_texture", "cel_shader", "tone_form", "model_texture", "nongdam", "listing8", "interior",
+                     "washes"}
+    gl_state_styles = {"alpha", "culling", "brush", "depth_prepass", "contour_strokes", "paper_tone", "thin_strokes"}
+    assert set(STYLE_FIELDS) == (numeric_styles | switch_styles | gl_state_styles | set(post_styles) | set(cpu_styles)
+                                 | {"frame_fill"})
 
 
 def _sphere_intensity(camera: Camera, light: Light, w: int, h: int, radius: float = 0.5):

@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.camera import Camera, Light
+from toolkit.camera import Camera, Light, framed
 from toolkit.errors import ToolkitError
 from toolkit.mesh.core import Mesh, make_mesh, normalise
+from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
 from toolkit.rendering.style import Style, style_from_dict
 
 _RENDERERS: dict[tuple[int, int, int], Any] = {}  # one headless renderer per size and seed, reused
@@ -73,10 +74,15 @@ def as_mesh(mesh: Any) -> Mesh:
                        "open3d mesh, or (vertices, faces) arrays)")
 
 
-def _style(style: Style | dict | None) -> Style:
-    if style is None:
-        return Style()
-    return style if isinstance(style, Style) else style_from_dict(dict(style))
+def _style(style: Style | dict | None, preset: str) -> Style:
+    """A Style as given, else the preset refined by the dict's keys (each checked)."""
+    from toolkit.rendering.presets import preset_style
+
+    if isinstance(style, Style):
+        return style
+    table = dict(style or {})
+    style_from_dict(table)  # one error naming an unknown or bad key
+    return preset_style(preset, **table)
 
 
 def _camera(camera: Camera | dict | None) -> Camera:
@@ -100,22 +106,26 @@ def _renderer(width: int, height: int, seed: int):
 
 def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dict | None = None,
            light: tuple[float, float, float] | None = None, width: int = 1024, height: int = 768,
-           seed: int = 0) -> RenderResult:
+           seed: int = 0, preset: str = DEFAULT_PRESET) -> RenderResult:
     """Render a mesh once, with the CLI's defaults.
 
     Parameters
     ----------
     mesh : see `as_mesh`
     style : Style or dict, optional
-        Style keys (`toolkit/style.py`), e.g. ``{"screen_edges": True}``; default the faithful style.
+        A Style (used as it is), or style keys (`toolkit/rendering/style.py`) refining `preset`,
+        e.g. ``{"washes": False}``.
     camera : Camera or dict, optional
-        Orbit camera keys yaw, pitch, distance, fov; default ``Camera()``.
+        Orbit camera keys yaw, pitch, distance, fov; default ``Camera()``, framed by the style's
+        frame_fill when no distance is given (as `sumie render` does).
     light : (x, y, z), optional
         World position of the point light; default ``Light().position``.
     width, height : int
         Image size in pixels, 16..8192.
     seed : int
         Seed of the procedural paper and brush textures.
+    preset : str
+        "ink" (default, as the CLI's) or "faithful" (the dissertation's pipeline).
 
     Returns
     -------
@@ -128,9 +138,11 @@ def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dic
     >>> toolkit.renderer("sphere-482", width=64, height=48).image.shape
     (48, 64, 3)
     """
-    m, st, cam = as_mesh(mesh), _style(style), _camera(camera)
+    m, st, cam = as_mesh(mesh), _style(style, preset), _camera(camera)
     renderer = _renderer(width, height, seed)
     gpu = renderer.upload(m)
+    if st.frame_fill > 0 and not (isinstance(camera, Camera) or "distance" in (camera or {})):
+        cam = framed(cam, gpu.radius, st.frame_fill)
     try:
         image = renderer.render(gpu, st, cam, Light(tuple(light)) if light is not None else Light())
     finally:

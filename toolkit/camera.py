@@ -78,6 +78,17 @@ class Camera:
         return m
 
 
+UNIT_RADIUS = math.sqrt(3) / 2  # bounds any mesh normalised to the unit box, whatever its turn
+
+
+def framed(camera: Camera, radius: float, fill: float) -> Camera:
+    """The camera moved along its orbit so a sphere of `radius` about the origin fills `fill` of
+    the frame height (composition that leaves paper empty and never crops the object)."""
+    distance = radius / (fill * math.tan(math.radians(camera.fov) / 2))
+    distance = min(max(distance, DISTANCE_RANGE[0]), DISTANCE_RANGE[1])
+    return Camera(camera.yaw, camera.pitch, distance, camera.fov, camera.near, camera.far)
+
+
 def px_per_unit(height: int = 768, distance: float = Camera.distance, fov: float = Camera.fov) -> float:
     """Screen pixels per world unit at the orbit centre (the default view unless given)."""
     return height / (2 * distance * math.tan(math.radians(fov) / 2))

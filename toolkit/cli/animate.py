@@ -16,15 +16,15 @@ def cmd_animate(args: argparse.Namespace) -> None:
     from toolkit.rendering.animation import frame_params, write_video
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
-    from toolkit.rendering.scene import load_scene
+    from toolkit.rendering.scene import framing_radius, load_scene
 
 
     if args.frames < 2:
         raise ToolkitError("--frames", "an animation needs at least 2 frames")
     if Path(args.output).suffix.lower() not in {".gif", ".mp4"}:
         raise ToolkitError(args.output, "animation output must be .gif or .mp4")
-    camera, light = camera_from_args(args)
     base = style_from_args(args)
+    camera, light = camera_from_args(args, base)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, base)
@@ -33,6 +33,8 @@ def cmd_animate(args: argparse.Namespace) -> None:
 
         placements, effects = [Placement(args.mesh, np.eye(4), base)], base
     gpus = [renderer.upload(get_mesh(p.mesh)) for p in placements]
+    camera, light = camera_from_args(args, effects, framing_radius([p.model for p in placements],
+                                                                  [g.radius for g in gpus]))
     frames = []
     for cam, lit, spin in frame_params(args.mode, args.frames, camera, light):
         objects = [SceneObject(g, p.style, spin @ p.model) for g, p in zip(gpus, placements)]

@@ -9,6 +9,8 @@ import sys
 import warnings
 
 from toolkit.errors import ToolkitError
+from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
+from toolkit.rendering.presets import PRESETS
 
 
 class Parser(argparse.ArgumentParser):
@@ -74,9 +76,12 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=count(1), default=768)
     p.add_argument("--yaw", type=float, default=cam.yaw, help="degrees about the vertical axis")
     p.add_argument("--pitch", type=float, default=cam.pitch, help="degrees above the horizon")
-    p.add_argument("--distance", type=float, default=cam.distance, help="in unit-box sizes")
+    p.add_argument("--distance", type=float, default=None,
+                   help=f"in unit-box sizes (default: framed by the style's frame_fill, else {cam.distance:g})")
     p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
     p.add_argument("--light", type=vec3, default=light.position, help="world position x,y,z")
+    p.add_argument("--preset", choices=tuple(PRESETS), default=None,
+                   help=f"the style's base (default: the --config's preset, else {DEFAULT_PRESET}; faithful = the dissertation)")
     p.add_argument("--config", metavar="TOML", help="start from the [style] table of a config (e.g. a tune's best.toml)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter (over --config)")
     p.add_argument("--texture", action="append", default=[], metavar="NAME=PNG",
@@ -84,17 +89,22 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
 
 
 def style_from_args(args: argparse.Namespace):
-    """The style of --config's [style] table (defaults without one), with --set pairs on top."""
+    """The preset (--preset, else --config's, else the default), --config's [style] table on
+    it, then --set pairs on top."""
     from toolkit.files import read_toml
+    from toolkit.rendering.presets import preset_style
     from toolkit.rendering.style import style_from_dict, style_from_pairs
 
     if not args.config:
-        return style_from_pairs(args.set)
-    table = read_toml(Path(args.config), "config").get("style", {})
+        return style_from_pairs(args.set, preset_style(args.preset or DEFAULT_PRESET))
+    data = read_toml(Path(args.config), "config")
+    table = data.get("style", {})
     if not isinstance(table, dict):
         raise ToolkitError(f"{args.config}: style", "expected a table of style keys")
+    preset = args.preset or data.get("preset", DEFAULT_PRESET)
     try:
-        base = style_from_dict(table)
+        style_from_dict(table)  # one line naming an unknown or bad key
+        base = preset_style(preset if isinstance(preset, str) else repr(preset), **table)
     except ToolkitError as exc:
         raise ToolkitError(f"{args.config}: {exc.where}", exc.problem) from None
     return style_from_pairs(args.set, base)
@@ -114,14 +124,21 @@ def texture_overrides(pairs: list[str]) -> dict:
     return out
 
 
-def camera_from_args(args: argparse.Namespace):
-    from toolkit.camera import Camera, Light
+def camera_from_args(args: argparse.Namespace, style=None, radius: float | None = None):
+    """The view and light of the arguments; without --distance, a style with frame_fill frames a
+    sphere of `radius` (a unit-box mesh's by default)."""
+    from toolkit.camera import UNIT_RADIUS, Camera, Light, framed
 
     check_size(args.width, args.height)
     try:
-        return Camera(yaw=args.yaw, pitch=args.pitch, distance=args.distance, fov=args.fov), Light(args.light)
+        camera = Camera(yaw=args.yaw, pitch=args.pitch, fov=args.fov,
+                        **({} if args.distance is None else {"distance": args.distance}))
+        light = Light(args.light)
     except ToolkitError as exc:
         raise ToolkitError("--" + exc.where.split(".")[-1].replace("position", "light"), exc.problem) from None
+    if args.distance is None and style is not None and style.frame_fill > 0:
+        camera = framed(camera, UNIT_RADIUS if radius is None else radius, style.frame_fill)
+    return camera, light
 
 
 def check_size(width: int, height: int) -> None:

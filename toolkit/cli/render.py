@@ -33,21 +33,25 @@ def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
-    from toolkit.rendering.scene import load_scene
+    from toolkit.rendering.scene import framing_radius, load_scene
 
     check_output(args.output)
     style = style_from_args(args)
-    camera, light = camera_from_args(args)
+    camera_from_args(args)  # a bad view fails before the context is made
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, style)
         objects = [SceneObject(renderer.upload(get_mesh(p.mesh)), p.style, p.model) for p in placements]
+        camera, light = camera_from_args(args, effects, framing_radius([o.model for o in objects],
+                                                                      [o.gpu.radius for o in objects]))
         renderer.draw_scene(objects, camera, light, effects)
         write_png(args.output, renderer.read())
         print(f"{args.output}: scene of {len(objects)} objects, {args.width}x{args.height}")
         return
     mesh = get_mesh(args.mesh)
-    write_png(args.output, renderer.render(renderer.upload(mesh), style, camera, light))
+    gpu = renderer.upload(mesh)
+    camera, light = camera_from_args(args, style, gpu.radius)
+    write_png(args.output, renderer.render(gpu, style, camera, light))
     print(f"{args.output}: {mesh.name}, {mesh.position_count} vertices, normals {mesh.normals_from}, "
           f"{args.width}x{args.height}")
 
@@ -55,8 +59,9 @@ def cmd_render(args: argparse.Namespace) -> None:
 def cmd_bench(args: argparse.Namespace) -> None:
     from toolkit.rendering.bench import bench_meshes
 
-    camera, light = camera_from_args(args)
-    rows = bench_meshes(args.meshes, style_from_args(args), camera, light, args.width, args.height,
+    style = style_from_args(args)
+    camera, light = camera_from_args(args, style)
+    rows = bench_meshes(args.meshes, style, camera, light, args.width, args.height,
                         frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture),
                         passes=args.passes)
     for row in rows:

@@ -8,15 +8,14 @@ from toolkit.errors import ToolkitError
 
 
 def cmd_view(args: argparse.Namespace) -> None:
-    from toolkit.cli.args import camera_from_args, texture_overrides
-    from toolkit.rendering.style import style_from_pairs
+    from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
 
     if (args.screenshot is None) != (args.after is None):
         raise ToolkitError("--screenshot/--after", "give both or neither")
     if args.after is not None and args.after < 1:
         raise ToolkitError("--after", "must be >= 1")
-    args.camera, args.light = camera_from_args(args)
-    args.style = style_from_pairs(args.set)
+    args.style = style_from_args(args)
+    args.camera, args.light = camera_from_args(args, args.style)
     args.textures = texture_overrides(args.texture)
     try:  # the optional extra: imported only when a window is asked for
         from toolkit.viewer.app import run_viewer

@@ -24,18 +24,20 @@ def run_cell(experiment: Experiment, cell: Cell) -> dict:
     under `thumbnail`, which the collecting process writes: workers need not share its disk)."""
     from toolkit.mesh.catalog import TABLE_4_1
     from toolkit.rendering.bench import median_frame_ms, median_scene_ms
-    from toolkit.rendering.scene import is_scene
+    from toolkit.rendering.scene import framing_radius, is_scene
 
     renderer = renderer_for(experiment)
     camera, light = cell.camera(), cell.lamp()
     timing = {"frames": experiment.render.frames, "warmup": experiment.render.warmup}
     if is_scene(cell.mesh):
         mesh, reports, gpu, objects, effects = scene_cell(renderer, cell)
+        camera = cell.camera(framing_radius([o.model for o in objects], [o.gpu.radius for o in objects]))
         frame_ms = median_scene_ms(renderer, objects, camera, light, effects, **timing)
         renderer.draw_scene(objects, camera, light, effects)
         image, style = renderer.read(), effects
     else:
         mesh, reports, gpu = resident(renderer, cell.mesh, cell.steps())
+        camera = cell.camera(gpu.radius)
         frame_ms = median_frame_ms(renderer, gpu, cell.style, camera, light, **timing)
         image, style = renderer.render(gpu, cell.style, camera, light), cell.style
     start = time.perf_counter()

@@ -18,13 +18,15 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.camera import Camera, Light, rotation_y
+from toolkit.camera import UNIT_RADIUS, Camera, Light, framed, rotation_y
 from toolkit.errors import ToolkitError
 from toolkit.evaluation.measure import METRIC_GROUPS
 from toolkit.files import read_toml
 from toolkit.mesh.core import max_faces
 from toolkit.preprocessing.operations import Step
 from toolkit.preprocessing.recipes import RECIPES
+from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
+from toolkit.rendering.presets import PRESETS, preset_style
 from toolkit.rendering.style import STYLE_FIELDS, Style, check_value
 
 SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
@@ -78,6 +80,7 @@ class Part:
     views: tuple[dict[str, float], ...]
     light: dict[str, Any]
     zipped: dict[str, tuple[Any, ...]] = field(default_factory=dict)  # lists stepped together
+    preset: str = DEFAULT_PRESET       # the style's base (presets.py); `style` refines it
 
     def cell_count(self) -> int:
         """Cells this part expands to, without expanding it."""
@@ -199,8 +202,13 @@ class Cell:
             steps.append(Step("resample", {"faces": int(self.preprocess["faces"])}))
         return steps
 
-    def camera(self) -> Camera:
-        return Camera(**{k: float(v) for k, v in self.view.items()})
+    def camera(self, radius: float = UNIT_RADIUS) -> Camera:
+        """The cell's view; a style with frame_fill and a view without a distance is framed
+        around a sphere of `radius` (a mesh's unit box by default, a scene's extent)."""
+        camera = Camera(**{k: float(v) for k, v in self.view.items()})
+        if self.style.frame_fill > 0 and "distance" not in self.view:
+            camera = framed(camera, radius, self.style.frame_fill)
+        return camera
 
     def lamp(self) -> Light:
         """The point light: the configured position, turned about the vertical by `azimuth`."""
@@ -341,7 +349,7 @@ def _check_name(value: Any, where: str) -> str:
 def _part(table: dict, defaults: dict, where: str) -> Part:
     from toolkit.mesh.catalog import ENTRIES
 
-    allowed = {"name", "meshes", "recipes", "style", "sweep", "zip", "views", "light"}
+    allowed = {"name", "meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light"}
     for key in table:
         if key not in allowed:
             raise _fail(f"{where}.{key}", f"unknown key (known: {', '.join(sorted(allowed))})")
@@ -377,7 +385,14 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
     if any(m.lower().endswith(".toml") for m in meshes) and "preprocess.faces" in {**sweep, **zipped}:
         raise _fail(f"{where}.sweep", "a face sweep needs meshes, not scenes (decimate the scene's meshes instead)")
     name = _check_name(merged.get("name", "main"), f"{where}.name")
-    return Part(name, tuple(meshes), tuple(recipes), style, sweep, tuple(views), light, zipped)
+    preset = merged.get("preset", DEFAULT_PRESET)
+    if not isinstance(preset, str) or preset not in PRESETS:
+        raise _fail(f"{where}.preset", f"unknown preset {preset!r} (known: {', '.join(PRESETS)})")
+    try:
+        preset_style(preset, **style)
+    except ToolkitError as exc:
+        raise _fail(f"{where}.style", exc.problem) from None
+    return Part(name, tuple(meshes), tuple(recipes), style, sweep, tuple(views), light, zipped, preset)
 
 
 def load_experiment(path: str | Path, overrides: list[str] | None = None) -> Experiment:
@@ -418,12 +433,13 @@ def _apply_override(data: dict, text: str, where: str) -> None:
 
 
 def _experiment(data: dict, path: Path) -> Experiment:
-    allowed = {"name", "seed", "meshes", "recipes", "style", "sweep", "zip", "views", "light", "part",
+    allowed = {"name", "seed", "meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light", "part",
                "render", "evaluation", "report"}
     for key in data:
         if key not in allowed:
             raise _fail(key, f"unknown key (known: {', '.join(sorted(allowed))})")
-    defaults = {k: data[k] for k in ("meshes", "recipes", "style", "sweep", "zip", "views", "light") if k in data}
+    defaults = {k: data[k] for k in ("meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light")
+                if k in data}
     tables = data.get("part") or [{}]
     parts = tuple(_part(t, defaults, f"part[{i}]" if "part" in data else "config") for i, t in enumerate(tables))
     names = [p.name for p in parts]
@@ -472,4 +488,4 @@ def _cell(part: Part, mesh: str, recipe: str, point: dict, view: dict) -> Cell:
     for key, value in point.items():
         group, name = key.split(".", 1)
         {"style": style, "view": view, "light": light, "preprocess": pre}[group][name] = value
-    return Cell(part.name, mesh, recipe, replace(Style(), **style), view, light, point, pre)
+    return Cell(part.name, mesh, recipe, preset_style(part.preset, **style), view, light, point, pre)

@@ -28,7 +28,7 @@ def turntable_metrics(experiment: Experiment) -> list[dict]:
         _, _, gpu = resident(renderer, group[0].mesh, group[0].steps())
         stylised, plain, flows, valid, depths = [], [], [], [], []
         for cell in group:
-            cam, light = cell.camera(), cell.lamp()
+            cam, light = cell.camera(gpu.radius), cell.lamp()
             stylised.append(renderer.render(gpu, cell.style, cam, light))
             plain.append(renderer.render(gpu, PLAIN, cam, light))
             depths.append((renderer.gbuffer(gpu, cam).depth, cam))

@@ -19,6 +19,7 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment, cell_key, experiment_from_table
+from toolkit.rendering.presets import preset_style
 from toolkit.rendering.style import LOOK_KEYS, STYLE_FIELDS, Style
 from toolkit.report.tune import SCORES
 
@@ -72,8 +73,8 @@ def tune_experiment(settings: TuneSettings) -> Experiment:
     if not 512 <= settings.width <= 8192 or not 16 <= settings.height <= 8192:
         raise ToolkitError("--width/--height", "tuning renders at least 512 px wide (the likeness feature scale)")
     return experiment_from_table({
-        "name": f"tune_{settings.name}", "seed": settings.seed, "meshes": [settings.mesh], "style": settings.fixed,
-        "render": {"width": settings.width, "height": settings.height, "frames": settings.frames, "warmup": 1},
+        "name": f"tune_{settings.name}", "seed": settings.seed, "meshes": [settings.mesh], "preset": "faithful",
+        "style": settings.fixed, "render": {"width": settings.width, "height": settings.height, "frames": settings.frames, "warmup": 1},
         "evaluation": {"metrics": ["tone", "edges"], "targets": str(settings.reference)},
         "report": {"thumbnail": FEATURE_WIDTH * settings.width // max(settings.width, settings.height),
                    "sheets": False, "charts": []}}, f"tune {settings.mesh}")
@@ -84,7 +85,7 @@ def trial_cell(experiment: Experiment, params: dict[str, Any]) -> Cell:
     from toolkit.experiment.config import subject_fingerprint
 
     part = experiment.parts[0]
-    cell = Cell("tune", part.meshes[0], "none", replace(Style(), **{**part.style, **params}), {}, {},
+    cell = Cell("tune", part.meshes[0], "none", preset_style(part.preset, **{**part.style, **params}), {}, {},
                 {f"style.{k}": v for k, v in sorted(params.items())}, {})
     return replace(cell, key=cell_key(cell, subject_fingerprint(cell.mesh), experiment.fingerprint()))
 
@@ -226,7 +227,7 @@ def best_config(settings: TuneSettings, experiment: Experiment, best: dict) -> s
              if v != getattr(Style(), k)}
     return (f"# Tuned by sumie tune: {settings.mesh} towards {settings.reference}, trial {best['number']}\n"
             + tomli_w.dumps({"name": f"tune_{settings.name}_best", "seed": settings.seed, "meshes": [settings.mesh],
-                             "style": style, "render": {"width": settings.width, "height": settings.height}}))
+                             "preset": "faithful", "style": style, "render": {"width": settings.width, "height": settings.height}}))
 
 
 def write_outputs(study, experiment: Experiment, settings: TuneSettings, out: Path, min_f1: float, *,

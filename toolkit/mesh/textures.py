@@ -48,6 +48,18 @@ def paper(seed: int = 0, size: int = 512) -> np.ndarray:
     return np.clip(lum[..., None] * tint * 255, 0, 255).astype(np.uint8)
 
 
+def stains(seed: int = 0, size: int = 256) -> np.ndarray:
+    """Tileable age stains of old paper (grey: 255 = clean, darker = stained): broad tide-marked
+    blotches, small foxing spots and uneven formation, what scanned paintings show on their paper."""
+    rng = np.random.default_rng(seed + 7)
+    broad = _periodic_noise(rng, size, 4) * 0.7 + _periodic_noise(rng, size, 1.5) * 0.3
+    blotch = np.clip((broad - 0.62) / 0.2, 0, 1) ** 1.5
+    foxing = np.clip((_periodic_noise(rng, size, 1.6) - 0.68) / 0.12, 0, 1) ** 0.7
+    mottle = np.clip((_periodic_noise(rng, size, 0.5) - 0.5) / 0.3, 0, 1)  # uneven fibre formation
+    stain = np.clip(0.4 * blotch + 0.55 * foxing + 0.35 * mottle, 0, 1)
+    return np.repeat((255 * (1 - stain))[..., None], 3, axis=2).astype(np.uint8)
+
+
 def brush(seed: int = 0, size: int = 256, *, streaks: int = 60, dryness: float = 0.5) -> np.ndarray:
     """A dry-brush stroke in the spirit of the dissertation's figure 2.7: dark streaks with gaps.
 
@@ -113,14 +125,14 @@ def bamboo_culm(seed: int = 0, size: int = 256) -> np.ndarray:
 
 
 # The renderer's own textures (the others are mesh textures of catalogue meshes).
-RENDERER_TEXTURES = ("paper", "tone", *(f"brush-{i}" for i in range(len(BRUSH_PRESETS))))
+RENDERER_TEXTURES = ("paper", "stains", "tone", *(f"brush-{i}" for i in range(len(BRUSH_PRESETS))))
 
 
 def catalogue(seed: int = 0) -> dict[str, Callable[[], np.ndarray]]:
     """Every procedural texture by name, each deterministic; `seed` varies the paper and the
     brushes (seed 0 is the default set), the tone ramp has no randomness."""
     entries: dict[str, Callable[[], np.ndarray]] = {
-        "paper": lambda: paper(seed), "tone": tone, "orange-peel": orange_peel, "bamboo-culm": bamboo_culm}
+        "paper": lambda: paper(seed), "stains": lambda: stains(seed), "tone": tone, "orange-peel": orange_peel, "bamboo-culm": bamboo_culm}
     for i, preset in enumerate(BRUSH_PRESETS):
         entries[f"brush-{i}"] = lambda p=preset: brush(**{**p, "seed": p["seed"] + 1000 * seed})
     return entries

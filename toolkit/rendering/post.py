@@ -1,5 +1,6 @@
 """Screen-space passes beyond the dissertation: lines from the G-buffer with brush strokes along
-them, ink bleeding, paper granulation and atmospheric depth (shaders/edges, dist_h, strokes, ink).
+them, brush strokes along object-space contours (path.vert/frag), ink bleeding, paper
+granulation and atmospheric depth (shaders/edges, dist_h, strokes, ink).
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ from toolkit.rendering.style import Style
 
 BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
+PATH_DEPTH_TOLERANCE = 0.01  # a stroke's centreline this much (relative) behind the surface still shows
+REFERENCE_ROWS = 768     # line widths are given at this height and scale with the output
+PATH_ATTRIBUTES = ("in_pos", "in_centre", "in_depth", "in_across", "in_u", "in_t", "in_width", "in_ink")
 
 
 def screen_rect(camera: Camera, extremes: list[np.ndarray], width: int, height: int,
@@ -57,12 +61,16 @@ class PostPasses:
 
         self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
         self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
+        self.path_fbo = target(1, "f2")
+        self._path_vbo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.timed = lambda name: contextlib.nullcontext()  # the renderer's pass timer, when it has one
 
     def release(self) -> None:
         """Free the intermediate targets and vertex arrays (programs belong to the cache)."""
-        for fbo in (self.edge_fbo, self.h_fbo, self.ink_fbo, self.out_fbo):
+        if self._path_vbo is not None:
+            self._path_vbo.release()
+        for fbo in (self.edge_fbo, self.h_fbo, self.ink_fbo, self.out_fbo, self.path_fbo):
             for tex in fbo.color_attachments:
                 tex.release()
             fbo.release()
@@ -91,17 +99,53 @@ class PostPasses:
         with self.timed(frag):
             self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
 
+    def _paths(self, vertices: np.ndarray, style: Style, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
+               brush: moderngl.Texture) -> None:
+        """Contour strokes (paths.py's triangles) into path_fbo, MAX-blended: overlaps do not
+        darken twice. Cleared every frame, so no stroke of an earlier frame remains."""
+        self.path_fbo.scissor = None
+        self.path_fbo.use()
+        self.path_fbo.clear(0.0, 0.0, 0.0, 0.0)
+        if not len(vertices):
+            return
+        data = np.ascontiguousarray(vertices, np.float32).tobytes()
+        if self._path_vbo is None or self._path_vbo.size < len(data):
+            if self._path_vbo is not None:
+                self._path_vbo.release()
+                self._vaos.pop(-1).release()
+            self._path_vbo = self.ctx.buffer(reserve=max(len(data), 1 << 16) * 2, dynamic=True)
+        self._path_vbo.write(data)
+        program = self.programs.get("path.vert", "path.frag")
+        if -1 not in self._vaos:
+            self._vaos[-1] = self.ctx.vertex_array(program, [(self._path_vbo, "2f 2f 1f 1f 1f 1f 1f 1f", *PATH_ATTRIBUTES)])
+        for unit, (name, tex) in enumerate((("g_normal", g_normal), ("g_depth", g_depth), ("brush_texture", brush))):
+            tex.use(unit)
+            program[name].value = unit
+        program["size"].value = self.size
+        program["depth_tolerance"].value = PATH_DEPTH_TOLERANCE
+        program["dry"].value = style.dry_brush
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self.ctx.enable(moderngl.BLEND)
+        self.ctx.blend_equation = moderngl.MAX
+        with self.timed("path.frag"):
+            self._vaos[-1].render(moderngl.TRIANGLES, vertices=len(vertices))
+        self.ctx.blend_equation = moderngl.FUNC_ADD
+        self.ctx.disable(moderngl.BLEND)
+
     def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
             radii: list[float], extremes: list[np.ndarray], *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
-            brush: moderngl.Texture, paper: moderngl.TextureCube) -> moderngl.Framebuffer:
-        """Run edges -> dist_h -> strokes -> ink; returns the framebuffer holding the image.
+            brush: moderngl.Texture, paper: moderngl.TextureCube, stains: moderngl.TextureCube,
+            paths: np.ndarray | None = None,
+            paper_tint: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> moderngl.Framebuffer:
+        """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
         The passes are scissored to the objects' screen rectangle (plus line and bleed margins):
         outside it the image is the faithful one, copied first.
         """
         w, h = self.size
-        margin = int(math.ceil(style.line_width + 2 * style.bleed)) + 4
+        line_width = style.line_width * h / REFERENCE_ROWS
+        margin = int(math.ceil(1.5 * line_width + 2 * style.bleed)) + 4
         rect = screen_rect(camera, extremes, w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
             rect = (0, 0, w, h)
@@ -114,7 +158,7 @@ class PostPasses:
                        max(c + r for c, r in zip(centres, radii)))
         to_light = np.asarray(light.position) - (models[0] @ [0, 0, 0, 1.0])[:3]
         light_view = view[:3, :3] @ (to_light / max(np.linalg.norm(to_light), 1e-9))
-        radius = int(math.ceil(style.line_width / 2)) + 1
+        radius = int(math.ceil(line_width / 2)) + 1
         t = math.tan(math.radians(camera.fov) / 2)
         if style.screen_edges:
             # The line passes cover the rectangle grown by the search radius (strokes.frag reads
@@ -129,6 +173,8 @@ class PostPasses:
                        {"g_normal": g_normal, "g_depth": g_depth})
             self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
+        if paths is not None:
+            self._paths(paths, style, g_normal, g_depth, brush)
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
         compose = not style.ink_effects
         if not compose:  # ink.frag reads up to the bleed radius past the rectangle: no stale texels there
@@ -136,12 +182,13 @@ class PostPasses:
             self.ink_fbo.use()
             self.ink_fbo.clear(0.0, 0.0, 0.0, 0.0)
         self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, rect, {
-            "inv_view_proj": inv_view_proj, "radius": radius, "line_width": style.line_width,
+            "inv_view_proj": inv_view_proj, "radius": radius, "line_width": line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
             "depth_range": depth_range, "screen_edges": int(style.screen_edges),
-            "stroke_brush": int(style.stroke_brush), "compose": int(compose)},
-            {"dist_h": self.h_fbo.color_attachments[0], "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
+            "stroke_brush": int(style.stroke_brush), "compose": int(compose), "paths": int(paths is not None),
+            "paper_tint": paper_tint, "paper_age": style.paper_age},
+            {"stains": stains, "dist_h": self.h_fbo.color_attachments[0], "path_ink": self.path_fbo.color_attachments[0], "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper})
         if compose:
             return self.out_fbo
@@ -149,7 +196,7 @@ class PostPasses:
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
-            "paper_screen": int(style.paper_space == "screen")},
-            {"ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
+            "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age},
+            {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": self.paper_flat, "paper": paper})
         return self.out_fbo

@@ -24,6 +24,7 @@ from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
+PAPER_TINTS = {"white": (1.0, 1.0, 1.0), "rice": (0.98, 0.94, 0.86), "silk": (0.87, 0.79, 0.64)}
 
 
 @dataclass
@@ -34,7 +35,8 @@ class GpuMesh:
     vbo: moderngl.Buffer
     ibo: moderngl.Buffer
     texture: moderngl.Texture
-    vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
+    vaos: dict = field(default_factory=dict)
+    body_ibo: moderngl.Buffer | None = None
 
     @functools.cached_property
     def radius(self) -> float:
@@ -56,15 +58,43 @@ class GpuMesh:
             points = np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
         return np.c_[points, np.ones(len(points))]
 
-    def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
+    @functools.cached_property
+    def edge_graph(self):
+        """The mesh's edges over welded positions, for contour strokes (built on first use)."""
+        from toolkit.rendering.contours import edge_graph
+
+        return edge_graph(self.mesh)
+
+    @functools.cached_property
+    def thin_parts(self):
+        """The mesh's thin open parts (leaves, blades), for thin_strokes (found on first use)."""
+        from toolkit.rendering.thinparts import find_thin_parts
+
+        return find_thin_parts(self.edge_graph)
+
+    def vao(self, ctx: moderngl.Context, program: moderngl.Program, *, body: bool = False) -> moderngl.VertexArray:
+        """The vertex array of `program`; `body`: without the faces of thin parts (they are
+        painted as strokes), whose index buffer is made on first use."""
+        if body and self.thin_parts.faces.any():
+            key = (id(program), "body")
+            if key not in self.vaos:
+                if self.body_ibo is None:
+                    kept = self.mesh.faces[~self.thin_parts.faces].astype(np.int32)
+                    self.body_ibo = ctx.buffer(kept.tobytes())
+                self.vaos[key] = ctx.vertex_array(program, self._layout(program), self.body_ibo)
+            return self.vaos[key]
         key = id(program)
         if key not in self.vaos:
-            names = [n for n in ("in_position", "in_normal", "in_uv") if n in program]
-            layout = " ".join({"in_position": "3f", "in_normal": "3f", "in_uv": "2f"}[n] if n in names
-                              else {"in_position": "12x", "in_normal": "12x", "in_uv": "8x"}[n]
-                              for n in ("in_position", "in_normal", "in_uv"))
-            self.vaos[key] = ctx.vertex_array(program, [(self.vbo, layout, *names)], self.ibo)
+            self.vaos[key] = ctx.vertex_array(program, self._layout(program), self.ibo)
         return self.vaos[key]
+
+    def _layout(self, program: moderngl.Program) -> list:
+        """The vertex buffer's layout for the attributes `program` reads (the rest skipped)."""
+        names = [n for n in ("in_position", "in_normal", "in_uv") if n in program]
+        layout = " ".join({"in_position": "3f", "in_normal": "3f", "in_uv": "2f"}[n] if n in names
+                          else {"in_position": "12x", "in_normal": "12x", "in_uv": "8x"}[n]
+                          for n in ("in_position", "in_normal", "in_uv"))
+        return [(self.vbo, layout, *names)]
 
     def release(self) -> None:
         """Free the buffers, texture and vertex arrays in their own context (made current: GL
@@ -73,8 +103,9 @@ class GpuMesh:
         make_current(self.vbo.ctx)
         for vao in self.vaos.values():
             vao.release()
-        for obj in (self.vbo, self.ibo, self.texture):
-            obj.release()
+        for obj in (self.vbo, self.ibo, self.texture, self.body_ibo):
+            if obj is not None:
+                obj.release()
 
 
 @dataclass(frozen=True)
@@ -129,6 +160,7 @@ def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
         "NONGDAM": int(style.nongdam),
         "LISTING8": int(style.listing8),
         "INTERIOR": int(style.interior),
+        "WASH": int(style.washes),
     }
 
 
@@ -167,6 +199,7 @@ class Renderer:
         self.tone = self._texture(tex["tone"])
         self.paper = self._cube(tex["paper"])
         self.paper_flat = self._texture(tex["paper"])
+        self.stains = self._cube(tex["stains"])
         lum = tex["paper"].astype(np.float64) @ [0.2126, 0.7152, 0.0722] / 255
         self.paper_stats = (float(lum.mean()), float(2 * lum.std()))
         self.depth = ctx.depth_texture((width, height))
@@ -210,11 +243,15 @@ class Renderer:
         texture = self._texture(mesh.texture if mesh.texture is not None else WHITE)
         return GpuMesh(mesh, vbo, ibo, texture)
 
-    def _draw_paper(self, camera: Camera) -> None:
+    def _draw_paper(self, camera: Camera, style: Style) -> None:
         program = self.programs.get("skybox.vert", "skybox.frag")
         program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
+        program["paper_tint"].value = PAPER_TINTS[style.paper_tone]
+        program["paper_age"].value = style.paper_age
         self.paper.use(0)
+        self.stains.use(1)
         program["paper"].value = 0
+        program["stains"].value = 1
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self._sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
@@ -228,7 +265,8 @@ class Renderer:
             "unlit_outline": style.unlit_outline, "lit_outline": style.lit_outline,
             "solid_outline_color": style.solid_outline_color, "wobble": style.wobble,
             "texture_luminance": style.texture_luminance, "alpha_threshold": style.alpha_threshold,
-            "alpha_skip": style.alpha_skip, "tone_size": float(self.tone.width),
+            "alpha_skip": style.alpha_skip, "wet_edge": style.wet_edge, "turbulence": style.turbulence,
+            "tone_size": float(self.tone.width),
             "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2,
         }
 
@@ -255,7 +293,7 @@ class Renderer:
         """Front-most normals and depth of all objects in a pass of their own: the pre-pass and
         the screen-space passes' input at once, where a colour pass may discard fragments."""
         with self.timed("gbuffer (pre-pass)"):
-            self._draw_gbuffer(self._scene_gbuffer_fbo(), [(o.gpu, o.model, o.style.culling) for o in objects],
+            self._draw_gbuffer(self._scene_gbuffer_fbo(), [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects],
                                camera)
 
     def _colour_targets(self) -> moderngl.Framebuffer:
@@ -284,12 +322,13 @@ class Renderer:
         if self._depth_fbo is None:
             self._depth_fbo = self.ctx.framebuffer(depth_attachment=self.depth)
         with self.timed("depth pre-pass"):
-            self._draw_gbuffer(self._depth_fbo, [(o.gpu, o.model, o.style.culling) for o in objects], camera,
+            self._draw_gbuffer(self._depth_fbo, [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects], camera,
                                frag="depth.frag")
 
-    def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool]],
+    def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool, bool]],
                       camera: Camera, frag: str = "gbuffer.frag") -> None:
-        """`frag` (gbuffer.frag: front-most normals and depth) for (mesh, model, culling) items into `fbo`."""
+        """`frag` (gbuffer.frag: front-most normals and depth) for (mesh, model, culling, body
+        only) items into `fbo`."""
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         program = self.programs.get("sumie.vert", frag)
@@ -298,10 +337,10 @@ class Renderer:
         self.ctx.disable(moderngl.BLEND)
         program["view"].write(mat4_bytes(camera.view()))
         program["proj"].write(mat4_bytes(camera.projection(self.width / self.height)))
-        for gpu, model, culling in items:
+        for gpu, model, culling, body in items:
             program["model"].write(mat4_bytes(model))
             (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
-            gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+            gpu.vao(self.ctx, program, body=body).render(moderngl.TRIANGLES)
 
     def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light) -> None:
         """The dissertation's pass for one object (listing 8 with listing 6's GL state)."""
@@ -322,7 +361,7 @@ class Renderer:
             self.ctx.cull_face = "back"
         else:
             self.ctx.disable(moderngl.CULL_FACE)
-        obj.gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
+        obj.gpu.vao(self.ctx, program, body=style.thin_strokes).render(moderngl.TRIANGLES)
 
     @current
     def draw_scene(self, objects: list[SceneObject], camera: Camera, light: Light = Light(),
@@ -341,7 +380,7 @@ class Renderer:
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
         with self.timed("paper (skybox)"):
-            self._draw_paper(camera)  # covers every pixel, so the pre-pass depth needs no colour clear
+            self._draw_paper(camera, effects)  # covers every pixel, so the pre-pass depth needs no colour clear
         if effects.post_effects and not own_pass:
             self._colour_targets().use()
         self.ctx.depth_func = "<=" if prepass else "<"
@@ -358,12 +397,32 @@ class Renderer:
                                         self.paper_flat, self.paper_stats)
                 self._post.timed = self.timed
             normal, depth = self._scene_gbuffer_fbo().color_attachments
+            paths = self._stroke_vertices(objects, camera, light, effects) if effects.contour_strokes else None
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
                 [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
                 [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
-                brush=self.brushes[effects.brush], paper=self.paper)
+                brush=self.brushes[effects.brush], paper=self.paper, stains=self.stains, paths=paths,
+                paper_tint=PAPER_TINTS[effects.paper_tone])
+
+    def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light, effects: Style) -> np.ndarray:
+        """Every object's brush strokes along its contours this frame, as triangles (paths.py),
+        each object with its own width, taper and pressure; one draw call for all."""
+        from toolkit.rendering.paths import StrokeStyle, stroke_vertices
+
+        view, proj = camera.view(), camera.projection(self.width / self.height)
+        pieces = []
+        with self.timed("strokes (CPU)"):
+            for obj in objects:
+                s = obj.style
+                to_light = np.asarray(light.position) - obj.model[:3, 3]
+                shape = StrokeStyle(s.line_width, s.taper, s.pressure, s.stroke_jitter, s.stroke_length,
+                                    s.stroke_gaps, s.atmosphere, s.crease_angle, self.seed)
+                thin = obj.gpu.thin_parts if s.thin_strokes else None
+                pieces.append(stroke_vertices(obj.gpu.edge_graph, obj.model, view, proj, (self.width, self.height),
+                                              to_light / max(np.linalg.norm(to_light), 1e-9), shape, thin))
+        return np.concatenate(pieces)
 
     def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
              model: np.ndarray | None = None, *, front_only: bool = False) -> None:
@@ -404,7 +463,7 @@ class Renderer:
             self._gbuffer_fbo = self.ctx.framebuffer(
                 color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
                 depth_attachment=self.ctx.depth_texture(size))
-        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, np.eye(4) if model is None else model, False)], camera)
+        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, np.eye(4) if model is None else model, False, False)], camera)
         normal, depth = (self._readback(self._gbuffer_fbo, 4, "f4", i) for i in (0, 1))
         on = normal[..., 3] > 0.5
         face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
@@ -457,7 +516,7 @@ class Renderer:
         # moderngl rebinds the last bound framebuffer when it makes a new one: bind framebuffer 0
         # first, or the next renderer on this context would rebind a deleted one (GL error).
         self.ctx.detect_framebuffer(0).use()
-        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.depth, self.fbo, self._sky_vao,
+        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.stains, self.depth, self.fbo, self._sky_vao,
                     *self.fbo.color_attachments]:
             obj.release()
         for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo, self._depth_fbo):

@@ -1,6 +1,7 @@
 """Scenes: several meshes in one image with per-object style and placement (objective 1.2),
 read from a TOML file:
 
+    preset = "ink"            # optional: the scene's base style (else the caller's)
     [effects]                 # scene-wide switches (depth pre-pass, screen-space passes)
     depth_prepass = true
     [[object]]
@@ -22,6 +23,7 @@ import numpy as np
 
 from toolkit.camera import rotation_y
 from toolkit.errors import ToolkitError
+from toolkit.rendering.presets import preset_style
 from toolkit.rendering.style import Style, style_from_dict
 
 
@@ -50,9 +52,16 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
 
     path = Path(path)
     data = read_toml(path, "scene") if table is None else table
-    unknown = set(data) - {"object", "effects"}
+    unknown = set(data) - {"object", "effects", "preset"}
     if unknown:
-        raise ToolkitError(f"{path}: {sorted(unknown)[0]}", "unknown key (known: object, effects)")
+        raise ToolkitError(f"{path}: {sorted(unknown)[0]}", "unknown key (known: object, effects, preset)")
+    if "preset" in data:  # the scene's own preset is its base; its effects and objects refine it
+        try:
+            base = preset_style(data["preset"]) if isinstance(data["preset"], str) else None
+        except ToolkitError as exc:
+            raise ToolkitError(f"{path}: preset", exc.problem) from None
+        if base is None:
+            raise ToolkitError(f"{path}: preset", f"expected a preset name, got {data['preset']!r}")
     base = base or Style()
     effects = _style(base, data.get("effects", {}), f"{path}: effects")
     objects = []
@@ -80,6 +89,12 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
     if not objects:
         raise ToolkitError(str(path), "a scene needs at least one [[object]]")
     return objects, effects
+
+
+def framing_radius(models: list[np.ndarray], radii: list[float]) -> float:
+    """Radius about the origin of a sphere holding every placed object, each given by its model
+    matrix and its own radius about its origin (frame_fill's; whatever the turn, nothing leaves it)."""
+    return max(float(np.linalg.norm(m[:3, 3]) + np.linalg.norm(m[:3, 0]) * r) for m, r in zip(models, radii))
 
 
 def is_scene(name: str) -> bool:

@@ -48,7 +48,7 @@ class Style:
     # Beyond the dissertation (all off by default: the defaults are the faithful pipeline).
     depth_prepass: bool = _flag(False, "shade only the front-most surface: no back faces through the paper")
     screen_edges: bool = _flag(False, "contours and creases from the depth and normal buffers, any tessellation")
-    line_width: float = _num(2.5, 0.5, 8.0, "width in pixels of screen-space lines")
+    line_width: float = _num(2.5, 0.5, 16.0, "width in pixels (at 768 rows, scaled with the height) of screen-space lines and contour strokes")
     crease_angle: float = _num(60.0, 10.0, 150.0, "normals further apart than this (degrees) draw a crease line")
     stroke_brush: bool = _flag(True, "screen-space lines drawn with the brush texture along and across the stroke")
     taper: float = _num(0.6, 0.0, 1.0, "how much line ends thin out (0 = blunt)")
@@ -57,17 +57,32 @@ class Style:
     granulation: float = _num(0.0, 0.0, 1.0, "paper grain modulating ink (ink settles in the fibres)")
     paper_space: str = _choice("world", ("world", "screen"), "paper grain fixed to the world/surfaces or to the screen")
     atmosphere: float = _num(0.0, 0.0, 1.0, "distant objects lighter and their lines thinner (Kang et al.)")
+    # The ink look (toolkit/rendering/presets.py's "ink" preset turns these on).
+    contour_strokes: bool = _flag(False, "brush strokes along the mesh's linked contour, crease and boundary edges")
+    thin_strokes: bool = _flag(False, "thin open parts (leaves, blades) painted as one tapered stroke each, not outlined")
+    stroke_length: float = _num(160.0, 20.0, 2000.0, "pixels (at 768 rows) a stroke runs before the brush lifts")
+    stroke_gaps: float = _num(0.0, 0.0, 1.0, "fraction of brush lifts left as a small gap (the rest overlap)")
+    stroke_jitter: float = _num(0.0, 0.0, 0.8, "brush pressure jitter: relative width change along a stroke")
+    dry_brush: float = _num(0.0, 0.0, 1.0, "dry-brush streaks along strokes, opening towards their ends")
+    washes: bool = _flag(False, "soft ink washes (three layers) instead of the cel bands or the tone texture")
+    wet_edge: float = _num(0.0, 0.0, 1.0, "pigment pooled at the borders of washes (wet-edge darkening)")
+    turbulence: float = _num(0.0, 0.0, 1.0, "pigment turbulence: uneven wash density, fixed to the object")
+    ink_max: float = _num(1.0, 0.3, 1.0, "density of the darkest ink (ink on paper in the references reaches ~0.75)")
+    paper_tone: str = _choice("white", ("white", "rice", "silk"), "paper colour: the texture as is, warm rice paper, aged silk")
+    paper_age: float = _num(0.0, 0.0, 1.0, "stains and foxing of old paper (the references are scans of it)")
+    frame_fill: float = _num(0.0, 0.0, 0.95, "fraction of the frame height the object's bounding sphere fills (0: the view's distance)")
 
     @property
     def ink_effects(self) -> bool:
         """Whether ink is re-laid on the paper (shaders/ink.frag runs): bleed, granulation,
-        atmosphere or screen-fixed paper."""
-        return self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0 or self.paper_space == "screen"
+        atmosphere, screen-fixed paper, paler darkest ink, a paper tone or age."""
+        return (self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0 or self.paper_space == "screen"
+                or self.ink_max < 1.0 or self.paper_tone != "white" or self.paper_age > 0)
 
     @property
     def post_effects(self) -> bool:
         """Whether the screen-space passes run (otherwise the image is the faithful pipeline's)."""
-        return self.screen_edges or self.ink_effects
+        return self.screen_edges or self.contour_strokes or self.ink_effects
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -60,7 +60,8 @@ class ViewState:
         return rotation_y(self.model_yaw)
 
     def changed_style(self) -> dict:
-        """Style values that differ from the defaults."""
+        """Style values that differ from the defaults (the faithful preset, which the command
+        line and snippet name, so they replay whatever the default preset is)."""
         default = Style()
         return {f.name: getattr(self.style, f.name) for f in fields(Style)
                 if getattr(self.style, f.name) != getattr(default, f.name)}
@@ -69,14 +70,14 @@ class ViewState:
         """The current view as `sumie render` arguments."""
         c = self.camera
         parts = [f"--yaw {c.yaw:g} --pitch {c.pitch:g} --distance {c.distance:g} --fov {c.fov:g}",
-                 "--light " + ",".join(f"{x:g}" for x in self.light.position)]
+                 "--light " + ",".join(f"{x:g}" for x in self.light.position), "--preset faithful"]
         parts += [f"--set {k}={_text(v)}" for k, v in self.changed_style().items()]
         return " ".join(parts)
 
     def toml(self) -> str:
         """The current view as a snippet an experiment config accepts."""
         c = self.camera
-        lines = ["[style]"] + [f"{k} = {_toml(v)}" for k, v in self.changed_style().items()]
+        lines = ['preset = "faithful"', "", "[style]"] + [f"{k} = {_toml(v)}" for k, v in self.changed_style().items()]
         lines += ["", "[[views]]", f"yaw = {c.yaw:g}", f"pitch = {c.pitch:g}", f"distance = {c.distance:g}",
                   f"fov = {c.fov:g}", "", "[light]", "position = [" + ", ".join(f"{x:g}" for x in self.light.position) + "]"]
         if self.model_yaw:

@@ -1,0 +1,112 @@
+"""Issue 13's targets from the ink_look runs: results/ink_look/targets.md and the contact sheet of
+ink renders beside reference paintings at the same size (sheet_vs_paintings.png).
+
+Usage: .venv/bin/python scripts/ink_look_report.py REFERENCES_DIR
+Reads results/ink_look, results/ink_look_4k and results/ink_look_turntable (scripts/run_ink_look.sh).
+Stroke width variation is measured on the 512-px renders the runs keep (the likeness feature
+scale) and on the paintings by the same function (toolkit.evaluation.likeness.style_features).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from toolkit.evaluation import references as refs
+from toolkit.images import read_rgb, write_png
+
+RESULTS = Path("results")
+
+
+def rows(run: str) -> list[dict]:
+    with open(RESULTS / run / "metrics.csv") as f:
+        return [r for r in csv.DictReader(f) if not r.get("error")]
+
+
+def features(run: str, row: dict) -> dict:
+    return refs.describe_tone(read_rgb(RESULTS / run / "renders" / f"{row['key']}.png"))[0]["features"]
+
+
+def share(values: list[bool]) -> str:
+    return f"{sum(values)}/{len(values)} ({100 * np.mean(values):.0f}%)"
+
+
+def summarise(run: str, ref_features: list[dict]) -> list[str]:
+    lo_cov, hi_cov = (f([r["coverage"] for r in ref_features]) for f in (min, max))
+    ref_wv = float(np.median([r["width_variation"] for r in ref_features]))
+    table = ["| preset | renders | inside references | likeness median | coverage in paintings' range "
+             f"[{lo_cov:.2f}, {hi_cov:.2f}] | tone EMD median | edge F1 >= 0.90 | one stroke >= 0.8 of contour | "
+             f"width variation >= paintings' median {ref_wv:.3f} | frame ms median |", "|" + "---|" * 10]
+    by_part = {}
+    for row in rows(run):
+        by_part.setdefault(row["part"], []).append(row)
+    medians = {}
+    for part, group in sorted(by_part.items()):
+        feats = [features(run, r) for r in group]
+
+        def num(key: str, group: list[dict] = group) -> list[float]:
+            return [float(r[key]) for r in group]
+
+        medians[part] = float(np.median(num("frame_ms")))
+        table.append(
+            f"| {part} | {len(group)} | {share([v >= 0.5 for v in num('inside_references')])} | "
+            f"{np.median(num('painting_likeness')):.3f} | "
+            f"{share([lo_cov <= f['coverage'] <= hi_cov for f in feats])} | "
+            f"{np.median(num('tone_emd_median')):.3f} | {share([v >= 0.9 for v in num('edge_f1')])} "
+            f"(median {np.median(num('edge_f1')):.3f}) | {share([v >= 0.8 for v in num('contour_covered_by_one')])} "
+            f"(median {np.median(num('contour_covered_by_one')):.3f}) | "
+            f"{share([f['width_variation'] >= ref_wv for f in feats])} (median "
+            f"{np.median([f['width_variation'] for f in feats]):.3f}) | {medians[part]:.1f} |")
+    if {"ink", "faithful"} <= set(medians):
+        per_mesh = {p: {r["mesh"]: float(r["frame_ms"]) for r in by_part[p]} for p in ("ink", "faithful")}
+        ratios = [per_mesh["ink"][m] / per_mesh["faithful"][m] for m in per_mesh["ink"] if m in per_mesh["faithful"]]
+        table.append("")
+        table.append(f"Frame time ink / faithful, same run, per subject: median {np.median(ratios):.2f}x "
+                     f"(range {min(ratios):.2f}-{max(ratios):.2f}x).")
+    return table
+
+
+def turntable() -> list[str]:
+    path = RESULTS / "ink_look_turntable" / "temporal.json"
+    if not path.exists():
+        return ["(no turntable run)"]
+    lines = ["| preset | mesh | temporal_ratio (target <= 1.5) | flicker_ratio |", "|---|---|---|---|"]
+    for r in json.loads(path.read_text()):
+        lines.append(f"| {r['part']} | {r['mesh']} | {r['temporal_ratio']:.2f} | {r['flicker_ratio']:.2f} |")
+    return lines
+
+
+def sheet(ref_dir: Path, out: Path) -> None:
+    """Ink renders (top rows) and paintings (bottom rows), each scaled to 512 px wide, 5 per row."""
+    ink = [r for r in rows("ink_look") if r["part"] == "ink"][:10]
+    images = [read_rgb(RESULTS / "ink_look" / "renders" / f"{r['key']}.png") for r in ink]
+    paintings = sorted(ref_dir.glob("*.jpg"))[:10]
+    images += [read_rgb(p) for p in paintings]
+    tiles = [cv2.resize(im, (512, 384), interpolation=cv2.INTER_AREA) for im in images]
+    while len(tiles) % 5:
+        tiles.append(np.full((384, 512, 3), 255, np.uint8))
+    grid = np.vstack([np.hstack(tiles[i:i + 5]) for i in range(0, len(tiles), 5)])
+    write_png(out, grid)
+
+
+def main(ref_dir: Path) -> None:
+    ref_features = [refs.describe_tone(read_rgb(p), border=0.03)[0]["features"] for p in sorted(ref_dir.glob("*.jpg"))]
+    text = ["# Ink look: issue 13's targets", "",
+            "Command: `bash scripts/run_ink_look.sh` (the three runs, then this report: "
+            "`.venv/bin/python scripts/ink_look_report.py ../shared/references`).", ""]
+    for run, title in (("ink_look", "1024x768"), ("ink_look_4k", "3840x2160")):
+        if (RESULTS / run / "metrics.csv").exists():
+            text += [f"## {title} (results/{run})", "", *summarise(run, ref_features), ""]
+    text += ["## Turntables, 1024x768 (results/ink_look_turntable)", "", *turntable(), ""]
+    (RESULTS / "ink_look" / "targets.md").write_text("\n".join(text))
+    sheet(ref_dir, RESULTS / "ink_look" / "sheet_vs_paintings.png")
+    print("\n".join(text))
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1] if len(sys.argv) > 1 else "../shared/references"))

@@ -1,0 +1,46 @@
+#version 330
+// One brush stroke's ink: hidden where the surface in front of its centreline is nearer (the
+// G-buffer's depth over a 3x3 window), a soft edge, and dry-brush streaks along the stroke at
+// its sides and through its tail, as the brush runs dry. Written with MAX blending.
+uniform sampler2D g_normal;      // w = 1 on an object
+uniform sampler2D g_depth;       // linear view depth
+uniform sampler2D brush_texture; // the brush's bristle streaks: x along, y across
+uniform float depth_tolerance;   // relative
+uniform float dry;               // 0 wet .. 1 dry
+
+in vec2 v_centre;
+in float v_depth;
+in float v_across;
+in float v_u;
+in float v_t;
+in float v_width;
+in float v_ink;
+out vec4 out_ink;
+
+float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+void main() {
+    ivec2 size = textureSize(g_depth, 0);
+    ivec2 c = ivec2(floor(v_centre));
+    float farthest = 0.0;
+    for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+            ivec2 q = clamp(c + ivec2(dx, dy), ivec2(0), size - 1);
+            float d = texelFetch(g_normal, q, 0).w > 0.5 ? texelFetch(g_depth, q, 0).x : 1e9;
+            farthest = max(farthest, d);
+        }
+    }
+    if (v_depth > farthest * (1.0 + depth_tolerance) + 1e-4) discard;
+    float half_px = 0.5 * v_width;
+    float d = abs(v_across) * (half_px + 0.75);            // pixels from the centreline
+    float cover = clamp(half_px - d + 0.5, 0.0, 1.0);
+    if (cover <= 0.0) discard;
+    float bristles = 1.0 - luminance(texture(brush_texture, vec2(v_u, 0.5 + 0.42 * v_across)).rgb);
+    // Dry streaks open at the stroke's sides all along and through it in the tail, where the
+    // brush runs out; the core of the body stays wet, so the stroke holds together.
+    float side = smoothstep(0.3, 0.9, abs(v_across));
+    float dryness = dry * clamp(side + 0.6 * smoothstep(0.6, 1.0, v_t), 0.0, 1.0);
+    float floor_ink = mix(0.85, 0.1, side);                 // the wet core keeps at least 85%
+    float streak = mix(1.0, floor_ink + (1.0 - floor_ink) * smoothstep(0.1, 0.6, bristles), dryness);
+    out_ink = vec4(cover * streak * v_ink, 0.0, 0.0, 1.0);
+}

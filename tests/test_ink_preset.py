@@ -1,0 +1,172 @@
+"""The ink preset (issue 13): contour strokes, washes, paper, framing; the faithful preset unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from toolkit.camera import UNIT_RADIUS, Camera, Light, framed
+from toolkit.errors import ToolkitError
+from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.contours import chains, edge_graph, line_edges
+from toolkit.rendering.paths import StrokeStyle, stroke_vertices
+from toolkit.rendering.presets import PRESETS, preset_style
+from toolkit.rendering.renderer import Renderer
+from toolkit.rendering.style import Style
+
+INK = preset_style("ink")
+
+
+@pytest.fixture(scope="module")
+def renderers(ctx):
+    made = {size: Renderer(ctx, *size) for size in ((320, 240), (640, 480))}
+    yield made
+    for r in made.values():
+        r.release()
+
+
+def ink_camera(gpu, style: Style = INK) -> Camera:
+    return framed(Camera(), gpu.radius, style.frame_fill)
+
+
+def test_faithful_preset_is_the_dissertation_defaults():
+    assert preset_style("faithful") == Style()
+    with pytest.raises(ToolkitError, match="unknown preset"):
+        preset_style("watercolour")
+
+
+def test_chains_link_edges_into_paths_and_loops():
+    # a path 0-1-2-3, a loop 4-5-6 and a junction at 7 with three arms
+    ends = np.array([[0, 1], [2, 1], [2, 3], [4, 5], [5, 6], [6, 4], [7, 8], [7, 9], [7, 10]])
+    found = sorted(sorted(c.tolist()) for c in chains(ends))
+    assert [0, 1, 2, 3] in found
+    assert [4, 4, 5, 6] in found  # a loop closes on its first id
+    assert sum(1 for c in found if 7 in c) == 3  # a junction ends three chains
+    assert sum(len(c) - 1 for c in found) == len(ends)  # every edge in exactly one chain
+
+
+def test_contour_edges_of_a_sphere_form_one_closed_silhouette():
+    graph = edge_graph(get_mesh("sphere-482"))
+    edges = line_edges(graph, np.array([0.0, 0.0, 5.0]), crease_angle=60.0)
+    loops = chains(graph.ends[edges])
+    longest = max(loops, key=len)
+    assert longest[0] == longest[-1]  # closed
+    assert len(longest) - 1 >= 0.9 * len(edges)  # the silhouette is (nearly) all of it
+
+
+def test_stroke_width_scales_with_the_output_height(renderers):
+    gpu = renderers[(320, 240)].upload(get_mesh("bunny-2503"))
+    shape = StrokeStyle(INK.line_width, INK.taper, INK.pressure, INK.stroke_jitter, INK.stroke_length,
+                        INK.stroke_gaps, INK.atmosphere, INK.crease_angle)
+    cam = ink_camera(gpu)
+    widths = {}
+    for h in (240, 480, 2160):
+        w = h * 4 // 3
+        v = stroke_vertices(gpu.edge_graph, np.eye(4), cam.view(), cam.projection(w / h), (w, h),
+                            np.array([0.0, 0.6, 0.8]), shape)
+        widths[h] = float(np.median(v[:, 8]))
+    assert widths[480] / widths[240] == pytest.approx(2.0, rel=0.05)
+    assert widths[2160] / widths[240] == pytest.approx(9.0, rel=0.05)  # a 4K frame is not hairlines
+    gpu.release()
+
+
+def _stroke_width_px(image: np.ndarray) -> float:
+    """Median width of dark ink: 2 x distance to paper on its skeleton (skimage), pixels."""
+    from skimage import morphology
+
+    dark = image.mean(axis=2) < 0.55 * np.median(image.mean(axis=2))
+    width = 2 * ndimage.distance_transform_edt(dark)
+    return float(np.median(width[morphology.skeletonize(dark)]))
+
+
+def test_drawn_strokes_widen_with_the_frame(renderers):
+    lines = INK.updated(washes=False, interior=False, bleed=0.0, dry_brush=0.0, paper_age=0.0, granulation=0.0)
+    widths = []
+    for _, r in sorted(renderers.items()):
+        gpu = r.upload(get_mesh("sphere-482"))
+        widths.append(_stroke_width_px(r.render(gpu, lines, ink_camera(gpu, lines))))
+        gpu.release()
+    assert widths[1] / widths[0] == pytest.approx(2.0, rel=0.25)
+
+
+def test_no_ink_outside_the_object_mask_plus_stroke_and_bleed(renderers):
+    r = renderers[(320, 240)]
+    gpu = r.upload(get_mesh("bunny"))
+    cam = ink_camera(gpu)
+    image = r.render(gpu, INK, cam).astype(int)
+    away = np.eye(4)
+    away[0, 3] = 500.0  # the object far outside the frame: the paper alone
+    paper = r.render(gpu, INK, cam, model=away).astype(int)
+    mask = r.gbuffer(gpu, cam).mask
+    reach = int(np.ceil(INK.line_width * 240 / 768 * 1.35 / 2 + 2 * INK.bleed)) + 2
+    outside = ~ndimage.binary_dilation(mask, iterations=reach)
+    assert outside.mean() > 0.5
+    assert np.abs(image - paper)[outside].max() <= 2  # 8-bit rounding only
+    inside = ndimage.binary_erosion(mask, iterations=2)
+    assert np.abs(image - paper)[inside].mean() > 10  # and the object is inked
+    gpu.release()
+
+
+@pytest.mark.parametrize("key,off", [("contour_strokes", False), ("washes", False), ("wet_edge", 0.0),
+                                     ("turbulence", 0.0), ("dry_brush", 0.0), ("stroke_gaps", 1.0),
+                                     ("stroke_jitter", 0.0), ("paper_tone", "white"), ("paper_age", 0.0),
+                                     ("ink_max", 1.0), ("atmosphere", 0.0), ("granulation", 0.0)])
+def test_each_part_of_the_ink_look_is_switchable(renderers, key, off):
+    r = renderers[(640, 480)]
+    gpu = r.upload(get_mesh("bunny-2503"))
+    cam = ink_camera(gpu)
+    a = r.render(gpu, INK, cam).astype(float)
+    b = r.render(gpu, INK.updated(**{key: off}), cam).astype(float)
+    gpu.release()
+    assert np.abs(a - b).mean() > 0.05, f"{key} changed nothing"
+
+
+def test_ink_renders_are_deterministic(renderers):
+    r = renderers[(320, 240)]
+    gpu = r.upload(get_mesh("cow"))
+    cam = ink_camera(gpu)
+    assert np.array_equal(r.render(gpu, INK, cam), r.render(gpu, INK, cam))
+    gpu.release()
+
+
+def test_framing_leaves_paper_and_never_crops(renderers):
+    r = renderers[(320, 240)]
+    for name in ("bunny", "cartoon-airplane", "bamboo"):
+        gpu = r.upload(get_mesh(name))
+        for yaw in (0.0, 90.0, 200.0):
+            mask = r.gbuffer(gpu, framed(Camera(yaw=yaw), gpu.radius, INK.frame_fill)).mask
+            rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+            assert rows[0] > 0 and rows[-1] < 239 and cols[0] > 0 and cols[-1] < 319  # not cropped
+            assert (rows[-1] - rows[0]) / 240 <= INK.frame_fill + 0.02  # paper left around it
+            assert mask.mean() < 0.5
+        gpu.release()
+    assert framed(Camera(), UNIT_RADIUS, 0.5).distance > Camera().distance
+
+
+def test_every_preset_key_is_a_style_key():
+    for name, values in PRESETS.items():
+        preset_style(name)  # validates every value against its range
+        assert set(values) <= set(Style.__dataclass_fields__)
+
+
+def test_strokes_hide_behind_nearer_surfaces(renderers):
+    # Two spheres, one in front of the other: the far one's silhouette behind the near one is not drawn.
+    from toolkit.rendering.renderer import SceneObject
+    from toolkit.rendering.scene import model_matrix
+
+    r = renderers[(320, 240)]
+    gpu = r.upload(get_mesh("sphere-482"))
+    lines = INK.updated(washes=False, interior=False, bleed=0.0, paper_age=0.0, granulation=0.0, stroke_gaps=0.0,
+                        dry_brush=0.0, atmosphere=0.0)
+    cam = Camera(yaw=0.0, pitch=0.0, distance=3.0)
+    near = SceneObject(gpu, lines, model_matrix((0.0, 0.0, 0.8), 0.0, 0.8))
+    far = SceneObject(gpu, lines, model_matrix((0.0, 0.0, -0.8), 0.0, 0.8))
+    r.draw_scene([near, far], cam, Light(), lines)
+    both = r.read().mean(axis=2)
+    r.draw_scene([near], cam, Light(), lines)
+    alone = r.read().mean(axis=2)
+    gpu.release()
+    centre = np.zeros_like(both, bool)
+    centre[95:145, 135:185] = True  # well inside the near sphere's disc, where the far silhouette would pass
+    assert np.abs(both - alone)[centre].max() <= 2

@@ -1,0 +1,149 @@
+"""Object-space lines for brush strokes: a mesh's contour, crease and boundary edges seen from
+an eye, linked into chains (after Jiang et al., *Real-time GPU contour curves from 3D meshes*,
+EGSR 2022: contour edges -> linked chains -> parameterised strokes; here on the CPU, vectorised
+except the chain walk, which no library offers on an edge list).
+
+Face-based contours (an edge between a face turned towards the eye and one turned away) are the
+exact silhouette of the polygonal mesh, so a 482-vertex sphere's strokes follow its polygon, and
+welded positions make UV seams and flat-shaded splits no lines.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolkit.mesh.core import Mesh, face_normals
+
+
+@dataclass(frozen=True)
+class EdgeGraph:
+    """A mesh's undirected edges over welded positions, built once per mesh.
+
+    positions (P, 3) float64; normals (P, 3) area-weighted unit normals at positions;
+    ends (E, 2) position ids; faces (E, 2) the edge's two faces (-1: a boundary edge);
+    face_normals (M, 3) unit; centroids (M, 3); dihedral_cos (E,) cosine between the two
+    faces' normals (1 on boundaries); flipped (E,) faces oriented inconsistently across it;
+    keys (E,) sorted lo * P + hi of each edge's ends, to find an edge by its ends; corners
+    (M, 3) each face's position ids."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    ends: np.ndarray
+    faces: np.ndarray
+    face_normals: np.ndarray
+    centroids: np.ndarray
+    dihedral_cos: np.ndarray
+    flipped: np.ndarray
+    keys: np.ndarray
+    corners: np.ndarray
+
+    def edge_of(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Edge ids joining positions a[i] and b[i] (each pair must be an edge)."""
+        lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
+        return np.searchsorted(self.keys, lo * len(self.positions) + hi)
+
+
+def edge_graph(mesh: Mesh) -> EdgeGraph:
+    """The edge graph of `mesh` (np.unique over integer edge keys: no per-edge loop)."""
+    positions, inverse = np.unique(mesh.vertices.astype(np.float64), axis=0, return_inverse=True)
+    faces = inverse.reshape(-1)[mesh.faces]
+    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
+    lo, hi = directed.min(axis=1), directed.max(axis=1)
+    keys, first, inverse, count = np.unique(lo * len(positions) + hi, return_index=True, return_inverse=True,
+                                            return_counts=True)
+    order = np.argsort(inverse, kind="stable")
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    second = np.where(count >= 2, order[np.minimum(start + 1, len(order) - 1)], -1)
+    first = order[start]
+    ends = np.stack([keys // len(positions), keys % len(positions)], axis=1)
+    edge_faces = np.stack([first // 3, np.where(count == 2, second // 3, -1)], axis=1)
+    flipped = (count == 2) & (directed[first, 0] == directed[np.maximum(second, 0), 0])
+    normals = face_normals(positions, faces)
+    areas = np.linalg.norm(np.cross(positions[faces[:, 1]] - positions[faces[:, 0]],
+                                    positions[faces[:, 2]] - positions[faces[:, 0]]), axis=1)
+    at_positions = np.zeros_like(positions)
+    for k in range(3):
+        np.add.at(at_positions, faces[:, k], normals * areas[:, None])
+    at_positions /= np.maximum(np.linalg.norm(at_positions, axis=1, keepdims=True), 1e-12)
+    f0, f1 = edge_faces[:, 0], np.maximum(edge_faces[:, 1], 0)
+    cos = np.where(edge_faces[:, 1] >= 0, np.einsum("ij,ij->i", normals[f0], normals[f1]), 1.0)
+    return EdgeGraph(positions, at_positions, ends, edge_faces, normals,
+                     positions[faces].mean(axis=1), np.where(flipped, -cos, cos), flipped, keys, faces)
+
+
+CURVE_SAMPLES = 4  # points per smooth contour edge (the edge's ends included once)
+
+
+def curved_chain(graph: EdgeGraph, ids: np.ndarray, *, crease_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """A chain's points on the smooth surface its vertex normals describe, and each point's
+    normal: smooth edges (dihedral below `crease_angle`) become PN-triangle cubic edge curves
+    (Vlachos et al. 2001: tangents at both ends perpendicular to their normals), so a 482-vertex
+    sphere's strokes follow its round silhouette, not its polygon; creases and boundaries stay
+    straight. (C, 3) points and (C, 3) unit normals, C = (len(ids) - 1) * CURVE_SAMPLES + 1."""
+    p0, p1 = graph.positions[ids[:-1]], graph.positions[ids[1:]]
+    n0, n1 = graph.normals[ids[:-1]], graph.normals[ids[1:]]
+    edges = graph.edge_of(ids[:-1], ids[1:])
+    smooth = (graph.faces[edges, 1] >= 0) & (graph.dihedral_cos[edges] > np.cos(np.radians(crease_angle)))
+    w01 = np.einsum("ij,ij->i", p1 - p0, n0)[:, None] * smooth[:, None]
+    w10 = np.einsum("ij,ij->i", p0 - p1, n1)[:, None] * smooth[:, None]
+    b1, b2 = (2 * p0 + p1 - w01 * n0) / 3, (2 * p1 + p0 - w10 * n1) / 3
+    t = (np.arange(CURVE_SAMPLES) / CURVE_SAMPLES)[None, :, None]
+    curve = ((1 - t) ** 3 * p0[:, None] + 3 * (1 - t) ** 2 * t * b1[:, None] + 3 * (1 - t) * t ** 2 * b2[:, None]
+             + t ** 3 * p1[:, None])
+    normals = (1 - t) * n0[:, None] + t * n1[:, None]
+    points = np.concatenate([curve.reshape(-1, 3), p1[-1:]])
+    normals = np.concatenate([normals.reshape(-1, 3), n1[-1:]])
+    return points, normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+
+
+def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.ndarray:
+    """Ids of the edges to draw from `eye` (model space): contours (one face towards the eye,
+    one away), creases (dihedral angle above `crease_angle`, at least one face towards the eye)
+    and boundaries (open or non-manifold edges). Visibility is the depth test's job."""
+    facing = np.einsum("ij,ij->i", graph.face_normals, np.asarray(eye, float) - graph.centroids) > 0
+    two = graph.faces[:, 1] >= 0
+    front0 = facing[graph.faces[:, 0]]
+    front1 = facing[np.maximum(graph.faces[:, 1], 0)]
+    contour = two & ((front0 != front1) ^ graph.flipped)
+    crease = two & (graph.dihedral_cos < np.cos(np.radians(crease_angle))) & (front0 | front1)
+    return np.flatnonzero(contour | crease | ~two)
+
+
+def chains(ends: np.ndarray) -> list[np.ndarray]:
+    """Link edges (K, 2) into chains of position ids: maximal paths through positions of degree
+    2, so a chain ends at a line end or a junction; closed loops start at their smallest id."""
+    if not len(ends):
+        return []
+    flat = ends.reshape(-1)
+    order = np.argsort(flat, kind="stable")
+    ids, starts, degree = np.unique(flat[order], return_index=True, return_counts=True)
+    slot = {int(v): i for i, v in enumerate(ids)}
+    incident = order // 2  # edges in the order of their sorted end ids
+    used = np.zeros(len(ends), bool)
+    out: list[np.ndarray] = []
+
+    def walk(v: int, e: int) -> np.ndarray:
+        path = [v]
+        while True:
+            used[e] = True
+            a, b = ends[e]
+            v = int(b if a == v else a)
+            path.append(v)
+            i = slot[v]
+            if degree[i] != 2:
+                return np.array(path)
+            pair = incident[starts[i]:starts[i] + 2]
+            e = int(pair[0] if pair[1] == e else pair[1])
+            if used[e]:
+                return np.array(path)
+
+    for i in np.flatnonzero(degree != 2):  # open chains first, from every end and junction
+        for e in incident[starts[i]:starts[i] + degree[i]]:
+            if not used[e]:
+                out.append(walk(int(ids[i]), int(e)))
+    for e in range(len(ends)):  # what is left is closed loops
+        if not used[e]:
+            out.append(walk(int(min(ends[e])), e))
+    return out
