@@ -116,8 +116,9 @@ def test_each_part_of_the_ink_look_is_switchable(renderers, key, off):
     r = renderers[(640, 480)]
     gpu = r.upload(get_mesh("bunny-2503"))
     cam = ink_camera(gpu)
-    a = r.render(gpu, INK, cam).astype(float)
-    b = r.render(gpu, INK.updated(**{key: off}), cam).astype(float)
+    base = INK.updated(stroke_length=40.0)  # short strokes: lifts on every contour, so gaps show
+    a = r.render(gpu, base, cam).astype(float)
+    b = r.render(gpu, base.updated(**{key: off}), cam).astype(float)
     gpu.release()
     assert np.abs(a - b).mean() > 0.05, f"{key} changed nothing"
 

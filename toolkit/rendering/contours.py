@@ -76,26 +76,24 @@ def edge_graph(mesh: Mesh) -> EdgeGraph:
 CURVE_SAMPLES = 4  # points per smooth contour edge (the edge's ends included once)
 
 
-def curved_chain(graph: EdgeGraph, ids: np.ndarray, *, crease_angle: float) -> tuple[np.ndarray, np.ndarray]:
-    """A chain's points on the smooth surface its vertex normals describe, and each point's
-    normal: smooth edges (dihedral below `crease_angle`) become PN-triangle cubic edge curves
-    (Vlachos et al. 2001: tangents at both ends perpendicular to their normals), so a 482-vertex
-    sphere's strokes follow its round silhouette, not its polygon; creases and boundaries stay
-    straight. (C, 3) points and (C, 3) unit normals, C = (len(ids) - 1) * CURVE_SAMPLES + 1."""
-    p0, p1 = graph.positions[ids[:-1]], graph.positions[ids[1:]]
-    n0, n1 = graph.normals[ids[:-1]], graph.normals[ids[1:]]
-    edges = graph.edge_of(ids[:-1], ids[1:])
-    smooth = (graph.faces[edges, 1] >= 0) & (graph.dihedral_cos[edges] > np.cos(np.radians(crease_angle)))
-    w01 = np.einsum("ij,ij->i", p1 - p0, n0)[:, None] * smooth[:, None]
-    w10 = np.einsum("ij,ij->i", p0 - p1, n1)[:, None] * smooth[:, None]
+def curved_edges(graph: EdgeGraph, a: np.ndarray, b: np.ndarray, *, crease_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points on the edges a[i] -> b[i] as the smooth surface their vertex normals describe,
+    CURVE_SAMPLES per edge from a (b excluded), and each point's normal: smooth edges (dihedral
+    below `crease_angle`) become PN-triangle cubic edge curves (Vlachos et al. 2001: tangents at
+    both ends perpendicular to their normals), so a 482-vertex sphere's strokes follow its round
+    silhouette, not its polygon; creases and boundaries stay straight. (K, CURVE_SAMPLES, 3) each."""
+    p0, p1 = graph.positions[a], graph.positions[b]
+    n0, n1 = graph.normals[a], graph.normals[b]
+    edges = graph.edge_of(a, b)
+    smooth = ((graph.faces[edges, 1] >= 0) & (graph.dihedral_cos[edges] > np.cos(np.radians(crease_angle))))[:, None]
+    w01 = np.einsum("ij,ij->i", p1 - p0, n0)[:, None] * smooth
+    w10 = np.einsum("ij,ij->i", p0 - p1, n1)[:, None] * smooth
     b1, b2 = (2 * p0 + p1 - w01 * n0) / 3, (2 * p1 + p0 - w10 * n1) / 3
     t = (np.arange(CURVE_SAMPLES) / CURVE_SAMPLES)[None, :, None]
-    curve = ((1 - t) ** 3 * p0[:, None] + 3 * (1 - t) ** 2 * t * b1[:, None] + 3 * (1 - t) * t ** 2 * b2[:, None]
-             + t ** 3 * p1[:, None])
+    points = ((1 - t) ** 3 * p0[:, None] + 3 * (1 - t) ** 2 * t * b1[:, None] + 3 * (1 - t) * t ** 2 * b2[:, None]
+              + t ** 3 * p1[:, None])
     normals = (1 - t) * n0[:, None] + t * n1[:, None]
-    points = np.concatenate([curve.reshape(-1, 3), p1[-1:]])
-    normals = np.concatenate([normals.reshape(-1, 3), n1[-1:]])
-    return points, normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    return points, normals / np.maximum(np.linalg.norm(normals, axis=2, keepdims=True), 1e-12)
 
 
 def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.ndarray:
