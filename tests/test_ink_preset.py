@@ -90,9 +90,19 @@ def test_drawn_strokes_widen_with_the_frame(renderers):
     assert widths[1] / widths[0] == pytest.approx(2.0, rel=0.25)
 
 
-def test_no_ink_outside_the_object_mask_plus_stroke_and_bleed(renderers):
+def _torus():
+    import open3d as o3d
+
+    import toolkit
+
+    return toolkit.as_mesh(o3d.geometry.TriangleMesh.create_torus(torus_radius=1.0, tube_radius=0.35))
+
+
+@pytest.mark.parametrize("make", [lambda: get_mesh("bunny"), _torus], ids=["bunny", "torus"])
+def test_no_ink_outside_the_object_mask_plus_stroke_and_bleed(renderers, make):
+    # The torus is where a new user found a stray 99-px line on the paper (issue 13).
     r = renderers[(320, 240)]
-    gpu = r.upload(get_mesh("bunny"))
+    gpu = r.upload(make())
     cam = ink_camera(gpu)
     image = r.render(gpu, INK, cam).astype(int)
     away = np.eye(4)
@@ -171,3 +181,75 @@ def test_strokes_hide_behind_nearer_surfaces(renderers):
     centre = np.zeros_like(both, bool)
     centre[95:145, 135:185] = True  # well inside the near sphere's disc, where the far silhouette would pass
     assert np.abs(both - alone)[centre].max() <= 2
+
+
+def test_bamboo_leaves_are_thin_parts_and_closed_or_tubular_meshes_have_none():
+    from toolkit.rendering.thinparts import find_thin_parts
+
+    bamboo = find_thin_parts(edge_graph(get_mesh("bamboo")))
+    assert 300 <= len(bamboo.spines) <= 403  # the procedural plant has 403 leaves; touching ones may merge
+    assert 0.3 < bamboo.faces.mean() < 0.8   # leaves, not the culms (tubes: short rims for their area)
+    widths = 2 * np.linalg.norm(bamboo.sides, axis=2)
+    lengths = np.linalg.norm(np.diff(bamboo.spines, axis=1), axis=2).sum(axis=1)
+    assert np.median(lengths / widths.max(axis=1)) > 3  # spines run along the leaves, not across
+    for name in ("bunny", "cow", "cartoon-airplane", "sphere-482"):
+        assert not find_thin_parts(edge_graph(get_mesh(name))).faces.any(), name
+
+
+def test_smooth_contour_edges_follow_the_round_surface_not_the_polygon():
+    from toolkit.rendering.contours import CURVE_SAMPLES, curved_edges
+
+    graph = edge_graph(get_mesh("sphere-482"))
+    radius = np.linalg.norm(graph.positions, axis=1).mean()  # vertices lie on the sphere
+    a, b = graph.ends[:, 0], graph.ends[:, 1]
+    curve, _ = curved_edges(graph, a, b, crease_angle=60.0)
+    t = (np.arange(CURVE_SAMPLES) / CURVE_SAMPLES)[None, :, None]
+    chord = (1 - t) * graph.positions[a][:, None] + t * graph.positions[b][:, None]
+    curve_error = np.abs(np.linalg.norm(curve[:, 1:], axis=2) - radius).mean()
+    chord_error = np.abs(np.linalg.norm(chord[:, 1:], axis=2) - radius).mean()
+    assert curve_error < 0.25 * chord_error
+    box = edge_graph(get_mesh("cartoon-airplane"))  # creases stay straight
+    sharp = np.flatnonzero(box.dihedral_cos < np.cos(np.radians(60.0)))[:50]
+    bent, _ = curved_edges(box, box.ends[sharp, 0], box.ends[sharp, 1], crease_angle=60.0)
+    straight = (1 - t) * box.positions[box.ends[sharp, 0]][:, None] + t * box.positions[box.ends[sharp, 1]][:, None]
+    assert np.abs(bent - straight).max() < 1e-9
+
+
+def test_cli_preset_and_api_preset_give_the_same_pixels(tmp_path, capsys):
+    import toolkit
+    from toolkit.cli.main import main
+    from toolkit.images import read_rgb
+
+    for preset in ("faithful", "ink"):
+        out = tmp_path / f"{preset}.png"
+        assert main(["render", "sphere-482", "-o", str(out), "--width", "96", "--height", "72",
+                     "--preset", preset]) == 0
+        api = toolkit.render("sphere-482", width=96, height=72, preset=preset).image
+        assert np.array_equal(read_rgb(out), api), preset
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:  # argparse's choices: one line, status 2
+        main(["render", "sphere-482", "-o", str(tmp_path / "x.png"), "--preset", "oil"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--preset: invalid choice: 'oil'" in err[0]
+
+
+def test_config_and_scene_presets(tmp_path):
+    from toolkit.experiment.config import expand, load_experiment
+    from toolkit.rendering.scene import load_scene
+
+    config = tmp_path / "c.toml"
+    config.write_text('meshes = ["sphere-482"]\n[[part]]\nname = "a"\n[[part]]\nname = "b"\npreset = "faithful"\n'
+                      '[[part]]\nname = "c"\npreset = "faithful"\nstyle = { washes = true }\n')
+    a, b, c = (cell.style for cell in expand(load_experiment(config)))
+    assert a == preset_style("ink") and b == Style() and c == Style(washes=True)
+    config.write_text('meshes = ["sphere-482"]\npreset = "watercolour"\n')
+    with pytest.raises(ToolkitError, match=r"c.toml: config.preset.*unknown preset 'watercolour'"):
+        load_experiment(config)
+    scene = tmp_path / "s.toml"
+    scene.write_text('preset = "ink"\n[effects]\nwashes = false\n[[object]]\nmesh = "sphere-482"\n')
+    placements, effects = load_scene(scene, Style())
+    assert effects == preset_style("ink", washes=False) and placements[0].style == effects
+    scene.write_text('preset = 3\n[[object]]\nmesh = "sphere-482"\n')
+    with pytest.raises(ToolkitError, match="preset"):
+        load_scene(scene)
