@@ -20,6 +20,9 @@ uniform vec3 paper_tint;      // the paper's colour
 uniform samplerCube stains;   // age stains, fixed to the world as the background paper is
 uniform float paper_age;
 uniform float ink_max;        // density of the darkest ink
+uniform int paper_surface;    // 1: on objects, the paper luminance and stain the colour pass laid on
+                              // the surface (g_depth.yz), so the paper turns with the object
+uniform vec3 paper_mean;      // the paper tile's mean colour
 
 in vec2 v_uv;
 out vec4 frag_color;
@@ -50,6 +53,11 @@ void main() {
     vec3 paper_raw = paper_texture(v_uv, p);
     vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
     float stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
+    if (paper_surface == 1 && texelFetch(g_normal, p, 0).w > 0.5) {
+        vec3 surface = texelFetch(g_depth, p, 0).xyz;
+        paper_raw = paper_mean * surface.y / max(luminance(paper_mean), 1e-3);
+        stain = surface.z;
+    }
     vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);
     float grain = clamp((luminance(paper_raw) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
     vec2 here = texelFetch(ink_tex, p, 0).xy;

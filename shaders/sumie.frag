@@ -22,6 +22,9 @@
 #ifndef WASH
 #error WASH must be defined (1 soft ink washes with wet edges instead of bands or the tone texture)
 #endif
+#ifndef PAPER_OBJECT
+#error PAPER_OBJECT must be defined (1 paper grain and stains on the surface, for ink.frag, in the G-buffer)
+#endif
 #ifndef LISTING8
 #error LISTING8 must be defined (1 reproduce listing 8's sphere map and edge test literally)
 #endif
@@ -32,6 +35,7 @@ in vec3 v_view_pos;
 in vec3 v_view_normal;
 in vec2 v_uv;
 in vec3 v_model_pos;
+in vec3 v_model_normal;
 
 uniform mat4 view;
 uniform vec3 light_pos;        // world space
@@ -52,6 +56,8 @@ uniform sampler2D brush_texture;
 uniform sampler2D mesh_texture;   // 1x1 white when the mesh has none (listing 8 samples it regardless)
 uniform sampler2D tone_texture;
 uniform float tone_size;          // texels along u
+uniform sampler2D paper_texture;  // PAPER_OBJECT: the paper tile and its stains, laid on the surface
+uniform sampler2D stains_texture;
 
 layout(location = 0) out vec4 frag_color;
 // The screen-space passes' G-buffer, written here when they run (multiple render targets; an
@@ -125,9 +131,29 @@ float wash_density(float intensity) {
 }
 #endif
 
+#if PAPER_OBJECT
+// Paper luminance and stain on the surface, triplanar in object space (1.5 tiles per unit as
+// ink.frag's world paper): it turns with the object, so a turntable's paper does not swim.
+vec2 surface_paper() {
+    vec3 w = abs(normalize(v_model_normal));
+    w /= (w.x + w.y + w.z);
+    vec3 p = v_model_pos * 1.5;
+    vec3 lum = vec3(0.2126, 0.7152, 0.0722);
+    float paper = w.x * dot(texture(paper_texture, p.yz).rgb, lum) + w.y * dot(texture(paper_texture, p.zx).rgb, lum)
+                + w.z * dot(texture(paper_texture, p.xy).rgb, lum);
+    float stain = w.x * texture(stains_texture, p.yz * 0.5).r + w.y * texture(stains_texture, p.zx * 0.5).r
+                + w.z * texture(stains_texture, p.xy * 0.5).r;
+    return vec2(paper, 1.0 - stain);
+}
+#endif
+
 void main() {
     gbuffer_normal = vec4(normalize(v_view_normal), 1.0);
+#if PAPER_OBJECT
+    gbuffer_depth = vec4(-v_view_pos.z, surface_paper(), 1.0);
+#else
     gbuffer_depth = vec4(-v_view_pos.z, 0.0, 0.0, 1.0);
+#endif
     vec3 n = normalize(v_world_normal);
     vec3 l = normalize(light_pos - v_world_pos);
     vec3 v = normalize(view_pos - v_world_pos);

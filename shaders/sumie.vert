@@ -14,7 +14,8 @@ out vec3 v_world_normal;
 out vec3 v_view_pos;
 out vec3 v_view_normal;
 out vec2 v_uv;
-out vec3 v_model_pos;  // object space: what turns with the object (the ink look's pigment)
+out vec3 v_model_pos;     // object space: what turns with the object (the ink look's pigment, paper)
+out vec3 v_model_normal;
 
 void main() {
     vec4 world = model * vec4(in_position, 1.0);
@@ -24,5 +25,6 @@ void main() {
     v_view_normal = mat3(view) * v_world_normal;
     v_uv = in_uv;
     v_model_pos = in_position;
+    v_model_normal = in_normal;
     gl_Position = proj * view * world;
 }

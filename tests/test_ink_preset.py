@@ -253,3 +253,15 @@ def test_config_and_scene_presets(tmp_path):
     scene.write_text('preset = 3\n[[object]]\nmesh = "sphere-482"\n')
     with pytest.raises(ToolkitError, match="preset"):
         load_scene(scene)
+
+
+def test_a_scene_is_framed_to_its_extent_as_seen():
+    from toolkit.camera import framed_view
+
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-1, 1, (200, 3)) * [1.5, 0.6, 2.0] + [0.4, 0.0, -1.0]  # off centre, deep
+    for yaw in (0.0, 70.0):
+        cam = framed_view(Camera(yaw=yaw), points, 0.7, 4 / 3)
+        clip = np.c_[points, np.ones(len(points))] @ (cam.projection(4 / 3) @ cam.view()).T
+        ndc = np.abs(clip[:, :2] / clip[:, 3:4])
+        assert max(ndc[:, 0].max(), ndc[:, 1].max()) == pytest.approx(0.7, abs=0.005)  # fills, never crops

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -80,6 +82,25 @@ def test_parts_crossing_each_other_draw_their_intersection(gl, small_renderer):
     assert table.component.max() == 1 and len(table.intersections) >= 4
     image, obj, _, _ = _both(small_renderer, mesh, Camera(yaw=30, pitch=30))
     assert ev.edge_accuracy(obj, image.lines, tolerance=2.0)["f1"] >= 0.95
+
+
+def test_intersections_of_parts_with_near_misses_raise_no_numpy_warning():
+    # The ink look's still-life scene (an airplane, a sphere and a bone touching): candidate face
+    # pairs that do not cross made non-finite cut points and an "invalid value encountered in
+    # subtract" line in every run of the cell.
+    import warnings
+
+    from toolkit.mesh.core import merge_placed
+    from toolkit.rendering.scene import load_scene
+    scene = Path(__file__).resolve().parents[1] / "meshes" / "scene_ink_still_life.toml"
+    placements, _ = load_scene(scene)
+    mesh = merge_placed("still life", [get_mesh(p.mesh) for p in placements], [p.model for p in placements])
+    positions, faces = lt.weld(mesh)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        segments = lt.intersection_segments(positions[faces].astype(np.float64),
+                                            lt._components(faces, len(positions)))
+    assert np.isfinite(segments).all()
 
 
 def test_frame_border_is_not_a_contour(gl, small_renderer):

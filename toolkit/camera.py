@@ -89,6 +89,25 @@ def framed(camera: Camera, radius: float, fill: float) -> Camera:
     return Camera(camera.yaw, camera.pitch, distance, camera.fov, camera.near, camera.far)
 
 
+def framed_view(camera: Camera, points: np.ndarray, fill: float, aspect: float) -> Camera:
+    """The camera moved along its orbit so world `points` (N, 3), seen from its direction, span
+    `fill` of the frame height (and at most `fill` of its width): a scene framed as it is seen,
+    where the sphere about the origin that holds it is far larger than its view (bisection on
+    the distance: the projected extent shrinks as the camera backs away)."""
+    def extent(distance: float) -> float:
+        cam = Camera(camera.yaw, camera.pitch, distance, camera.fov, camera.near, camera.far)
+        clip = np.c_[points, np.ones(len(points))] @ (cam.projection(aspect) @ cam.view()).T
+        if np.any(clip[:, 3] <= camera.near):
+            return math.inf
+        ndc = np.abs(clip[:, :2] / clip[:, 3:4])
+        return float(max(ndc[:, 1].max(), ndc[:, 0].max()))
+    lo, hi = DISTANCE_RANGE
+    for _ in range(40):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if extent(mid) > fill else (lo, mid)
+    return Camera(camera.yaw, camera.pitch, hi, camera.fov, camera.near, camera.far)
+
+
 def px_per_unit(height: int = 768, distance: float = Camera.distance, fov: float = Camera.fov) -> float:
     """Screen pixels per world unit at the orbit centre (the default view unless given)."""
     return height / (2 * distance * math.tan(math.radians(fov) / 2))

@@ -124,10 +124,10 @@ def texture_overrides(pairs: list[str]) -> dict:
     return out
 
 
-def camera_from_args(args: argparse.Namespace, style=None, radius: float | None = None):
+def camera_from_args(args: argparse.Namespace, style=None, radius: float | None = None, points=None):
     """The view and light of the arguments; without --distance, a style with frame_fill frames a
-    sphere of `radius` (a unit-box mesh's by default)."""
-    from toolkit.camera import UNIT_RADIUS, Camera, Light, framed
+    sphere of `radius` (a unit-box mesh's by default) or, given world `points`, their view."""
+    from toolkit.camera import UNIT_RADIUS, Camera, Light, framed, framed_view
 
     check_size(args.width, args.height)
     try:
@@ -137,7 +137,8 @@ def camera_from_args(args: argparse.Namespace, style=None, radius: float | None 
     except ToolkitError as exc:
         raise ToolkitError("--" + exc.where.split(".")[-1].replace("position", "light"), exc.problem) from None
     if args.distance is None and style is not None and style.frame_fill > 0:
-        camera = framed(camera, UNIT_RADIUS if radius is None else radius, style.frame_fill)
+        camera = (framed_view(camera, points, style.frame_fill, args.width / args.height) if points is not None
+                  else framed(camera, UNIT_RADIUS if radius is None else radius, style.frame_fill))
     return camera, light
 
 

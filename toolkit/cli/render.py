@@ -33,7 +33,7 @@ def cmd_render(args: argparse.Namespace) -> None:
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
-    from toolkit.rendering.scene import framing_radius, load_scene
+    from toolkit.rendering.scene import load_scene, placed_extremes
 
     check_output(args.output)
     style = style_from_args(args)
@@ -42,8 +42,7 @@ def cmd_render(args: argparse.Namespace) -> None:
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, style)
         objects = [SceneObject(renderer.upload(get_mesh(p.mesh)), p.style, p.model) for p in placements]
-        camera, light = camera_from_args(args, effects, framing_radius([o.model for o in objects],
-                                                                      [o.gpu.radius for o in objects]))
+        camera, light = camera_from_args(args, effects, points=placed_extremes([(o.gpu, o.model) for o in objects]))
         renderer.draw_scene(objects, camera, light, effects)
         write_png(args.output, renderer.read())
         print(f"{args.output}: scene of {len(objects)} objects, {args.width}x{args.height}")

@@ -25,7 +25,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
     style_from_pairs(args.set)  # validates every pair (keys, types, ranges) with one-line errors
     fixed = {key.strip(): parse_value(key.strip(), text) for key, _, text in (p.partition("=") for p in args.set)}
     settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
-                            args.frames, args.seed, args.min_edge_f1)
+                            args.frames, args.seed, args.min_edge_f1, args.preset)
     out = Path(args.out or Path("results") / f"tune_{settings.name}")
     out.mkdir(parents=True, exist_ok=True)
     engine, experiment = engine_from_args(args), tune_experiment(settings)
@@ -53,6 +53,8 @@ def register(sub) -> None:
     p.add_argument("--trials", type=count(2), default=40)
     p.add_argument("--keys", type=lambda t: [k.strip() for k in t.split(",") if k.strip()], default=list(LOOK_KEYS),
                    help=f"style keys to tune, comma-separated (default: {','.join(LOOK_KEYS)})")
+    p.add_argument("--preset", choices=("faithful", "ink"), default="faithful",
+                   help="the style trials start from (default faithful, as the committed studies)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a fixed style value")
     p.add_argument("--min-edge-f1", type=float, help="edge F1 constraint (default: the starting style's)")
     p.add_argument("--width", type=count(512), default=1024)

@@ -129,10 +129,12 @@ def intersection_segments(triangles: np.ndarray, component: np.ndarray) -> np.nd
     lo = np.maximum(t_a.min(1), t_b.min(1))
     hi = np.minimum(t_a.max(1), t_b.max(1))
     ok = ok_a & ok_b & (hi > lo) & (np.linalg.norm(direction, axis=1) > 1e-12)
-    # The overlap of the two cuts, as points on seg_a (both lie on the planes' common line).
+    # The overlap of the two cuts, as points on seg_a (both lie on the planes' common line); only
+    # for crossing pairs: the others' cut points are not finite (a numpy warning on a scene).
+    seg_a, t_a, lo, hi = seg_a[ok], t_a[ok], lo[ok], hi[ok]
     span = np.where(np.abs(t_a[:, 1] - t_a[:, 0]) > 1e-30, t_a[:, 1] - t_a[:, 0], 1.0)
     ends = [seg_a[:, 0] + ((t - t_a[:, 0]) / span)[:, None] * (seg_a[:, 1] - seg_a[:, 0]) for t in (lo, hi)]
-    return np.stack(ends, axis=1)[ok].astype(np.float32)
+    return np.stack(ends, axis=1).astype(np.float32)
 
 
 def _candidate_pairs(triangles: np.ndarray, centroids: np.ndarray, radius: np.ndarray,

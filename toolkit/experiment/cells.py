@@ -24,14 +24,15 @@ def run_cell(experiment: Experiment, cell: Cell) -> dict:
     under `thumbnail`, which the collecting process writes: workers need not share its disk)."""
     from toolkit.mesh.catalog import TABLE_4_1
     from toolkit.rendering.bench import median_frame_ms, median_scene_ms
-    from toolkit.rendering.scene import framing_radius, is_scene
+    from toolkit.rendering.scene import is_scene, placed_extremes
 
     renderer = renderer_for(experiment)
     camera, light = cell.camera(), cell.lamp()
     timing = {"frames": experiment.render.frames, "warmup": experiment.render.warmup}
     if is_scene(cell.mesh):
         mesh, reports, gpu, objects, effects = scene_cell(renderer, cell)
-        camera = cell.camera(framing_radius([o.model for o in objects], [o.gpu.radius for o in objects]))
+        camera = cell.camera(points=placed_extremes([(o.gpu, o.model) for o in objects]),
+                             aspect=experiment.render.width / experiment.render.height)
         frame_ms = median_scene_ms(renderer, objects, camera, light, effects, **timing)
         renderer.draw_scene(objects, camera, light, effects)
         image, style = renderer.read(), effects

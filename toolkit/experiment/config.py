@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.camera import UNIT_RADIUS, Camera, Light, framed, rotation_y
+from toolkit.camera import UNIT_RADIUS, Camera, Light, framed, framed_view, rotation_y
 from toolkit.errors import ToolkitError
 from toolkit.evaluation.measure import METRIC_GROUPS
 from toolkit.files import read_toml
@@ -202,12 +202,14 @@ class Cell:
             steps.append(Step("resample", {"faces": int(self.preprocess["faces"])}))
         return steps
 
-    def camera(self, radius: float = UNIT_RADIUS) -> Camera:
-        """The cell's view; a style with frame_fill and a view without a distance is framed
-        around a sphere of `radius` (a mesh's unit box by default, a scene's extent)."""
+    def camera(self, radius: float = UNIT_RADIUS, *, points: np.ndarray | None = None, aspect: float = 4 / 3) -> Camera:
+        """The cell's view; a style with frame_fill and a view without a distance is framed:
+        around a sphere of `radius` (a mesh's own; the unit box's by default), or, given world
+        `points` (a scene's objects), to their extent as seen from the view."""
         camera = Camera(**{k: float(v) for k, v in self.view.items()})
         if self.style.frame_fill > 0 and "distance" not in self.view:
-            camera = framed(camera, radius, self.style.frame_fill)
+            camera = (framed(camera, radius, self.style.frame_fill) if points is None
+                      else framed_view(camera, points, self.style.frame_fill, aspect))
         return camera
 
     def lamp(self) -> Light:

@@ -20,7 +20,7 @@ import numpy as np
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment, cell_key, experiment_from_table
 from toolkit.rendering.presets import preset_style
-from toolkit.rendering.style import LOOK_KEYS, STYLE_FIELDS, Style
+from toolkit.rendering.style import LOOK_KEYS, STYLE_FIELDS
 from toolkit.report.tune import SCORES
 
 FEATURE_WIDTH = 512  # thumbnails at the likeness feature scale: the client re-scores them on other paintings
@@ -41,6 +41,7 @@ class TuneSettings:
     frames: int = 5
     seed: int = 0
     min_edge_f1: float | None = None  # None: the starting style's edge F1
+    preset: str = "faithful"          # the style trials start from (the committed studies' base)
 
     @property
     def name(self) -> str:
@@ -73,7 +74,7 @@ def tune_experiment(settings: TuneSettings) -> Experiment:
     if not 512 <= settings.width <= 8192 or not 16 <= settings.height <= 8192:
         raise ToolkitError("--width/--height", "tuning renders at least 512 px wide (the likeness feature scale)")
     return experiment_from_table({
-        "name": f"tune_{settings.name}", "seed": settings.seed, "meshes": [settings.mesh], "preset": "faithful",
+        "name": f"tune_{settings.name}", "seed": settings.seed, "meshes": [settings.mesh], "preset": settings.preset,
         "style": settings.fixed, "render": {"width": settings.width, "height": settings.height, "frames": settings.frames, "warmup": 1},
         "evaluation": {"metrics": ["tone", "edges"], "targets": str(settings.reference)},
         "report": {"thumbnail": FEATURE_WIDTH * settings.width // max(settings.width, settings.height),
@@ -163,7 +164,7 @@ def _requeue_interrupted(study) -> None:
 
 def run_tune(settings: TuneSettings, experiment: Experiment, out: Path, session, progress) -> tuple[Any, float]:
     """Run trials of `experiment` (`tune_experiment(settings)`) until `settings.trials` are
-    complete; returns (study, min edge F1). Trial 0 is the starting style (defaults with
+    complete; returns (study, min edge F1). Trial 0 is the starting style (the preset with
     `fixed`), so the front always holds it."""
     import optuna
 
@@ -223,11 +224,12 @@ def best_config(settings: TuneSettings, experiment: Experiment, best: dict) -> s
     """The best style as an experiment config (so `sumie run` and `render --config` take it)."""
     import tomli_w
 
+    base = preset_style(settings.preset)
     style = {k: v for k, v in vars(trial_cell(experiment, {k: best[k] for k in settings.keys}).style).items()
-             if v != getattr(Style(), k)}
+             if v != getattr(base, k)}
     return (f"# Tuned by sumie tune: {settings.mesh} towards {settings.reference}, trial {best['number']}\n"
             + tomli_w.dumps({"name": f"tune_{settings.name}_best", "seed": settings.seed, "meshes": [settings.mesh],
-                             "preset": "faithful", "style": style, "render": {"width": settings.width, "height": settings.height}}))
+                             "preset": settings.preset, "style": style, "render": {"width": settings.width, "height": settings.height}}))
 
 
 def write_outputs(study, experiment: Experiment, settings: TuneSettings, out: Path, min_f1: float, *,

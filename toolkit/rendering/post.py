@@ -49,9 +49,10 @@ class PostPasses:
     """The four full-screen passes and their intermediate textures, for one framebuffer size."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, width: int, height: int,
-                 paper_flat: moderngl.Texture, paper_stats: tuple[float, float]) -> None:
+                 paper_flat: moderngl.Texture, paper_stats: tuple[float, float],
+                 paper_mean: tuple[float, float, float]) -> None:
         self.ctx, self.programs, self.size = ctx, programs, (width, height)
-        self.paper_flat, self.paper_stats = paper_flat, paper_stats
+        self.paper_flat, self.paper_stats, self.paper_mean = paper_flat, paper_stats, paper_mean
 
         def target(components: int, dtype: str) -> moderngl.Framebuffer:
             tex = ctx.texture(self.size, components, dtype=dtype)
@@ -137,7 +138,8 @@ class PostPasses:
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
             brush: moderngl.Texture, paper: moderngl.TextureCube, stains: moderngl.TextureCube,
             paths: np.ndarray | None = None,
-            paper_tint: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> moderngl.Framebuffer:
+            paper_tint: tuple[float, float, float] = (1.0, 1.0, 1.0),
+            paper_on_surface: bool = False) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
         The passes are scissored to the objects' screen rectangle (plus line and bleed margins):
@@ -196,7 +198,8 @@ class PostPasses:
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
-            "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age},
+            "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age,
+            "paper_surface": int(paper_on_surface), "paper_mean": self.paper_mean},
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": self.paper_flat, "paper": paper})
         return self.out_fbo

@@ -20,7 +20,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         # Three soft washes with pooled edges, not ten bands; pigment unevenness; paper grain.
         "washes": True, "wet_edge": 0.6, "turbulence": 0.5, "bleed": 3.0, "granulation": 1.0,
         # Ink as scanned paintings hold it, paler with distance, on warm paper, the object small.
-        "ink_max": 0.85, "atmosphere": 0.3, "paper_tone": "rice", "paper_age": 0.8, "frame_fill": 0.75,
+        "ink_max": 0.85, "atmosphere": 0.3, "paper_tone": "rice", "paper_age": 0.8, "paper_space": "object",
+        "frame_fill": 0.75,
     },
 }
 DEFAULT = "ink"  # render, view and animate: the best look; reproductions name "faithful"

@@ -161,6 +161,7 @@ def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
         "LISTING8": int(style.listing8),
         "INTERIOR": int(style.interior),
         "WASH": int(style.washes),
+        "PAPER_OBJECT": int(style.paper_space == "object"),
     }
 
 
@@ -200,8 +201,10 @@ class Renderer:
         self.paper = self._cube(tex["paper"])
         self.paper_flat = self._texture(tex["paper"])
         self.stains = self._cube(tex["stains"])
+        self.stains_flat = self._texture(tex["stains"])
         lum = tex["paper"].astype(np.float64) @ [0.2126, 0.7152, 0.0722] / 255
         self.paper_stats = (float(lum.mean()), float(2 * lum.std()))
+        self.paper_mean = tuple(float(c) for c in tex["paper"].reshape(-1, 3).mean(axis=0) / 255)
         self.depth = ctx.depth_texture((width, height))
         self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)], depth_attachment=self.depth)
         self._gbuffer_fbo: moderngl.Framebuffer | None = None
@@ -267,7 +270,7 @@ class Renderer:
             "texture_luminance": style.texture_luminance, "alpha_threshold": style.alpha_threshold,
             "alpha_skip": style.alpha_skip, "wet_edge": style.wet_edge, "turbulence": style.turbulence,
             "tone_size": float(self.tone.width),
-            "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2,
+            "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4,
         }
 
     def _set_uniforms(self, program: moderngl.Program, style: Style, camera: Camera, light: Light,
@@ -350,6 +353,8 @@ class Renderer:
         self.brushes[style.brush].use(0)
         obj.gpu.texture.use(1)
         self.tone.use(2)
+        self.paper_flat.use(3)
+        self.stains_flat.use(4)
         self.ctx.enable(moderngl.DEPTH_TEST)
         if style.alpha:
             self.ctx.enable(moderngl.BLEND)
@@ -394,7 +399,7 @@ class Renderer:
                 from toolkit.rendering.post import PostPasses
 
                 self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
-                                        self.paper_flat, self.paper_stats)
+                                        self.paper_flat, self.paper_stats, self.paper_mean)
                 self._post.timed = self.timed
             normal, depth = self._scene_gbuffer_fbo().color_attachments
             paths = self._stroke_vertices(objects, camera, light, effects) if effects.contour_strokes else None
@@ -404,7 +409,8 @@ class Renderer:
                 [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
                 brush=self.brushes[effects.brush], paper=self.paper, stains=self.stains, paths=paths,
-                paper_tint=PAPER_TINTS[effects.paper_tone])
+                paper_tint=PAPER_TINTS[effects.paper_tone],
+                paper_on_surface=effects.paper_space == "object" and not own_pass)
 
     def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light, effects: Style) -> np.ndarray:
         """Every object's brush strokes along its contours this frame, as triangles (paths.py),
@@ -516,7 +522,7 @@ class Renderer:
         # moderngl rebinds the last bound framebuffer when it makes a new one: bind framebuffer 0
         # first, or the next renderer on this context would rebind a deleted one (GL error).
         self.ctx.detect_framebuffer(0).use()
-        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.stains, self.depth, self.fbo, self._sky_vao,
+        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.stains, self.stains_flat, self.depth, self.fbo, self._sky_vao,
                     *self.fbo.color_attachments]:
             obj.release()
         for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo, self._depth_fbo):

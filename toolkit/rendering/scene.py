@@ -91,6 +91,11 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
     return objects, effects
 
 
+def placed_extremes(gpus_and_models: list[tuple[object, np.ndarray]]) -> np.ndarray:
+    """(N, 3) world points whose projection bounds every placed object's (their hulls' vertices)."""
+    return np.concatenate([(gpu.extremes @ np.asarray(model).T)[:, :3] for gpu, model in gpus_and_models])
+
+
 def framing_radius(models: list[np.ndarray], radii: list[float]) -> float:
     """Radius about the origin of a sphere holding every placed object, each given by its model
     matrix and its own radius about its origin (frame_fill's; whatever the turn, nothing leaves it)."""

@@ -55,7 +55,8 @@ class Style:
     pressure: float = _num(0.4, 0.0, 1.0, "how much lit parts of a line thin (brush pressure follows light)")
     bleed: float = _num(0.0, 0.0, 6.0, "ink diffusion radius in pixels at stroke and tone edges")
     granulation: float = _num(0.0, 0.0, 1.0, "paper grain modulating ink (ink settles in the fibres)")
-    paper_space: str = _choice("world", ("world", "screen"), "paper grain fixed to the world/surfaces or to the screen")
+    paper_space: str = _choice("world", ("world", "screen", "object"),
+                               "paper grain fixed to the world, to the screen, or on objects to their surface (turns with them)")
     atmosphere: float = _num(0.0, 0.0, 1.0, "distant objects lighter and their lines thinner (Kang et al.)")
     # The ink look (toolkit/rendering/presets.py's "ink" preset turns these on).
     contour_strokes: bool = _flag(False, "brush strokes along the mesh's linked contour, crease and boundary edges")
@@ -76,7 +77,7 @@ class Style:
     def ink_effects(self) -> bool:
         """Whether ink is re-laid on the paper (shaders/ink.frag runs): bleed, granulation,
         atmosphere, screen-fixed paper, paler darkest ink, a paper tone or age."""
-        return (self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0 or self.paper_space == "screen"
+        return (self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0 or self.paper_space != "world"
                 or self.ink_max < 1.0 or self.paper_tone != "white" or self.paper_age > 0)
 
     @property
