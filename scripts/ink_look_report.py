@@ -1,5 +1,5 @@
 """Issue 13's targets from the ink_look runs: results/ink_look/targets.md and the contact sheet of
-ink renders beside reference paintings at the same size (sheet_vs_paintings.png).
+ink renders beside reference paintings at the same size (sheet_vs_paintings.jpg).
 
 Usage: .venv/bin/python scripts/ink_look_report.py REFERENCES_DIR
 Reads results/ink_look, results/ink_look_4k and results/ink_look_turntable (scripts/run_ink_look.sh).
@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from toolkit.evaluation import references as refs
-from toolkit.images import read_rgb, write_png
+from toolkit.images import read_rgb
 
 RESULTS = Path("results")
 
@@ -81,17 +81,21 @@ def turntable() -> list[str]:
     return lines
 
 
+SHEET_SUBJECTS = ("bunny", "cow", "bone", "sphere-482", "cartoon-airplane", "airplane", "bamboo",
+                  "meshes/scene_ink_grove.toml", "meshes/scene_ink_pair.toml", "meshes/scene_ink_still_life.toml")
+
+
 def sheet(ref_dir: Path, out: Path) -> None:
-    """Ink renders (top rows) and paintings (bottom rows), each scaled to 512 px wide, 5 per row."""
-    ink = [r for r in rows("ink_look") if r["part"] == "ink"][:10]
-    images = [read_rgb(RESULTS / "ink_look" / "renders" / f"{r['key']}.png") for r in ink]
-    paintings = sorted(ref_dir.glob("*.jpg"))[:10]
-    images += [read_rgb(p) for p in paintings]
-    tiles = [cv2.resize(im, (512, 384), interpolation=cv2.INTER_AREA) for im in images]
+    """Ink renders (top two rows) and ten paintings (bottom two), all as 384 x 288 tiles, 5 a row
+    (JPEG: a PNG of it is 6 MB)."""
+    ink = {r["mesh"]: r for r in rows("ink_look") if r["part"] == "ink"}
+    images = [read_rgb(RESULTS / "ink_look" / "renders" / f"{ink[m]['key']}.png") for m in SHEET_SUBJECTS if m in ink]
+    images += [read_rgb(p) for p in sorted(ref_dir.glob("*.jpg"))[:10]]
+    tiles = [cv2.resize(im, (384, 288), interpolation=cv2.INTER_AREA) for im in images]
     while len(tiles) % 5:
-        tiles.append(np.full((384, 512, 3), 255, np.uint8))
+        tiles.append(np.full((288, 384, 3), 255, np.uint8))
     grid = np.vstack([np.hstack(tiles[i:i + 5]) for i in range(0, len(tiles), 5)])
-    write_png(out, grid)
+    cv2.imwrite(str(out), np.ascontiguousarray(grid[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, 90])
 
 
 def main(ref_dir: Path) -> None:
@@ -104,7 +108,7 @@ def main(ref_dir: Path) -> None:
             text += [f"## {title} (results/{run})", "", *summarise(run, ref_features), ""]
     text += ["## Turntables, 1024x768 (results/ink_look_turntable)", "", *turntable(), ""]
     (RESULTS / "ink_look" / "targets.md").write_text("\n".join(text))
-    sheet(ref_dir, RESULTS / "ink_look" / "sheet_vs_paintings.png")
+    sheet(ref_dir, RESULTS / "ink_look" / "sheet_vs_paintings.jpg")
     print("\n".join(text))
 
 
