@@ -2,8 +2,7 @@
 // One brush stroke's ink: hidden where the surface in front of its centreline is nearer (the
 // G-buffer's depth over a 3x3 window), a soft edge, and dry-brush streaks along the stroke at
 // its sides and through its tail, as the brush runs dry. Written with MAX blending.
-uniform sampler2D g_normal;      // w = 1 on an object
-uniform sampler2D g_depth;       // linear view depth
+uniform sampler2D g_depth;       // linear view depth, 0 off the objects
 uniform sampler2D brush_texture; // the brush's bristle streaks: x along, y across
 uniform float depth_tolerance;   // relative
 uniform float dry;               // 0 wet .. 1 dry
@@ -26,7 +25,8 @@ void main() {
     for (int dy = -1; dy <= 1; ++dy) {
         for (int dx = -1; dx <= 1; ++dx) {
             ivec2 q = clamp(c + ivec2(dx, dy), ivec2(0), size - 1);
-            float d = texelFetch(g_normal, q, 0).w > 0.5 ? texelFetch(g_depth, q, 0).x : 1e9;
+            float d = texelFetch(g_depth, q, 0).x;      // 0 where no object was drawn (cleared)
+            d = d > 0.0 ? d : 1e9;
             farthest = max(farthest, d);
         }
     }

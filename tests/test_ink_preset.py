@@ -265,3 +265,21 @@ def test_a_scene_is_framed_to_its_extent_as_seen():
         clip = np.c_[points, np.ones(len(points))] @ (cam.projection(4 / 3) @ cam.view()).T
         ndc = np.abs(clip[:, :2] / clip[:, 3:4])
         assert max(ndc[:, 0].max(), ndc[:, 1].max()) == pytest.approx(0.7, abs=0.005)  # fills, never crops
+
+
+@pytest.mark.parametrize("size", [(1.0, 1.0), (1.0, 0.6)])
+def test_a_square_or_wide_open_sheet_is_not_a_thin_part(size):
+    # An open square's boundary squared over its area is 16, above the strip ratio; its spine is
+    # not long for its width, so it keeps its polygons and outlines (a wide leaf, a sail, a page).
+    from toolkit.mesh.core import make_mesh
+    from toolkit.rendering.thinparts import find_thin_parts
+
+    n = 12
+    u, v = np.meshgrid(np.linspace(0, size[0], n), np.linspace(0, size[1], n), indexing="ij")
+    vertices = np.c_[u.ravel(), v.ravel(), 0.05 * np.sin(3 * u.ravel())]
+    a = (np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None]).ravel()
+    faces = np.r_[np.c_[a, a + n, a + 1], np.c_[a + 1, a + n, a + n + 1]]
+    sheet = make_mesh("sheet", vertices, faces)
+    assert not find_thin_parts(edge_graph(sheet)).faces.any()
+    strip = make_mesh("strip", vertices * [1.0, 0.12, 1.0], faces)  # the same grid, 8x longer than wide
+    assert find_thin_parts(edge_graph(strip)).faces.all()

@@ -182,25 +182,24 @@ def _cut(lines: Polylines, owner: np.ndarray, at_vertex: np.ndarray, style: Stro
     chance = np.minimum(length / np.maximum(edges_on_screen, 1) / max(style.length * scale, 1e-6), 1.0)
     cut = (at_vertex & (position >= 2) & (position < np.repeat(count, count) - 2)
            & (position_hash(owner, style.seed) < chance))
-    pieces, line_of = [], []
-    for first, n in zip(starts, count):   # a loop over chains, cuts vectorised inside
-        cuts = first + np.flatnonzero(cut[first:first + n])
-        if len(cuts):
-            cuts = cuts[np.r_[True, np.diff(cuts) >= 3]]
-        lift = position_hash(owner[cuts], style.seed + 2) < style.gaps
-        reach = style.width * scale * np.where(lift, 1.0, -2.0)
-        begin = np.r_[first, first + np.searchsorted(s[first:first + n], s[cuts] + reach)]
-        end = np.r_[cuts, first + n - 1]
-        k = np.arange(len(begin))
-        begin = np.maximum.accumulate(begin - k) + k  # each stroke starts after the one before
-        for a, b in zip(begin, end):
-            if b > a:
-                pieces.append(np.arange(a, b + 1))
-                line_of.append(len(pieces) - 1)
-    if not pieces:
-        return lines.take(np.zeros(0, int), np.zeros(0, int))
-    index = np.concatenate(pieces)
-    return lines.take(index, np.repeat(np.arange(len(pieces)), [len(p) for p in pieces]))
+    cand = np.flatnonzero(cut)
+    same_chain = np.r_[False, lines.line[cand[1:]] == lines.line[cand[:-1]]][:len(cand)]
+    cand = cand[~same_chain | np.r_[True, np.diff(cand) >= 3][:len(cand)]]   # lifts at least 3 points apart
+    lift = position_hash(owner[cand], style.seed + 2) < style.gaps
+    reach = style.width * scale * np.where(lift, 1.0, -2.0)
+    laid_out = s + lines.line * 1e7  # chains end to end, far apart: one searchsorted serves them all
+    ends = starts + count - 1
+    # Stroke k of a chain runs from its start (or just past lift k-1) to lift k (or its end).
+    begin = np.r_[starts, np.searchsorted(laid_out, laid_out[cand] + reach)][np.argsort(np.r_[starts, cand + 0.5],
+                                                                                            kind="stable")]
+    end = np.sort(np.r_[cand, ends])
+    k = np.arange(len(begin))
+    begin = np.maximum.accumulate(begin - k) + k  # each stroke starts after the one before
+    keep = end > begin
+    begin, end = begin[keep], end[keep]
+    sizes = end - begin + 1
+    index = np.arange(sizes.sum()) - np.repeat(np.cumsum(sizes) - sizes, sizes) + np.repeat(begin, sizes)
+    return lines.take(index, np.repeat(np.arange(len(sizes)), sizes))
 
 
 def _thin_strokes(thin: ThinParts, to_eye: np.ndarray, to_clip: np.ndarray, size: tuple[int, int],

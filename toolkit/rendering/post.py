@@ -100,8 +100,7 @@ class PostPasses:
         with self.timed(frag):
             self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
 
-    def _paths(self, vertices: np.ndarray, style: Style, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
-               brush: moderngl.Texture) -> None:
+    def _paths(self, vertices: np.ndarray, style: Style, g_depth: moderngl.Texture, brush: moderngl.Texture) -> None:
         """Contour strokes (paths.py's triangles) into path_fbo, MAX-blended: overlaps do not
         darken twice. Cleared every frame, so no stroke of an earlier frame remains."""
         self.path_fbo.scissor = None
@@ -119,7 +118,7 @@ class PostPasses:
         program = self.programs.get("path.vert", "path.frag")
         if -1 not in self._vaos:
             self._vaos[-1] = self.ctx.vertex_array(program, [(self._path_vbo, "2f 2f 1f 1f 1f 1f 1f 1f", *PATH_ATTRIBUTES)])
-        for unit, (name, tex) in enumerate((("g_normal", g_normal), ("g_depth", g_depth), ("brush_texture", brush))):
+        for unit, (name, tex) in enumerate((("g_depth", g_depth), ("brush_texture", brush))):
             tex.use(unit)
             program[name].value = unit
         program["size"].value = self.size
@@ -176,7 +175,7 @@ class PostPasses:
             self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
         if paths is not None:
-            self._paths(paths, style, g_normal, g_depth, brush)
+            self._paths(paths, style, g_depth, brush)
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
         compose = not style.ink_effects
         if not compose:  # ink.frag reads up to the bleed radius past the rectangle: no stale texels there

@@ -1,8 +1,9 @@
 """Thin open parts of a mesh (leaves, blades, ribbons) found from its geometry, each reduced to
 a spine with a width, so the ink look paints it as one tapered stroke instead of outlining its
-polygons. A part is thin when it is open and its boundary is long for its area (a strip's
+polygons. A part is thin when it is open, its boundary is long for its area (a strip's
 perimeter squared over its area is ~4 x length / width; a tube's rim gives ~4 pi d / L, a
-closed body none).
+closed body none) and its spine is long for its width (a square sheet's ratio is 16, but it is
+no blade).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import numpy as np
 from toolkit.rendering.contours import EdgeGraph
 
 STATIONS = 9            # points along each spine
-THIN_RATIO = 15.0       # boundary length squared / area above which an open part is thin (length ~4 widths)
+THIN_RATIO = 15.0       # boundary length squared / area above which an open part may be thin
+ELONGATION = 3.0        # and its spine at least this many times its widest width (a square sheet is not)
 
 
 @dataclass(frozen=True)
@@ -43,14 +45,18 @@ def find_thin_parts(graph: EdgeGraph) -> ThinParts:
     face_area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     area = np.bincount(label, face_area, minlength=label.max() + 1)
     thin = (boundary ** 2 > THIN_RATIO * np.maximum(area, 1e-12)) & (boundary > 0)
-    faces = thin[label]
     spines, sides = [], []
     adjacency = coo_matrix((length, (graph.ends[:, 0], graph.ends[:, 1])), shape=(len(graph.positions),) * 2).tocsr()
     for part in np.flatnonzero(thin):
         ids = np.unique(graph.corners[label == part])
         spine, side = _spine(graph.positions[ids], adjacency[ids][:, ids], dijkstra)
+        length = float(np.linalg.norm(np.diff(spine, axis=0), axis=1).sum())
+        if length < ELONGATION * 2 * float(np.linalg.norm(side, axis=1).max()):
+            thin[part] = False
+            continue
         spines.append(spine)
         sides.append(side)
+    faces = thin[label]
     empty = np.zeros((0, STATIONS, 3))
     return ThinParts(faces, np.array(spines) if spines else empty, np.array(sides) if sides else empty)
 
