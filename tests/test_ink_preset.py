@@ -283,3 +283,40 @@ def test_a_square_or_wide_open_sheet_is_not_a_thin_part(size):
     assert not find_thin_parts(edge_graph(sheet)).faces.any()
     strip = make_mesh("strip", vertices * [1.0, 0.12, 1.0], faces)  # the same grid, 8x longer than wide
     assert find_thin_parts(edge_graph(strip)).faces.all()
+
+
+@pytest.mark.parametrize("text", [
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",                                          # one triangle
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 2 5\n",    # a non-manifold edge
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",                        # a flat quad
+], ids=["triangle", "non-manifold", "quad"])
+def test_small_open_meshes_render_in_the_ink_preset(tmp_path, capsys, text):
+    # A lone triangle counted as a thin part, so the body's index buffer was empty and the
+    # render a moderngl traceback (found trying the default preset on tiny inputs).
+    from toolkit.cli.main import main
+    from toolkit.images import read_rgb
+
+    mesh = tmp_path / "m.obj"
+    mesh.write_text(text)
+    out = tmp_path / "m.png"
+    assert main(["render", str(mesh), "-o", str(out), "--width", "96", "--height", "72"]) == 0
+    image = read_rgb(out).astype(float)
+    assert image.std() > 2  # something drawn on the paper
+
+
+def test_a_mesh_that_is_all_thin_parts_draws_its_strokes(renderers):
+    from toolkit.mesh.core import make_mesh, normalise
+
+    n = 12
+    u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 0.12, n), indexing="ij")
+    a = (np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None]).ravel()
+    strip = normalise(make_mesh("strip", np.c_[u.ravel(), v.ravel(), 0.05 * np.sin(3 * u.ravel())],
+                                np.r_[np.c_[a, a + n, a + 1], np.c_[a + 1, a + n, a + n + 1]]))
+    r = renderers[(320, 240)]
+    gpu = r.upload(strip)
+    assert gpu.thin_parts.faces.all()
+    cam = ink_camera(gpu)
+    with_strokes = r.render(gpu, INK, cam).astype(float)
+    without = r.render(gpu, INK.updated(contour_strokes=False), cam).astype(float)
+    gpu.release()
+    assert (with_strokes.mean(axis=2) < without.mean(axis=2) - 40).sum() > 100  # the blade's stroke

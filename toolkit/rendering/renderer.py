@@ -72,9 +72,13 @@ class GpuMesh:
 
         return find_thin_parts(self.edge_graph)
 
-    def vao(self, ctx: moderngl.Context, program: moderngl.Program, *, body: bool = False) -> moderngl.VertexArray:
+    def vao(self, ctx: moderngl.Context, program: moderngl.Program, *,
+            body: bool = False) -> moderngl.VertexArray | None:
         """The vertex array of `program`; `body`: without the faces of thin parts (they are
-        painted as strokes), whose index buffer is made on first use."""
+        painted as strokes), whose index buffer is made on first use; None when every face is
+        a thin part's (nothing of the body to draw)."""
+        if body and self.thin_parts.faces.all():
+            return None
         if body and self.thin_parts.faces.any():
             key = (id(program), "body")
             if key not in self.vaos:
@@ -343,7 +347,9 @@ class Renderer:
         for gpu, model, culling, body in items:
             program["model"].write(mat4_bytes(model))
             (self.ctx.enable if culling else self.ctx.disable)(moderngl.CULL_FACE)
-            gpu.vao(self.ctx, program, body=body).render(moderngl.TRIANGLES)
+            vao = gpu.vao(self.ctx, program, body=body)
+            if vao is not None:
+                vao.render(moderngl.TRIANGLES)
 
     def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light) -> None:
         """The dissertation's pass for one object (listing 8 with listing 6's GL state)."""
@@ -366,7 +372,9 @@ class Renderer:
             self.ctx.cull_face = "back"
         else:
             self.ctx.disable(moderngl.CULL_FACE)
-        obj.gpu.vao(self.ctx, program, body=style.thin_strokes).render(moderngl.TRIANGLES)
+        vao = obj.gpu.vao(self.ctx, program, body=style.thin_strokes)
+        if vao is not None:
+            vao.render(moderngl.TRIANGLES)
 
     @current
     def draw_scene(self, objects: list[SceneObject], camera: Camera, light: Light = Light(),

@@ -17,6 +17,7 @@ from toolkit.rendering.contours import EdgeGraph
 STATIONS = 9            # points along each spine
 THIN_RATIO = 15.0       # boundary length squared / area above which an open part may be thin
 ELONGATION = 3.0        # and its spine at least this many times its widest width (a square sheet is not)
+MIN_POSITIONS = 2 * STATIONS  # fewer points give no spine to speak of (a lone triangle is no leaf)
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,9 @@ def find_thin_parts(graph: EdgeGraph) -> ThinParts:
     adjacency = coo_matrix((length, (graph.ends[:, 0], graph.ends[:, 1])), shape=(len(graph.positions),) * 2).tocsr()
     for part in np.flatnonzero(thin):
         ids = np.unique(graph.corners[label == part])
+        if len(ids) < MIN_POSITIONS:
+            thin[part] = False
+            continue
         spine, side = _spine(graph.positions[ids], adjacency[ids][:, ids], dijkstra)
         length = float(np.linalg.norm(np.diff(spine, axis=0), axis=1).sum())
         if length < ELONGATION * 2 * float(np.linalg.norm(side, axis=1).max()):
