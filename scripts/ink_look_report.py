@@ -40,8 +40,9 @@ def summarise(run: str, ref_features: list[dict]) -> list[str]:
     lo_cov, hi_cov = (f([r["coverage"] for r in ref_features]) for f in (min, max))
     ref_wv = float(np.median([r["width_variation"] for r in ref_features]))
     table = ["| preset | renders | inside references | likeness median | coverage in paintings' range "
-             f"[{lo_cov:.2f}, {hi_cov:.2f}] | tone EMD median | edge F1 >= 0.90 | one stroke >= 0.8 of contour | "
-             f"width variation >= paintings' median {ref_wv:.3f} | frame ms median |", "|" + "---|" * 10]
+             f"[{lo_cov:.2f}, {hi_cov:.2f}] | tone EMD median | edge F1 >= 0.90 | one stroke >= 0.8 of each contour | "
+             f"one line >= 0.8 of the whole contour | width variation >= paintings' median {ref_wv:.3f} | "
+             "frame ms median |", "|" + "---|" * 11]
     by_part = {}
     for row in rows(run):
         by_part.setdefault(row["part"], []).append(row)
@@ -58,7 +59,9 @@ def summarise(run: str, ref_features: list[dict]) -> list[str]:
             f"{np.median(num('painting_likeness')):.3f} | "
             f"{share([lo_cov <= f['coverage'] <= hi_cov for f in feats])} | "
             f"{np.median(num('tone_emd_median')):.3f} | {share([v >= 0.9 for v in num('edge_f1')])} "
-            f"(median {np.median(num('edge_f1')):.3f}) | {share([v >= 0.8 for v in num('contour_covered_by_one')])} "
+            f"(median {np.median(num('edge_f1')):.3f}) | {share([v >= 0.8 for v in num('contour_covered_each')])} "
+            f"(median {np.median(num('contour_covered_each')):.3f}) | "
+            f"{share([v >= 0.8 for v in num('contour_covered_by_one')])} "
             f"(median {np.median(num('contour_covered_by_one')):.3f}) | "
             f"{share([f['width_variation'] >= ref_wv for f in feats])} (median "
             f"{np.median([f['width_variation'] for f in feats]):.3f}) | {medians[part]:.1f} |")

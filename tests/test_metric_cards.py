@@ -102,6 +102,19 @@ def test_gaps_in_the_contour_lower_single_stroke_cover_and_add_breaks():
     assert gapped["contour_covered_by_one"] < 0.6 and gapped["contour_breaks_per_100px"] > 0.0
 
 
+def test_each_contour_drawn_by_its_own_stroke_scores_one_and_a_break_in_each_lowers_it():
+    # Two separate contours, each drawn whole by its own line: every contour is covered by one
+    # stroke (the target of issue 13), though no single line covers both.
+    truth = np.zeros((100, 200), bool)
+    truth[20, 10:90] = truth[80, 110:190] = True
+    both = ev.contour_continuity(truth, truth, tolerance=1.0)
+    assert both["contour_covered_each"] == 1.0 and both["contour_covered_by_one"] == pytest.approx(0.5)
+    broken = truth.copy()
+    broken[20, 48:53] = broken[80, 148:153] = False  # each contour now drawn as two halves
+    halves = ev.contour_continuity(broken, truth, tolerance=1.0)
+    assert 0.45 < halves["contour_covered_each"] < 0.6
+
+
 def test_cutting_strokes_raises_endpoints_and_count():
     image = stroke(canvas(), (20, 128), (236, 128), 3)
     cut = image.copy()

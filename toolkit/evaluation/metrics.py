@@ -233,21 +233,40 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
     -------
     dict
         ``contour_covered_by_one``: fraction in [0, 1] of contour pixels covered by the single
-        line component covering most of them; ``contour_breaks_per_100px``: connected runs of
-        uncovered contour pixels per 100 contour pixels.
+        line component covering most of them; ``contour_covered_each``: the same for each
+        contour (8-connected piece of the truth of at least MIN_CONTOUR_PX), by the line
+        covering most of that contour, averaged weighted by length; ``contour_breaks_per_100px``:
+        connected runs of uncovered contour pixels per 100 contour pixels.
     """
     n = max(int(contour.sum()), 1)
     box = bounding_slices(lines | contour, 0)  # every line component and contour pixel lies in it
     lines, contour = lines[box], contour[box]
     labels = measure.label(lines, connectivity=2)
     if labels.max() == 0:
-        return {"contour_covered_by_one": 0.0, "contour_breaks_per_100px": 100.0 * measure.label(contour, connectivity=2).max() / n}
+        return {"contour_covered_by_one": 0.0, "contour_covered_each": 0.0,
+                "contour_breaks_per_100px": 100.0 * measure.label(contour, connectivity=2).max() / n}
     dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
     nearest = labels[iy, ix]
     covered = contour & (dist <= tolerance)
     counts = np.bincount(nearest[covered], minlength=labels.max() + 1)
     gaps = measure.label(contour & ~covered, connectivity=2).max()
-    return {"contour_covered_by_one": float(counts.max() / n), "contour_breaks_per_100px": 100.0 * gaps / n}
+    return {"contour_covered_by_one": float(counts.max() / n),
+            "contour_covered_each": _covered_each(contour, covered, nearest, labels.max()),
+            "contour_breaks_per_100px": 100.0 * gaps / n}
+
+
+MIN_CONTOUR_PX = 10  # truth pieces shorter than this are specks, not contours a stroke should follow
+
+
+def _covered_each(contour: np.ndarray, covered: np.ndarray, nearest: np.ndarray, n_lines: int) -> float:
+    """Length-weighted mean over the contours of the share the best single line covers."""
+    pieces = measure.label(contour, connectivity=2)
+    length = np.bincount(pieces.ravel())
+    by_line = np.bincount(pieces[covered] * (n_lines + 1) + nearest[covered],
+                          minlength=len(length) * (n_lines + 1)).reshape(len(length), n_lines + 1)
+    kept = np.flatnonzero(length >= MIN_CONTOUR_PX)
+    kept = kept[kept > 0]
+    return float(by_line[kept].max(axis=1).sum() / length[kept].sum()) if len(kept) else 0.0
 
 
 def edge_accuracy(lines: np.ndarray, truth: np.ndarray, *, tolerance: float = 2.0) -> dict[str, float]:

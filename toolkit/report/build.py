@@ -13,8 +13,8 @@ from toolkit.files import write_text_atomic
 from toolkit.report.labels import label
 from toolkit.report.tables import fmt, markdown_table, write_csv_and_latex
 
-KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_breaks_per_100px", "ssim", "psnr_db",
-               "faceting_index", "back_face_leak", "painting_likeness", "tone_emd_median", "coverage",
+KEY_METRICS = ["edge_f1", "contour_covered_by_one", "contour_covered_each", "contour_breaks_per_100px", "ssim",
+               "psnr_db", "faceting_index", "back_face_leak", "painting_likeness", "tone_emd_median", "coverage",
                "endpoints_per_100px"]
 BASE = ["mesh", "recipe", "vertices", "thesis_vertices", "faces", "preprocess_s", "frame_ms", "thesis_fps"]
 FILES_README = """# {name}

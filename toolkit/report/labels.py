@@ -15,6 +15,7 @@ METRIC_LABELS: dict[str, tuple[str, str, str]] = {
     "hausdorff_max_pct": ("Hausdorff max", "% diag", DOWN),
     "edge_precision": ("edge precision", "", UP), "edge_recall": ("edge recall", "", UP), "edge_f1": ("edge F1", "", UP),
     "contour_covered_by_one": ("contour by one stroke", "", UP),
+    "contour_covered_each": ("each contour by one stroke", "", UP),
     "contour_breaks_per_100px": ("contour breaks", "/100 px", DOWN),
     "ssim": ("SSIM", "", UP), "psnr_db": ("PSNR", "dB", UP), "faceting_index": ("faceting", "", DOWN),
     "back_face_leak": ("back-face leak", "", DOWN), "painting_likeness": ("painting likeness", "", UP),
