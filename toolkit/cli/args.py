@@ -81,7 +81,8 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
     p.add_argument("--light", type=vec3, default=light.position, help="world position x,y,z")
     p.add_argument("--preset", choices=tuple(PRESETS), default=None,
-                   help=f"the style's base (default: the --config's preset, else {DEFAULT_PRESET}; faithful = the dissertation)")
+                   help=f"the style's base (default: the --config's preset, else {DEFAULT_PRESET}; "
+                        "faithful = the dissertation)")
     p.add_argument("--config", metavar="TOML", help="start from the [style] table of a config (e.g. a tune's best.toml)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter (over --config)")
     p.add_argument("--texture", action="append", default=[], metavar="NAME=PNG",

@@ -76,7 +76,8 @@ def edge_graph(mesh: Mesh) -> EdgeGraph:
 CURVE_SAMPLES = 4  # points per smooth contour edge (the edge's ends included once)
 
 
-def curved_edges(graph: EdgeGraph, a: np.ndarray, b: np.ndarray, *, crease_angle: float) -> tuple[np.ndarray, np.ndarray]:
+def curved_edges(graph: EdgeGraph, a: np.ndarray, b: np.ndarray, *,
+                 crease_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Points on the edges a[i] -> b[i] as the smooth surface their vertex normals describe,
     CURVE_SAMPLES per edge from a (b excluded), and each point's normal: smooth edges (dihedral
     below `crease_angle`) become PN-triangle cubic edge curves (Vlachos et al. 2001: tangents at

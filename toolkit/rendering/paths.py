@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.rendering.contours import CURVE_SAMPLES, EdgeGraph, chains, curved_edges, line_edges
+from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
 
-REFERENCE_ROWS = 768     # widths and lengths are given at this height
 VERTEX_FLOATS = 10       # pos_px 2, centre_px 2, depth, across, u, t, width, ink
 
 
@@ -80,7 +80,8 @@ def _smooth(points: np.ndarray, line: np.ndarray, passes: int = 2) -> np.ndarray
     inner = ~(first | last)
     for _ in range(passes):
         smoothed = points.copy()
-        smoothed[inner] = (points[np.flatnonzero(inner) - 1] + 2 * points[inner] + points[np.flatnonzero(inner) + 1]) / 4
+        i = np.flatnonzero(inner)
+        smoothed[i] = (points[i - 1] + 2 * points[i] + points[i + 1]) / 4
         points = smoothed
     return points
 
@@ -242,4 +243,5 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> np.ndarray:
     left, right = np.c_[p + normal * half, common], np.c_[p - normal * half, common]
     left[:, 5], right[:, 5] = 1.0, -1.0
     i = np.flatnonzero(~last)  # a segment from each point but a stroke's last
-    return np.stack([left[i], right[i], left[i + 1], right[i], right[i + 1], left[i + 1]], axis=1).reshape(-1, VERTEX_FLOATS)
+    quads = np.stack([left[i], right[i], left[i + 1], right[i], right[i + 1], left[i + 1]], axis=1)
+    return quads.reshape(-1, VERTEX_FLOATS)

@@ -14,12 +14,11 @@ import numpy as np
 from toolkit.camera import Camera, Light
 from toolkit.rendering.gl import mat4_bytes
 from toolkit.rendering.shaders import ProgramCache
-from toolkit.rendering.style import Style
+from toolkit.rendering.style import REFERENCE_ROWS, Style
 
 BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
 PATH_DEPTH_TOLERANCE = 0.01  # a stroke's centreline this much (relative) behind the surface still shows
-REFERENCE_ROWS = 768     # line widths are given at this height and scale with the output
 PATH_ATTRIBUTES = ("in_pos", "in_centre", "in_depth", "in_across", "in_u", "in_t", "in_width", "in_ink")
 
 
@@ -117,7 +116,8 @@ class PostPasses:
         self._path_vbo.write(data)
         program = self.programs.get("path.vert", "path.frag")
         if -1 not in self._vaos:
-            self._vaos[-1] = self.ctx.vertex_array(program, [(self._path_vbo, "2f 2f 1f 1f 1f 1f 1f 1f", *PATH_ATTRIBUTES)])
+            layout = "2f 2f 1f 1f 1f 1f 1f 1f"
+            self._vaos[-1] = self.ctx.vertex_array(program, [(self._path_vbo, layout, *PATH_ATTRIBUTES)])
         for unit, (name, tex) in enumerate((("g_depth", g_depth), ("brush_texture", brush))):
             tex.use(unit)
             program[name].value = unit
@@ -189,7 +189,8 @@ class PostPasses:
             "depth_range": depth_range, "screen_edges": int(style.screen_edges),
             "stroke_brush": int(style.stroke_brush), "compose": int(compose), "paths": int(paths is not None),
             "paper_tint": paper_tint, "paper_age": style.paper_age},
-            {"stains": stains, "dist_h": self.h_fbo.color_attachments[0], "path_ink": self.path_fbo.color_attachments[0], "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
+            {"stains": stains, "dist_h": self.h_fbo.color_attachments[0], "path_ink": self.path_fbo.color_attachments[0],
+             "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper})
         if compose:
             return self.out_fbo
@@ -197,7 +198,8 @@ class PostPasses:
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
-            "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age,
+            "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max,
+            "paper_age": style.paper_age,
             "paper_surface": int(paper_on_surface), "paper_mean": self.paper_mean},
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": self.paper_flat, "paper": paper})

@@ -15,7 +15,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "ink": {
         # No N.V band (the sphere-mapped brush read as chrome): strokes along the contours instead.
         "unlit_outline": 0.0, "lit_outline": 0.0, "depth_prepass": True,
-        "contour_strokes": True, "thin_strokes": True, "line_width": 9.0, "taper": 0.8, "pressure": 0.45, "stroke_jitter": 0.7,
+        "contour_strokes": True, "thin_strokes": True, "line_width": 9.0, "taper": 0.8, "pressure": 0.45,
+        "stroke_jitter": 0.7,
         "stroke_length": 220.0, "stroke_gaps": 0.15, "brush": 2, "dry_brush": 0.9, "crease_angle": 50.0,
         # Three soft washes with pooled edges, not ten bands; pigment unevenness; paper grain.
         "washes": True, "wet_edge": 0.6, "turbulence": 0.5, "bleed": 3.0, "granulation": 1.0,

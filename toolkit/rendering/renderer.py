@@ -300,8 +300,7 @@ class Renderer:
         """Front-most normals and depth of all objects in a pass of their own: the pre-pass and
         the screen-space passes' input at once, where a colour pass may discard fragments."""
         with self.timed("gbuffer (pre-pass)"):
-            self._draw_gbuffer(self._scene_gbuffer_fbo(), [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects],
-                               camera)
+            self._draw_gbuffer(self._scene_gbuffer_fbo(), self._gbuffer_items(objects), camera)
 
     def _colour_targets(self) -> moderngl.Framebuffer:
         """The colour pass's framebuffer with the scene G-buffer's textures as extra targets
@@ -329,8 +328,13 @@ class Renderer:
         if self._depth_fbo is None:
             self._depth_fbo = self.ctx.framebuffer(depth_attachment=self.depth)
         with self.timed("depth pre-pass"):
-            self._draw_gbuffer(self._depth_fbo, [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects], camera,
+            self._draw_gbuffer(self._depth_fbo, self._gbuffer_items(objects), camera,
                                frag="depth.frag")
+
+    @staticmethod
+    def _gbuffer_items(objects: list[SceneObject]) -> list[tuple[GpuMesh, np.ndarray, bool, bool]]:
+        """(mesh, model, culling, body only) of each object, for _draw_gbuffer."""
+        return [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects]
 
     def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool, bool]],
                       camera: Camera, frag: str = "gbuffer.frag") -> None:

@@ -12,6 +12,9 @@ from typing import Any
 from toolkit.errors import ToolkitError
 
 
+REFERENCE_ROWS = 768  # a style's pixel sizes (line_width, stroke_length) are at this frame height, scaled with it
+
+
 def _num(default: float, lo: float, hi: float, doc: str) -> Any:
     return field(default=default, metadata={"range": (lo, hi), "doc": doc})
 
