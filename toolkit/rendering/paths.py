@@ -117,13 +117,12 @@ def stroke_vertices(graph: EdgeGraph, model: np.ndarray, view: np.ndarray, proj:
     to_eye, to_clip = view @ model, proj @ view @ model
     depths = -(graph.positions @ to_eye[2, :3] + to_eye[2, 3])
     depth_range = float(depths.min()), float(depths.max())
-    strokes = [_contour_strokes(graph, chains(graph.ends[edges]), to_eye, to_clip, model, size, light_dir, style,
-                                depth_range)]
-    if thin is not None and len(thin.spines):
-        strokes.append(_thin_strokes(thin, to_eye, to_clip, size, style, depth_range))
-    return np.concatenate([_triangles(s, style.taper if i == 0 else 0.3 * style.taper, scale)
-                           for i, s in enumerate(strokes) if len(s.line)]).astype(np.float32) \
-        if any(len(s.line) for s in strokes) else np.zeros((0, VERTEX_FLOATS), np.float32)
+    strokes = [(_contour_strokes(graph, chains(graph.ends[edges]), to_eye, to_clip, model, size, light_dir, style,
+                                 depth_range), style.taper)]
+    if thin is not None and len(thin.spines):  # a leaf's own outline tapers it: little taper on top
+        strokes.append((_thin_strokes(thin, to_eye, to_clip, size, style, depth_range), 0.3 * style.taper))
+    pieces = [_triangles(lines, taper, scale) for lines, taper in strokes if len(lines.line)]
+    return np.concatenate(pieces).astype(np.float32) if pieces else np.zeros((0, VERTEX_FLOATS), np.float32)
 
 
 def _project(points: np.ndarray, to_eye: np.ndarray, to_clip: np.ndarray,
@@ -140,9 +139,8 @@ def _contour_strokes(graph: EdgeGraph, paths: list[np.ndarray], to_eye: np.ndarr
                      model: np.ndarray, size: tuple[int, int], light_dir: np.ndarray, style: StrokeStyle,
                      depth_range: tuple[float, float]) -> Polylines:
     """The chains as curved, projected, smoothed polylines cut into strokes, with widths."""
-    empty = Polylines(*(np.zeros((0, 2)),) * 2, *(np.zeros(0),) * 3, np.zeros(0, int))
     if not paths:
-        return empty
+        return Polylines(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, int))
     scale = size[1] / REFERENCE_ROWS
     ids = np.concatenate(paths)
     chain = np.repeat(np.arange(len(paths)), [len(c) for c in paths])
