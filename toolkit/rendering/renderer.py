@@ -24,6 +24,7 @@ from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
+HULL_FROM = 50_000  # vertices from which a mesh's screen extremes are its convex hull's, not all
 PAPER_TINTS = {"white": (1.0, 1.0, 1.0), "rice": (0.98, 0.94, 0.86), "silk": (0.87, 0.79, 0.64)}
 
 
@@ -47,10 +48,14 @@ class GpuMesh:
     def extremes(self) -> np.ndarray:
         """(K, 4) homogeneous model-space points whose projection bounds the mesh's on screen:
         its convex hull's vertices (a perspective division is quasi-linear, so its extremes over
-        the mesh lie on them), or its bounding box's corners where the hull is degenerate (flat)."""
+        the mesh lie on them), or its bounding box's corners where the hull is degenerate (flat).
+        A mesh of up to HULL_FROM vertices gives all of them: projecting those each frame costs
+        less than importing SciPy for the hull (a fifth of a second of start-up)."""
+        vertices = self.mesh.vertices.astype(np.float64)
+        if len(vertices) <= HULL_FROM:
+            return np.c_[vertices, np.ones(len(vertices))]
         from scipy.spatial import ConvexHull, QhullError
 
-        vertices = self.mesh.vertices.astype(np.float64)
         try:
             points = vertices[ConvexHull(vertices).vertices]
         except (QhullError, ValueError):

@@ -31,12 +31,15 @@ class ThinParts:
 
 
 def find_thin_parts(graph: EdgeGraph) -> ThinParts:
-    """The thin parts of a mesh's edge graph (scipy.sparse.csgraph: components, distances)."""
+    """The thin parts of a mesh's edge graph (scipy.sparse.csgraph: components, distances).
+    A closed mesh has none, found without importing SciPy (0.17 s of a render's start-up)."""
+    n_faces = len(graph.face_normals)
+    two = graph.faces[:, 1] >= 0
+    if two.all():
+        return ThinParts(np.zeros(n_faces, bool), np.zeros((0, STATIONS, 3)), np.zeros((0, STATIONS, 3)))
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components, dijkstra
 
-    n_faces = len(graph.face_normals)
-    two = graph.faces[:, 1] >= 0
     f0, f1 = graph.faces[two, 0], graph.faces[two, 1]
     _, label = connected_components(coo_matrix((np.ones(len(f0)), (f0, f1)), shape=(n_faces, n_faces)), directed=False)
     corner = graph.positions[graph.ends]
