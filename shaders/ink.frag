@@ -50,13 +50,16 @@ vec3 paper_texture(vec2 uv, ivec2 p) {
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     vec2 texel = 1.0 / vec2(textureSize(ink_tex, 0));
-    vec3 paper_raw = paper_texture(v_uv, p);
-    vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
-    float stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
-    if (paper_surface == 1 && texelFetch(g_normal, p, 0).w > 0.5) {
+    vec3 paper_raw;
+    float stain;
+    if (paper_surface == 1 && texelFetch(g_normal, p, 0).w > 0.5) {  // laid on by the colour pass
         vec3 surface = texelFetch(g_depth, p, 0).xyz;
         paper_raw = paper_mean * surface.y / max(luminance(paper_mean), 1e-3);
         stain = surface.z;
+    } else {
+        paper_raw = paper_texture(v_uv, p);
+        vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
+        stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
     }
     vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);
     float grain = clamp((luminance(paper_raw) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
