@@ -15,7 +15,8 @@ renders: setup
 	.venv/bin/sumie textures -o results/_demo/textures
 	for m in bunny bunny10k cow airplane bone bunny-2503 sphere-482 sphere-58082 cartoon-airplane cartoon-airplane-855k bamboo; do \
 		.venv/bin/sumie render $$m -o results/_demo/$$m.png || exit 1; done
-	.venv/bin/sumie bench bunny-2503 sphere-482 sphere-58082 cartoon-airplane cartoon-airplane-855k bamboo --frames 30
+	.venv/bin/sumie bench bunny-2503 sphere-482 sphere-58082 cartoon-airplane cartoon-airplane-855k bamboo --frames 30 \
+		--preset faithful
 
 test: setup
 	.venv/bin/python -m pytest -q tests

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Prepared GPU benchmark: runs unchanged on a machine with NVIDIA GPUs (headless EGL, no
-# display). Frame times of the faithful and the full pipeline (with its per-pass breakdown from
-# GL timer queries) at 1024x768 and 3840x2160 for bunny, sphere-58082, bamboo and the 855k
+# display). Frame times of the faithful and the full pipeline and of the ink preset (with their
+# per-pass breakdown from GL timer queries) at 1024x768 and 3840x2160 for bunny, sphere-58082, bamboo and the 855k
 # airplane, then cells per second against the number
 # of GPUs (one Dask worker per EGL device). Writes results/gpu/ (OUT to change it).
 # Not yet run on a GPU here (no machine was lent); QUICK=1 runs a small version on any machine.
@@ -34,10 +34,14 @@ echo "$DEVICES" > "$OUT/egl_devices.txt"
     echo "# sumie bench on $(head -1 "$OUT/egl_devices.txt" | cut -d' ' -f2-)"
     for size in $SIZES; do
         w="${size%x*}" h="${size#*x}"
-        echo "## faithful $size"; $S bench $MESHES --width "$w" --height "$h" --frames "$FRAMES" --warmup 10
-        echo "## full $size (${FULL[*]}), per pass from GPU timer queries"
-        $S bench $MESHES --width "$w" --height "$h" --frames "$FRAMES" --warmup 10 "${FULL[@]}" --passes \
-            --record "$OUT/full-$size.json"
+        echo "## faithful $size"
+        $S bench $MESHES --width "$w" --height "$h" --frames "$FRAMES" --warmup 10 --preset faithful
+        echo "## full $size (faithful + ${FULL[*]}), per pass from GPU timer queries"
+        $S bench $MESHES --width "$w" --height "$h" --frames "$FRAMES" --warmup 10 --preset faithful "${FULL[@]}" \
+            --passes --record "$OUT/full-$size.json"
+        echo "## ink preset $size, per pass from GPU timer queries"
+        $S bench $MESHES --width "$w" --height "$h" --frames "$FRAMES" --warmup 10 --preset ink --passes \
+            --record "$OUT/ink-$size.json"
     done
 } | tee "$OUT/bench.md"
 

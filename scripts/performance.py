@@ -139,11 +139,15 @@ def startup(repeats: int) -> dict[str, float]:
         return time.perf_counter() - start
 
     with tempfile.TemporaryDirectory() as tmp:
-        sumie = [wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"])
-                 for _ in range(repeats)]
-        bare = [wall([sys.executable, "-c", BARE]) for _ in range(repeats)]
-    return {"sumie_render_s": statistics.median(sumie), "bare_moderngl_s": statistics.median(bare),
-            "ratio": statistics.median(sumie) / statistics.median(bare)}
+        sumie, ink, bare = [], [], []
+        for _ in range(repeats):  # interleaved; the faithful preset is the number earlier rounds reported
+            sumie.append(wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png",
+                               "--preset", "faithful"]))
+            ink.append(wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]))
+            bare.append(wall([sys.executable, "-c", BARE]))
+    return {"sumie_render_s": statistics.median(sumie), "sumie_render_ink_s": statistics.median(ink),
+            "bare_moderngl_s": statistics.median(bare), "ratio": statistics.median(sumie) / statistics.median(bare),
+            "ratio_ink": statistics.median(ink) / statistics.median(bare)}
 
 
 def main() -> None:
@@ -195,8 +199,10 @@ def tables(data: dict, args: argparse.Namespace) -> str:
         "## Metrics of one 1024x768 render (bunny, default style, all groups), median of 3", "",
         fmt(metrics, ["step", "ms"]), "",
         "## Start-up (median of 3 processes)", "",
-        f"`sumie render sphere-482`: {s['sumie_render_s']:.2f} s; a bare moderngl process (context, one "
-        f"1024x768 frame read back): {s['bare_moderngl_s']:.2f} s; ratio {s['ratio']:.2f}x.", ""])
+        f"`sumie render sphere-482 --preset faithful`: {s['sumie_render_s']:.2f} s; with the default ink preset: "
+        f"{s.get('sumie_render_ink_s', float('nan')):.2f} s; a bare moderngl process (context, one "
+        f"1024x768 frame read back): {s['bare_moderngl_s']:.2f} s; ratios {s['ratio']:.2f}x and "
+        f"{s.get('ratio_ink', float('nan')):.2f}x.", ""])
 
 
 if __name__ == "__main__":

@@ -92,11 +92,12 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from toolkit.rendering.bench import median_frame_ms
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.presets import preset_style
     from toolkit.rendering.style import style_from_pairs
     from toolkit.report.tables import markdown_table
 
     check_size(args.width, args.height)
-    style = style_from_pairs(args.set)
+    style = style_from_pairs(args.set, preset_style(args.preset))
     mesh = get_mesh(args.mesh)
     result, reports = run_steps(mesh, steps_from_args(args))
     camera, light = Camera(), Light()
@@ -150,6 +151,8 @@ def register(sub) -> None:
     p.add_argument("--height", type=count(1), default=768)
     p.add_argument("--frames", type=count(1), default=30)
     p.add_argument("--truth", help="mesh rendered as ground truth (default: the input mesh)")
+    p.add_argument("--preset", choices=("faithful", "ink"), default="faithful",
+                   help="the style both renders use (default faithful: compare shows the dissertation's failures)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(func=cmd_compare)
     register_bench_ops(sub)
