@@ -12,6 +12,7 @@ uniform mat4 inv_view;
 uniform vec2 tan_half_fov;    // x: tan(fov/2) * aspect, y: tan(fov/2)
 uniform float bleed;
 uniform float granulation;
+uniform float grain_cover;
 uniform float atmosphere;
 uniform vec2 depth_range;
 uniform vec2 paper_stats;     // mean and spread of paper luminance, to centre the grain
@@ -76,8 +77,9 @@ void main() {
         }
         ink = max(ink, 0.8 * spread / 8.0);
     }
-    // Pigment settles in the darker fibres; it shows in washes, dense strokes cover the grain.
-    ink *= 1.0 - granulation * 0.9 * (grain - 0.5) * (1.0 - 0.7 * clamp(ink, 0.0, 1.0));
+    // Pigment settles in the darker fibres; with grain_cover it shows in washes more than where
+    // dense strokes cover the grain.
+    ink *= 1.0 - granulation * 0.9 * (grain - 0.5) * (1.0 - grain_cover * clamp(ink, 0.0, 1.0));
     if (atmosphere > 0.0 && here.y > 0.5) {
         float depth = texelFetch(g_depth, p, 0).x;
         ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);

@@ -49,7 +49,7 @@ def test_style_keys_and_shader_uniforms_stay_in_sync(small_renderer):
     post_src = "".join((SHADER_DIR / f).read_text() for f in ("edges.frag", "strokes.frag", "ink.frag", "path.frag"))
     post_declared = set(re.findall(r"^uniform\s+\w+\s+(\w+);", post_src, re.MULTILINE))
     post_styles = {"line_width": "line_width", "crease_angle": "crease_cos", "taper": "taper",
-                   "pressure": "pressure", "bleed": "bleed", "granulation": "granulation",
+                   "pressure": "pressure", "bleed": "bleed", "granulation": "granulation", "grain_cover": "grain_cover",
                    "atmosphere": "atmosphere", "paper_space": "paper_screen", "stroke_brush": "stroke_brush",
                    "screen_edges": "screen_edges", "ink_max": "ink_max", "paper_age": "paper_age",
                    "dry_brush": "dry"}

@@ -146,7 +146,8 @@ class PostPasses:
         """
         w, h = self.size
         line_width = style.line_width * h / REFERENCE_ROWS
-        margin = int(math.ceil(1.5 * line_width + 2 * style.bleed)) + 4
+        widest = line_width * (1 + style.stroke_jitter if style.contour_strokes else 1.0)  # jitter widens strokes
+        margin = int(math.ceil(widest + 2 * style.bleed)) + 4
         rect = screen_rect(camera, extremes, w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
             rect = (0, 0, w, h)
@@ -197,6 +198,7 @@ class PostPasses:
         self._pass("ink.frag", self.out_fbo, rect, {
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
+            "grain_cover": style.grain_cover,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
             "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max,
             "paper_age": style.paper_age,

@@ -19,7 +19,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "stroke_jitter": 0.7,
         "stroke_length": 220.0, "stroke_gaps": 0.15, "brush": 2, "dry_brush": 0.9, "crease_angle": 50.0,
         # Three soft washes with pooled edges, not ten bands; pigment unevenness; paper grain.
-        "washes": True, "wet_edge": 0.6, "turbulence": 0.5, "bleed": 3.0, "granulation": 1.0,
+        "washes": True, "wet_edge": 0.6, "turbulence": 0.5, "bleed": 3.0, "granulation": 1.0, "grain_cover": 0.7,
         # Ink as scanned paintings hold it, paler with distance, on warm paper, the object small.
         "ink_max": 0.85, "atmosphere": 0.3, "paper_tone": "rice", "paper_age": 0.8, "paper_space": "object",
         "frame_fill": 0.75,

@@ -58,6 +58,7 @@ class Style:
     pressure: float = _num(0.4, 0.0, 1.0, "how much lit parts of a line thin (brush pressure follows light)")
     bleed: float = _num(0.0, 0.0, 6.0, "ink diffusion radius in pixels at stroke and tone edges")
     granulation: float = _num(0.0, 0.0, 1.0, "paper grain modulating ink (ink settles in the fibres)")
+    grain_cover: float = _num(0.0, 0.0, 1.0, "how far dense ink hides the grain (0: granulation acts on all ink alike)")
     paper_space: str = _choice("world", ("world", "screen", "object"),
                                "paper grain fixed to the world, to the screen, or on objects to their surface (turns with them)")
     atmosphere: float = _num(0.0, 0.0, 1.0, "distant objects lighter and their lines thinner (Kang et al.)")
