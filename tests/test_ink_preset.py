@@ -187,7 +187,7 @@ def test_bamboo_leaves_are_thin_parts_and_closed_or_tubular_meshes_have_none():
     from toolkit.rendering.thinparts import find_thin_parts
 
     bamboo = find_thin_parts(edge_graph(get_mesh("bamboo")))
-    assert 300 <= len(bamboo.spines) <= 403  # the procedural plant has 403 leaves; touching ones may merge
+    assert len(bamboo.spines) == 403  # the procedural plant has 403 leaves, each found
     assert 0.3 < bamboo.faces.mean() < 0.8   # leaves, not the culms (tubes: short rims for their area)
     widths = 2 * np.linalg.norm(bamboo.sides, axis=2)
     lengths = np.linalg.norm(np.diff(bamboo.spines, axis=1), axis=2).sum(axis=1)

@@ -41,24 +41,26 @@ def find_thin_parts(graph: EdgeGraph) -> ThinParts:
     from scipy.sparse.csgraph import connected_components, dijkstra
 
     f0, f1 = graph.faces[two, 0], graph.faces[two, 1]
-    _, label = connected_components(coo_matrix((np.ones(len(f0)), (f0, f1)), shape=(n_faces, n_faces)), directed=False)
+    neighbours = coo_matrix((np.ones(len(f0)), (f0, f1)), shape=(n_faces, n_faces))
+    _, label = connected_components(neighbours, directed=False)
     corner = graph.positions[graph.ends]
-    length = np.linalg.norm(corner[:, 1] - corner[:, 0], axis=1)
-    boundary = np.bincount(label[graph.faces[~two, 0]], length[~two], minlength=label.max() + 1)
+    edge_length = np.linalg.norm(corner[:, 1] - corner[:, 0], axis=1)
+    boundary = np.bincount(label[graph.faces[~two, 0]], edge_length[~two], minlength=label.max() + 1)
     p = graph.positions[graph.corners]
     face_area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     area = np.bincount(label, face_area, minlength=label.max() + 1)
     thin = (boundary ** 2 > THIN_RATIO * np.maximum(area, 1e-12)) & (boundary > 0)
     spines, sides = [], []
-    adjacency = coo_matrix((length, (graph.ends[:, 0], graph.ends[:, 1])), shape=(len(graph.positions),) * 2).tocsr()
+    n = len(graph.positions)
+    adjacency = coo_matrix((edge_length, (graph.ends[:, 0], graph.ends[:, 1])), shape=(n, n)).tocsr()
     for part in np.flatnonzero(thin):
         ids = np.unique(graph.corners[label == part])
         if len(ids) < MIN_POSITIONS:
             thin[part] = False
             continue
         spine, side = _spine(graph.positions[ids], adjacency[ids][:, ids], dijkstra)
-        length = float(np.linalg.norm(np.diff(spine, axis=0), axis=1).sum())
-        if length < ELONGATION * 2 * float(np.linalg.norm(side, axis=1).max()):
+        spine_length = float(np.linalg.norm(np.diff(spine, axis=0), axis=1).sum())
+        if spine_length < ELONGATION * 2 * float(np.linalg.norm(side, axis=1).max()):
             thin[part] = False
             continue
         spines.append(spine)
@@ -81,7 +83,7 @@ def _spine(points: np.ndarray, adjacency, dijkstra) -> tuple[np.ndarray, np.ndar
         sel = points[bins == k] if np.any(bins == k) else points[[int(np.argmin(np.abs(t - (k + 0.5) / STATIONS)))]]
         spine[k] = sel.mean(axis=0)
         if len(sel) > 1:
-            _, s, vt = np.linalg.svd(sel - spine[k], full_matrices=False)
+            vt = np.linalg.svd(sel - spine[k], full_matrices=False)[2]
             spread = (sel - spine[k]) @ vt[0]
             side[k] = vt[0] * 0.5 * float(spread.max() - spread.min())
     return spine, side
