@@ -21,6 +21,17 @@ from toolkit.viewer.state import LIGHT_STEP_DEG, STEP_DEG, ViewState
 HERE = Path(__file__).parent
 
 
+def test_the_panel_has_a_control_for_every_style_key():
+    # The ink look's keys were missing, and the panel rebuilt the style from its controls alone,
+    # so opening the viewer reset them to the faithful defaults.
+    pytest.importorskip("imgui_bundle")
+    from toolkit.rendering.style import STYLE_FIELDS
+    from toolkit.viewer.app import GROUPS
+
+    listed = [name for names in GROUPS.values() for name in names]
+    assert sorted(listed) == sorted(STYLE_FIELDS)
+
+
 def test_dissertation_keys_move_camera_light_and_mesh():
     state = ViewState()
     for char in "ddw":
@@ -92,9 +103,9 @@ def display():
     proc.wait(timeout=10)
 
 
-def _session(display: str, out: Path, keys: str, frames: int = 2) -> dict:
+def _session(display: str, out: Path, keys: str, frames: int = 2, preset: str = "faithful") -> dict:
     env = {**os.environ, "DISPLAY": display}
-    subprocess.run([sys.executable, str(HERE / "viewer_session.py"), str(out), keys, str(frames)],
+    subprocess.run([sys.executable, str(HERE / "viewer_session.py"), str(out), keys, str(frames), preset],
                    env=env, check=True, capture_output=True, timeout=180)
     return json.loads((out / "state.json").read_text())
 
@@ -111,14 +122,18 @@ def test_window_opens_and_keys_move_the_camera(display, tmp_path):
     assert (state["yaw"], state["pitch"]) == (Camera().yaw, Camera().pitch)
 
 
-def test_window_scene_equals_offscreen_render(display, tmp_path, ctx):
+@pytest.mark.parametrize("preset", ["faithful", "ink"])
+def test_window_scene_equals_offscreen_render(display, tmp_path, ctx, preset):
+    # The ink preset (any style with screen-space passes) showed black outside the object's
+    # rectangle in the window: the last pass's scissor clipped the blit to the window.
     from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.presets import preset_style
     from toolkit.rendering.renderer import Renderer
-    state = _session(display, tmp_path, "dd", frames=3)
+    state = _session(display, tmp_path, "dd", frames=3, preset=preset)
     window = cv2.imread(str(tmp_path / "window.png"))[:, :, ::-1]
     offscreen = Renderer(ctx, 480, 360)
     camera = Camera(yaw=state["yaw"], pitch=state["pitch"], distance=state["distance"])
-    expected = offscreen.render(offscreen.upload(get_mesh("sphere-482")), Style(), camera, Light())
+    expected = offscreen.render(offscreen.upload(get_mesh("sphere-482")), preset_style(preset), camera, Light())
     diff = np.abs(window.astype(int) - expected).max(-1)  # the whole render: the panel covers none of it
     assert (diff > 8).mean() <= 0.005  # the golden-image tolerance
 

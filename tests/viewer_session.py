@@ -12,12 +12,12 @@ import moderngl_window as mglw
 from moderngl_window.context.base.keys import KeyModifiers
 
 from toolkit.camera import Camera, Light
-from toolkit.rendering.style import Style
+from toolkit.rendering.presets import preset_style
 from toolkit.viewer.app import configured
 
 
-def main(out: Path, keys: str, frames: int) -> None:
-    options = argparse.Namespace(width=480, height=360, mesh="sphere-482", recipe=None, style=Style(),
+def main(out: Path, keys: str, frames: int, preset: str = "faithful") -> None:
+    options = argparse.Namespace(width=480, height=360, mesh="sphere-482", recipe=None, style=preset_style(preset),
                                  camera=Camera(), light=Light(), no_panel=False, textures={})
     config = mglw.create_window_config_instance(configured(options), args=["--window", "pyglet"])
     wnd = config.wnd
@@ -42,4 +42,4 @@ def main(out: Path, keys: str, frames: int) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), sys.argv[2], int(sys.argv[3]))
+    main(Path(sys.argv[1]), sys.argv[2], int(sys.argv[3]), *sys.argv[4:5])

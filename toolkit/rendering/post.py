@@ -194,7 +194,7 @@ class PostPasses:
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper})
         if compose:
-            return self.out_fbo
+            return self._unscissored(self.out_fbo)
         self._pass("ink.frag", self.out_fbo, rect, {
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
@@ -205,4 +205,13 @@ class PostPasses:
             "paper_surface": int(paper_on_surface), "paper_mean": self.paper_mean},
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": self.paper_flat, "paper": paper})
-        return self.out_fbo
+        return self._unscissored(self.out_fbo)
+
+    @staticmethod
+    def _unscissored(fbo: moderngl.Framebuffer) -> moderngl.Framebuffer:
+        """`fbo` bound with the scissor test off: a pass's scissor would otherwise stay on and clip
+        what comes next, such as the viewer's blit of the frame to its window (black outside the
+        object's rectangle)."""
+        fbo.scissor = None
+        fbo.use()
+        return fbo

@@ -17,13 +17,14 @@ import numpy as np
 from imgui_bundle import imgui
 from moderngl_window.integrations.imgui_bundle import ModernglWindowRenderer
 
+from toolkit.camera import framed
 from toolkit.errors import ToolkitError
 from toolkit.images import write_png
 from toolkit.mesh.catalog import ENTRIES, get_mesh
 from toolkit.preprocessing.recipes import RECIPES, recipe_steps, run_steps
 from toolkit.rendering.renderer import Renderer, SceneObject
 from toolkit.rendering.shaders import SHADER_DIR
-from toolkit.rendering.style import STYLE_FIELDS, Style
+from toolkit.rendering.style import STYLE_FIELDS
 from toolkit.viewer.state import ViewState
 
 PANEL_WIDTH = 340  # beside the render, never over it
@@ -36,6 +37,9 @@ GROUPS = {  # the panel's sections, in the dissertation's order, then what the t
     "alpha and culling (eq. 3.3, 3.4)": ["alpha", "alpha_threshold", "alpha_skip", "culling", "nongdam"],
     "beyond the dissertation": ["depth_prepass", "screen_edges", "line_width", "crease_angle", "stroke_brush", "taper",
                                 "pressure", "bleed", "granulation", "paper_space", "atmosphere"],
+    "the ink look": ["contour_strokes", "thin_strokes", "stroke_length", "stroke_gaps", "stroke_jitter", "dry_brush",
+                     "washes", "wet_edge", "turbulence", "grain_cover", "ink_max", "paper_tone", "paper_age",
+                     "frame_fill"],
 }
 
 
@@ -109,9 +113,13 @@ class SumieViewer(mglw.WindowConfig):
                 value = getattr(self.state.style, name)
                 values[name] = self._widget(name, value) if shown else value
         try:
-            self.state.style = Style(**values)
+            style = replace(self.state.style, **values)
         except ToolkitError as exc:
             self.status = str(exc)
+        else:
+            if style.frame_fill != self.state.style.frame_fill and style.frame_fill > 0:  # re-frame the view
+                self.state.camera = framed(self.state.camera, self.gpu.radius, style.frame_fill)
+            self.state.style = style
         imgui.separator()
         imgui.text_wrapped("keys: w/a/s/d camera, wheel zoom, l light, r rotate, R reset, "
                            "drag orbit, S screenshot")
