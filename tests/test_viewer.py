@@ -24,9 +24,14 @@ HERE = Path(__file__).parent
 def test_the_panel_has_a_control_for_every_style_key():
     # The ink look's keys were missing, and the panel rebuilt the style from its controls alone,
     # so opening the viewer reset them to the faithful defaults.
+    import warnings
+
     pytest.importorskip("imgui_bundle")
     from toolkit.rendering.style import STYLE_FIELDS
-    from toolkit.viewer.app import GROUPS
+
+    with warnings.catch_warnings():  # moderngl_window's PyGLM import warns of its own deprecation
+        warnings.simplefilter("ignore")
+        from toolkit.viewer.app import GROUPS
 
     listed = [name for names in GROUPS.values() for name in names]
     assert sorted(listed) == sorted(STYLE_FIELDS)
