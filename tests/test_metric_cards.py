@@ -378,6 +378,26 @@ def test_a_copy_of_the_target_painting_is_closer_to_it_than_a_render(gl, small_r
     assert itself == {"target_distance": 0.0, "target_likeness": 1.0}
 
 
+def test_likeness_to_every_painting_at_once_ranks_against_the_paintings_themselves(gl, small_renderer, profile):
+    # `sumie tune --reference DIR` on the whole reference folder left no other painting to rank
+    # against: target_likeness was NaN, with two numpy warnings per trial.
+    import warnings
+
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.style import Style
+
+    targets = {n: v["features"] for n, v in profile["images"].items()}
+    render = small_renderer.render(small_renderer.upload(get_mesh("cow")), Style(), Camera())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        far = lk.likeness_to(describe_tone(render)[0]["features"], targets, profile)
+        one = next(iter(targets))
+        near = lk.likeness_to(targets[one], targets, profile)  # a painting of the set itself
+    assert near["target_likeness"] == 1.0 and near["target_distance"] < far["target_distance"]
+    assert 0.0 <= far["target_likeness"] < 0.5
+
+
 def test_a_rescaled_painting_stays_near_itself_despite_pixel_quantised_stroke_widths(profile, references_dir):
     # Stroke widths step by whole pixels and most references share one value: without a floor
     # at that step, a 0.8x copy of a painting was farther from it than half the other paintings.

@@ -102,3 +102,17 @@ def test_a_scene_can_be_tuned(tmp_path):
                           check=False)
     assert proc.returncode == 0, proc.stderr
     assert len(_trials(out)) == 2 and load_experiment(out / "best.toml").parts[0].meshes == (str(scene),)
+
+
+def test_tuning_towards_every_reference_leaves_no_other_painting_to_generalise_to():
+    # `sumie tune --reference DIR` on the whole reference folder printed numpy warnings (median of
+    # no paintings) and NaN in the summary line.
+    import warnings
+
+    from toolkit.experiment.tuning import _generalises
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert _generalises({}) == "no other paintings (the targets are every reference)"
+        assert _generalises({"a": {"start": 0.1, "best": 0.3}, "b": {"start": 0.2, "best": 0.1}}) == \
+            "1 of 2 (median likeness 0.150 -> 0.200)"

@@ -152,7 +152,10 @@ def likeness_to(features: dict[str, float], targets: dict[str, dict[str, float]]
     """How close an image's style is to chosen paintings (`targets`: name -> features), in the
     profile's standardised feature space: target_distance = mean distance to the K (or fewer)
     nearest targets; target_likeness = fraction of the profile's other paintings that lie
-    farther from the targets than the image does (1 = closer than every other painting)."""
+    farther from the targets than the image does (1 = closer than every other painting). When
+    the targets are every painting of the profile there are no others: then the targets
+    themselves, each against the rest of them (leave-one-out), are what the image is ranked
+    among (it was NaN, with numpy warnings, for `sumie tune --reference` on the whole folder)."""
     _, refs = _matrix(profile)
     centre, scale = _standardise(refs)
 
@@ -163,4 +166,8 @@ def likeness_to(features: dict[str, float], targets: dict[str, dict[str, float]]
     k = min(K, len(targets))
     distance = _distance(z(features), z_targets, k)
     others = [_distance(z(v["features"]), z_targets, k) for n, v in profile["images"].items() if n not in targets]
-    return {"target_distance": distance, "target_likeness": float(np.mean(np.array(others) > distance))}
+    if not others and len(z_targets) > 1:
+        others = [_distance(z_targets[i], np.delete(z_targets, i, axis=0), min(K, len(z_targets) - 1))
+                  for i in range(len(z_targets))]
+    return {"target_distance": distance,
+            "target_likeness": float(np.mean(np.array(others) > distance)) if others else 0.0}

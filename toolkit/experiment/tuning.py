@@ -220,6 +220,16 @@ def likeness_elsewhere(thumbnails: dict[str, np.ndarray], targets: dict[str, dic
             for painting, entry in profile["images"].items() if painting not in targets}
 
 
+def _generalises(elsewhere: dict[str, dict]) -> str:
+    """How many other paintings the best style is more alike than the start, with the medians;
+    'no other paintings' when the targets were all of them."""
+    if not elsewhere:
+        return "no other paintings (the targets are every reference)"
+    improved = sum(v["best"] > v["start"] for v in elsewhere.values())
+    return (f"{improved} of {len(elsewhere)} (median likeness {np.median([v['start'] for v in elsewhere.values()]):.3f}"
+            f" -> {np.median([v['best'] for v in elsewhere.values()]):.3f})")
+
+
 def best_config(settings: TuneSettings, experiment: Experiment, best: dict) -> str:
     """The best style as an experiment config (so `sumie run` and `render --config` take it)."""
     import tomli_w
@@ -255,14 +265,12 @@ def write_outputs(study, experiment: Experiment, settings: TuneSettings, out: Pa
     painting = reference if reference.is_file() else sorted(p for p in reference.iterdir() if p.name in profile["targets"])[0]
     report.write_sheet(out, read_image(painting), thumbnails["start"], thumbnails["best"])
     write_text_atomic(out / "best.toml", best_config(settings, experiment, best))
-    improved = sum(v["best"] > v["start"] for v in elsewhere.values())
     summary = {"mesh": settings.mesh, "reference": reference.name, "command": command, "engine": engine,
                "trials": len(trials), "seed": settings.seed, "min_edge_f1": min_f1,
                "start": report.scores_row(start), "best": {**report.scores_row(best), "number": best["number"]},
                "best_params": {k: best[k] for k in settings.keys},
                "other_references": elsewhere,
-               "generalises": f"{improved} of {len(elsewhere)} (median likeness {np.median([v['start'] for v in elsewhere.values()]):.3f}"
-                              f" -> {np.median([v['best'] for v in elsewhere.values()]):.3f})"}
+               "generalises": _generalises(elsewhere)}
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str))
     report.write_readme(out, summary)
     return summary
