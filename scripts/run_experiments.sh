@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Rebuilds every committed result: each shipped experiment into results/<name>/ (resumable:
 # re-running skips finished cells whose key is unchanged), the reference and likeness validation,
-# the compare sheets and bench-ops. Timed experiments run with one worker so frame times are not
+# the compare sheets, bench-ops and the ink look (scripts/run_ink_look.sh). Timed experiments run with one worker so frame times are not
 # shared with another process. References: REFS (default ../shared/references).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,3 +25,5 @@ $S validate-likeness --references "$REFS" --out results/painting_likeness
 $S compare sphere-482 --recipe lowpoly-fix --truth sphere-58082 -o results/compare/sphere-482 > /dev/null
 $S compare cartoon-airplane --recipe lowpoly-fix -o results/compare/cartoon-airplane > /dev/null
 $S bench-ops > results/compare/bench_ops.md
+# The ink look against the faithful pipeline (results/README.md section 14).
+bash scripts/run_ink_look.sh

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Issue 13's ink_look runs: both presets on every catalogue mesh and three scenes at 1024x768 and
 # 3840x2160, the turntables, then the targets table and the sheet beside the paintings
-# (about 8 minutes on 2 cores).
+# (about 12 minutes on 2 cores): the numbers of results/README.md section 14.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REFS="${REFS:-../shared/references}"
@@ -12,4 +12,11 @@ $S run experiments/ink_look.toml --quiet
 $S run experiments/ink_look.toml --quiet --out results/ink_look_4k --set render.width=3840 --set render.height=2160 \
     --set render.frames=2 --set evaluation.tolerance_px=5.625
 $S run experiments/ink_look_turntable.toml --quiet
+# How much of the likeness is the aged paper: the same run without it (no thumbnails needed).
+$S run experiments/ink_look.toml --quiet --out results/ink_look_no_paper_age --set style.paper_age=0.0 \
+    --set report.thumbnail=0 --set report.sheets=false
 .venv/bin/python scripts/ink_look_report.py "$REFS"
+for preset in faithful ink; do  # per pass, each preset at its own default view
+    $S bench bunny bamboo sphere-482 --passes --frames 20 --warmup 3 --preset "$preset" \
+        --record "results/ink_look/bench_$preset.json"
+done
