@@ -91,11 +91,12 @@ def test_intersections_of_parts_with_near_misses_raise_no_numpy_warning():
     import warnings
 
     from toolkit.mesh.core import merge_placed
+    from toolkit.mesh.edges import weld
     from toolkit.rendering.scene import load_scene
     scene = Path(__file__).resolve().parents[1] / "meshes" / "scene_ink_still_life.toml"
     placements, _ = load_scene(scene)
     mesh = merge_placed("still life", [get_mesh(p.mesh) for p in placements], [p.model for p in placements])
-    positions, faces = lt.weld(mesh)
+    positions, faces = weld(mesh)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         segments = lt.intersection_segments(positions[faces].astype(np.float64),

@@ -21,6 +21,7 @@ import numpy as np
 from toolkit.camera import Camera
 from toolkit.evaluation.metrics import bounding_slices
 from toolkit.mesh.core import Mesh, face_normals
+from toolkit.mesh.edges import mesh_edges
 
 DEPTH_JUMP = 0.02  # relative depth step beyond the surface's own slope: an occlusion
 
@@ -58,12 +59,6 @@ class EdgeTable:
     intersections: np.ndarray
 
 
-def weld(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
-    """(distinct positions (P, 3), faces (M, 3) over them): vertices split at UV seams merged."""
-    positions, inverse = np.unique(mesh.vertices, axis=0, return_inverse=True)
-    return positions, inverse.reshape(-1)[mesh.faces]
-
-
 _EDGE_TABLES: dict[str, EdgeTable] = {}  # by mesh content: the runner scores one truth mesh many times
 
 
@@ -78,21 +73,10 @@ def edge_table(mesh: Mesh) -> EdgeTable:
 
 
 def _build_edge_table(mesh: Mesh) -> EdgeTable:
-    positions, faces = weld(mesh)
-    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    undirected = np.sort(directed, axis=1)
-    ends, inverse, count = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    order = np.argsort(inverse, kind="stable")
-    start = np.concatenate([[0], np.cumsum(count)[:-1]])
-    first = order[start]
-    second = np.where(count >= 2, order[np.minimum(start + 1, len(order) - 1)], -1)
-    edge_faces = np.stack([first // 3, np.where(second >= 0, second // 3, -1)], axis=1)
-    # Coherent neighbours traverse their shared edge in opposite directions.
-    same_direction = (second >= 0) & (directed[first, 0] == directed[np.maximum(second, 0), 0])
-    component = _components(faces, len(positions))
-    segments = intersection_segments(positions[faces].astype(np.float64), component)
-    return EdgeTable(positions, ends, edge_faces, count, same_direction, component, segments)
+    edges = mesh_edges(mesh)  # the topology (mesh/edges.py); the line rules below are the truth's own
+    component = _components(edges.corners, len(edges.positions))
+    segments = intersection_segments(edges.positions[edges.corners], component)
+    return EdgeTable(edges.positions, edges.ends, edges.faces, edges.count, edges.flipped, component, segments)
 
 
 def _components(faces: np.ndarray, n_positions: int) -> np.ndarray:

@@ -15,62 +15,63 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.mesh.core import Mesh, face_normals
+from toolkit.mesh.edges import Edges, mesh_edges
 
 
 @dataclass(frozen=True)
 class EdgeGraph:
-    """A mesh's undirected edges over welded positions, built once per mesh.
+    """A mesh's edges (mesh/edges.py) with what the strokes read of them, built once per mesh.
 
-    positions (P, 3) float64; normals (P, 3) area-weighted unit normals at positions;
-    ends (E, 2) position ids; faces (E, 2) the edge's two faces (-1: a boundary edge);
+    edges: the topology; normals (P, 3) area-weighted unit normals at positions; faces (E, 2)
+    the edge's two faces, -1 unless exactly two (boundary and non-manifold edges are lines);
     face_normals (M, 3) unit; centroids (M, 3); dihedral_cos (E,) cosine between the two
-    faces' normals (1 on boundaries); flipped (E,) faces oriented inconsistently across it;
-    keys (E,) sorted lo * P + hi of each edge's ends, to find an edge by its ends; corners
-    (M, 3) each face's position ids."""
+    faces' normals (1 where they are not two)."""
 
-    positions: np.ndarray
+    edges: Edges
     normals: np.ndarray
-    ends: np.ndarray
     faces: np.ndarray
     face_normals: np.ndarray
     centroids: np.ndarray
     dihedral_cos: np.ndarray
-    flipped: np.ndarray
-    keys: np.ndarray
-    corners: np.ndarray
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.edges.positions
+
+    @property
+    def ends(self) -> np.ndarray:
+        return self.edges.ends
+
+    @property
+    def corners(self) -> np.ndarray:
+        return self.edges.corners
+
+    @property
+    def flipped(self) -> np.ndarray:
+        return self.edges.flipped & (self.edges.count == 2)
 
     def edge_of(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Edge ids joining positions a[i] and b[i] (each pair must be an edge)."""
-        lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
-        return np.searchsorted(self.keys, lo * len(self.positions) + hi)
+        return self.edges.edge_of(a, b)
 
 
 def edge_graph(mesh: Mesh) -> EdgeGraph:
-    """The edge graph of `mesh` (np.unique over integer edge keys: no per-edge loop)."""
-    positions, inverse = np.unique(mesh.vertices.astype(np.float64), axis=0, return_inverse=True)
-    faces = inverse.reshape(-1)[mesh.faces]
-    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
-    lo, hi = directed.min(axis=1), directed.max(axis=1)
-    keys, first, inverse, count = np.unique(lo * len(positions) + hi, return_index=True, return_inverse=True,
-                                            return_counts=True)
-    order = np.argsort(inverse, kind="stable")
-    start = np.concatenate([[0], np.cumsum(count)[:-1]])
-    second = np.where(count >= 2, order[np.minimum(start + 1, len(order) - 1)], -1)
-    first = order[start]
-    ends = np.stack([keys // len(positions), keys % len(positions)], axis=1)
-    edge_faces = np.stack([first // 3, np.where(count == 2, second // 3, -1)], axis=1)
-    flipped = (count == 2) & (directed[first, 0] == directed[np.maximum(second, 0), 0])
-    normals = face_normals(positions, faces)
-    areas = np.linalg.norm(np.cross(positions[faces[:, 1]] - positions[faces[:, 0]],
-                                    positions[faces[:, 2]] - positions[faces[:, 0]]), axis=1)
+    """The edge graph of `mesh`: its edges, face normals and area-weighted position normals."""
+    edges = mesh_edges(mesh)
+    positions, corners = edges.positions, edges.corners
+    two = edges.count == 2
+    faces = np.stack([edges.faces[:, 0], np.where(two, edges.faces[:, 1], -1)], axis=1)
+    normals = face_normals(positions, corners)
+    areas = np.linalg.norm(np.cross(positions[corners[:, 1]] - positions[corners[:, 0]],
+                                    positions[corners[:, 2]] - positions[corners[:, 0]]), axis=1)
     at_positions = np.zeros_like(positions)
     for k in range(3):
-        np.add.at(at_positions, faces[:, k], normals * areas[:, None])
+        np.add.at(at_positions, corners[:, k], normals * areas[:, None])
     at_positions /= np.maximum(np.linalg.norm(at_positions, axis=1, keepdims=True), 1e-12)
-    f0, f1 = edge_faces[:, 0], np.maximum(edge_faces[:, 1], 0)
-    cos = np.where(edge_faces[:, 1] >= 0, np.einsum("ij,ij->i", normals[f0], normals[f1]), 1.0)
-    return EdgeGraph(positions, at_positions, ends, edge_faces, normals,
-                     positions[faces].mean(axis=1), np.where(flipped, -cos, cos), flipped, keys, faces)
+    f0, f1 = faces[:, 0], np.maximum(faces[:, 1], 0)
+    cos = np.where(two, np.einsum("ij,ij->i", normals[f0], normals[f1]), 1.0)
+    flipped = edges.flipped & two
+    return EdgeGraph(edges, at_positions, faces, normals, positions[corners].mean(axis=1),
+                     np.where(flipped, -cos, cos))
 
 
 CURVE_SAMPLES = 4  # points per smooth contour edge (the edge's ends included once)
