@@ -95,10 +95,11 @@ def _profile(t: np.ndarray, taper: float) -> np.ndarray:
 
 def _arc_length(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Arc length of each point from its polyline's start, and each polyline's total (per point)."""
+    first = _starts(line)
     step = np.r_[0.0, np.linalg.norm(np.diff(points, axis=0), axis=1)]
-    step[_starts(line)] = 0.0
+    step[first] = 0.0
     total = np.cumsum(step)
-    s = total - total[np.flatnonzero(_starts(line))][np.cumsum(_starts(line)) - 1]
+    s = total - total[np.flatnonzero(first)][np.cumsum(first) - 1]
     length = np.bincount(line, step)[line]
     return s, length
 

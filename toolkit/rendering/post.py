@@ -136,9 +136,7 @@ class PostPasses:
             radii: list[float], extremes: list[np.ndarray], *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
             brush: moderngl.Texture, paper: moderngl.TextureCube, stains: moderngl.TextureCube,
-            paths: np.ndarray | None = None,
-            paper_tint: tuple[float, float, float] = (1.0, 1.0, 1.0),
-            paper_on_surface: bool = False) -> moderngl.Framebuffer:
+            paths: np.ndarray | None = None, paper_on_surface: bool = False) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
         The passes are scissored to the objects' screen rectangle (plus line and bleed margins):
@@ -189,7 +187,7 @@ class PostPasses:
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
             "depth_range": depth_range, "screen_edges": int(style.screen_edges),
             "stroke_brush": int(style.stroke_brush), "compose": int(compose), "paths": int(paths is not None),
-            "paper_tint": paper_tint, "paper_age": style.paper_age},
+            "paper_tint": style.paper_tint, "paper_age": style.paper_age},
             {"stains": stains, "dist_h": self.h_fbo.color_attachments[0], "path_ink": self.path_fbo.color_attachments[0],
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper})
@@ -200,7 +198,7 @@ class PostPasses:
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "grain_cover": style.grain_cover,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
-            "paper_screen": int(style.paper_space == "screen"), "paper_tint": paper_tint, "ink_max": style.ink_max,
+            "paper_screen": int(style.paper_space == "screen"), "paper_tint": style.paper_tint, "ink_max": style.ink_max,
             "paper_age": style.paper_age,
             "paper_surface": int(paper_on_surface), "paper_mean": self.paper_mean},
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,

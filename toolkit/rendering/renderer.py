@@ -25,7 +25,6 @@ from toolkit.rendering.style import Style
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 HULL_FROM = 50_000  # vertices from which a mesh's screen extremes are its convex hull's, not all
-PAPER_TINTS = {"white": (1.0, 1.0, 1.0), "rice": (0.98, 0.94, 0.86), "silk": (0.87, 0.79, 0.64)}
 
 
 @dataclass
@@ -258,7 +257,7 @@ class Renderer:
     def _draw_paper(self, camera: Camera, style: Style) -> None:
         program = self.programs.get("skybox.vert", "skybox.frag")
         program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
-        program["paper_tint"].value = PAPER_TINTS[style.paper_tone]
+        program["paper_tint"].value = style.paper_tint
         program["paper_age"].value = style.paper_age
         self.paper.use(0)
         self.stains.use(1)
@@ -426,7 +425,6 @@ class Renderer:
                 [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
                 brush=self.brushes[effects.brush], paper=self.paper, stains=self.stains, paths=paths,
-                paper_tint=PAPER_TINTS[effects.paper_tone],
                 paper_on_surface=effects.paper_space == "object" and not own_pass)
 
     def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light, effects: Style) -> np.ndarray:

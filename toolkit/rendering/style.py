@@ -12,6 +12,7 @@ from typing import Any
 from toolkit.errors import ToolkitError
 
 
+PAPER_TINTS = {"white": (1.0, 1.0, 1.0), "rice": (0.98, 0.94, 0.86), "silk": (0.87, 0.79, 0.64)}  # paper_tone
 REFERENCE_ROWS = 768  # a style's pixel sizes (line_width, stroke_length) are at this frame height, scaled with it
 
 
@@ -83,6 +84,11 @@ class Style:
         atmosphere, screen-fixed paper, paler darkest ink, a paper tone or age."""
         return (self.bleed > 0 or self.granulation > 0 or self.atmosphere > 0 or self.paper_space != "world"
                 or self.ink_max < 1.0 or self.paper_tone != "white" or self.paper_age > 0)
+
+    @property
+    def paper_tint(self) -> tuple[float, float, float]:
+        """The paper's colour factor for `paper_tone` (1 for the texture as it is)."""
+        return PAPER_TINTS[self.paper_tone]
 
     @property
     def post_effects(self) -> bool:
