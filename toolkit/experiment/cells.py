@@ -27,7 +27,7 @@ def run_cell(experiment: Experiment, cell: Cell) -> dict:
     from toolkit.rendering.scene import is_scene, placed_extremes
 
     renderer = renderer_for(experiment)
-    camera, light = cell.camera(), cell.lamp()
+    light = cell.lamp()  # the camera is framed below, once the geometry is known
     timing = {"frames": experiment.render.frames, "warmup": experiment.render.warmup}
     if is_scene(cell.mesh):
         mesh, reports, gpu, objects, effects = scene_cell(renderer, cell)
