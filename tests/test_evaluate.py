@@ -173,3 +173,50 @@ def test_metrics_computed_on_the_objects_box_equal_the_whole_frame():
     got, padded = ev.shading_fidelity(image, other, mask=mask), ev.shading_fidelity(pad(image), pad(other), mask=pad(mask))
     assert got == pytest.approx(padded, abs=1e-12)
     assert ev.back_face_leak(image, other, mask=mask) == ev.back_face_leak(pad(image), pad(other), mask=pad(mask))
+    # Strokes, drawn lines, faceting and the painting features crop too (the metric-speed pass).
+    density = np.zeros((60, 80))
+    density[18:24, 8:62] = density[18:47, 8:13] = 0.9
+    density += rng.random(density.shape) * 0.05  # below the ink threshold: the frame border stays paper
+    assert ev.strokes(density) == ev.strokes(pad(density)) | {"stroke_length_median": ev.strokes(density)["stroke_length_median"],
+                                                           "stroke_length_mean": ev.strokes(density)["stroke_length_mean"]}
+    assert np.array_equal(pad(ev.drawn_lines(density, mask=mask)), ev.drawn_lines(pad(density), mask=pad(mask)))
+    face_id = np.where(mask, (np.arange(80)[None, :] // 7) + 3 * (np.arange(60)[:, None] // 9), -1)
+    assert ev.faceting_index(image, face_id) == pytest.approx(
+        ev.faceting_index(pad(image), np.pad(face_id, [(30, 25), (40, 35)], constant_values=-1)), abs=1e-12)
+    from toolkit.evaluation.likeness import style_features
+
+    valid = np.ones(density.shape, bool)
+    grey = ev.grey(image)
+    paper = np.pad(grey, [(30, 25), (40, 35)], constant_values=1.0)
+    got = style_features(density, valid, grey)
+    wide = style_features(pad(density), pad(valid) | True, paper)
+    for key in ("stroke_width_median", "stroke_width_spread", "width_variation", "edge_softness", "lbp_nonuniform",
+                "lbp_entropy", "ink_tone_p50"):
+        assert got[key] == pytest.approx(wide[key], abs=1e-12), key
+
+
+def test_within_a_radius_is_the_distance_transform_thresholded():
+    # edge_accuracy's dilation by a disc must pick exactly the pixels the distance transform did.
+    from toolkit.evaluation import metrics as ev
+
+    from scipy import ndimage
+
+    rng = np.random.default_rng(11)
+    for radius in (1.0, 1.5, 2.0, 2.9, 5.625):
+        pixels = rng.random((70, 90)) > 0.985
+        pixels[0, 5] = pixels[-1, -1] = True  # at the frame's border
+        assert np.array_equal(ev.within(pixels, radius), ndimage.distance_transform_edt(~pixels) <= radius), radius
+
+
+def test_faceting_index_does_not_wrap_across_the_frame():
+    # np.roll compared the top row with the bottom row: an object touching both frame edges
+    # counted its first row as a face boundary. Cropping to the object then changed the value.
+    from toolkit.evaluation import metrics as ev
+
+    face_id = np.repeat(np.arange(6)[:, None] // 3, 8, axis=1).repeat(4, axis=0)  # faces 0, 1 in horizontal bands
+    image = np.zeros((24, 8, 3), np.uint8)
+    image[0] = 255  # a bright row along the frame's top edge
+    image[12:] = 60  # a shading step on the face boundary
+    padded_ids = np.pad(face_id, [(3, 3), (0, 0)], constant_values=-1)
+    padded = np.pad(image, [(3, 3), (0, 0), (0, 0)], mode="edge")
+    assert ev.faceting_index(image, face_id) == pytest.approx(ev.faceting_index(padded, padded_ids), abs=1e-12)

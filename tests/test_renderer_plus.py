@@ -250,3 +250,18 @@ def test_the_colour_pass_g_buffer_gives_the_separate_passes_image(gl, small_rend
     monkeypatch.setattr(small_renderer, "gbuffer_in_colour_pass", lambda objects: False)
     separate = small_renderer.render(gpu, style, Camera(yaw=20))
     assert np.array_equal(together, separate)
+
+
+@pytest.mark.parametrize("camera", [Camera(yaw=60.0, pitch=10.0, distance=2.5), Camera(distance=0.06)])
+def test_gbuffer_read_back_on_the_mesh_rectangle_equals_the_whole_frame(gl, small_renderer, camera):
+    # gbuffer() reads back only the mesh's screen rectangle (the metric-speed pass); the rest
+    # must be what the whole targets hold there: off the object. distance 0.06: the near plane cuts the mesh (the whole frame is read).
+    gpu = small_renderer.upload(get_mesh("cow"))
+    gb = small_renderer.gbuffer(gpu, camera)
+    fbo = small_renderer._gbuffer_fbo
+    normal, depth = (small_renderer._readback(fbo, 4, "f4", i) for i in (0, 1))
+    on = normal[..., 3] > 0.5
+    assert 0 < on.sum() and np.array_equal(gb.mask, on)
+    assert np.array_equal(gb.normal, np.where(on[..., None], normal[..., :3], 0.0))
+    assert np.array_equal(gb.depth, np.where(on, depth[..., 0], np.inf))
+    assert np.array_equal(gb.face_id, np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1))

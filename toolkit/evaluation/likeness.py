@@ -43,7 +43,10 @@ def style_features(density: np.ndarray, valid: np.ndarray, grey: np.ndarray) -> 
     (bits); empty_cells / cell_coverage_std: a 4 x 4 grid's nearly empty cells and spread."""
     inked = valid & (density > ev.INK)
     tone = np.percentile(density[inked], [25, 50, 90]) if inked.any() else np.zeros(3)
-    solid = valid & (density >= SOLID)
+    # Width, skeleton and edge filters read at most 4 px past the solid ink: on its box they
+    # give the same values at the cost of the box.
+    box = ev.bounding_slices(density >= SOLID, 4)
+    solid = valid[box] & (density[box] >= SOLID)
     width = 2.0 * ndimage.distance_transform_edt(solid)
     skeleton = morphology.skeletonize(solid)
     widths = width[skeleton]
@@ -52,7 +55,8 @@ def style_features(density: np.ndarray, valid: np.ndarray, grey: np.ndarray) -> 
     return {"coverage": ev.coverage(density, valid), "ink_tone_p25": float(tone[0]),
             "ink_tone_p50": float(tone[1]), "ink_tone_p90": float(tone[2]),
             "stroke_width_median": median, "stroke_width_spread": spread,
-            "width_variation": _width_variation(width, skeleton), "edge_softness": edge_softness(density, valid),
+            "width_variation": _width_variation(width, skeleton),
+            "edge_softness": edge_softness(density[box], valid[box]),
             **_texture(grey, inked), **_composition(density, valid)}
 
 
@@ -82,9 +86,11 @@ def edge_softness(density: np.ndarray, valid: np.ndarray) -> float:
 
 
 def _texture(grey: np.ndarray, inked: np.ndarray) -> dict[str, float]:
-    codes = feature.local_binary_pattern((grey * 255).astype(np.uint8), 8, 1, method="uniform")
     if not inked.any():
         return {"lbp_nonuniform": 0.0, "lbp_entropy": 0.0}
+    box = ev.bounding_slices(inked, 2)  # LBP (R = 1) reads 1 px around the pixels it counts
+    grey, inked = grey[box], inked[box]
+    codes = feature.local_binary_pattern((grey * 255).astype(np.uint8), 8, 1, method="uniform")
     hist = np.bincount(codes[inked].astype(int), minlength=10)[:10] / inked.sum()
     nz = hist[hist > 0]
     return {"lbp_nonuniform": float(hist[9]), "lbp_entropy": float(-(nz * np.log2(nz)).sum())}

@@ -48,7 +48,8 @@ class EdgeTable:
     ends (E, 2) welded position ids; faces (E, 2) the two faces of a manifold edge (-1 for the
     second face of a boundary edge); count (E,) faces per edge (> 2: non-manifold);
     flipped (E,) the two faces are oriented inconsistently across the edge; component (M,)
-    each face's connected part; intersections (I, 2, 3) segments where parts cross."""
+    each face's connected part; intersections (I, 2, 3) segments where parts cross; adjacent
+    sorted keys min(f, g) * M + max(f, g) of the face pairs that share a manifold edge."""
 
     positions: np.ndarray
     ends: np.ndarray
@@ -57,6 +58,7 @@ class EdgeTable:
     flipped: np.ndarray
     component: np.ndarray
     intersections: np.ndarray
+    adjacent: np.ndarray
 
 
 _EDGE_TABLES: dict[str, EdgeTable] = {}  # by mesh content: the runner scores one truth mesh many times
@@ -76,7 +78,10 @@ def _build_edge_table(mesh: Mesh) -> EdgeTable:
     edges = mesh_edges(mesh)  # the topology (mesh/edges.py); the line rules below are the truth's own
     component = _components(edges.corners, len(edges.positions))
     segments = intersection_segments(edges.positions[edges.corners], component)
-    return EdgeTable(edges.positions, edges.ends, edges.faces, edges.count, edges.flipped, component, segments)
+    pairs = edges.faces[edges.count == 2]
+    adjacent = np.sort(pairs.min(1).astype(np.int64) * len(mesh.faces) + pairs.max(1))
+    return EdgeTable(edges.positions, edges.ends, edges.faces, edges.count, edges.flipped, component, segments,
+                     adjacent)
 
 
 def _components(faces: np.ndarray, n_positions: int) -> np.ndarray:
@@ -211,7 +216,6 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     to_eye = camera.eye()[None, :] - centroids
     facing = np.einsum("ij,ij->i", normals, to_eye) > 0
     folds = _fold_faces(table, facing)
-    pair_keys = _adjacent_keys(table, len(facing))
     cos_view = np.abs(np.einsum("ij,ij->i", normals, to_eye)) / np.maximum(np.linalg.norm(to_eye, axis=1), 1e-30)
 
     full = face_id.shape
@@ -222,28 +226,34 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     d = np.where(on, depth, 0.0).astype(np.float64)  # off-object pixels are excluded by `on`
     nz = np.clip(cos_view[f], 0.1, 1.0)
     slope = 2.0 * d * pixel_angle * np.sqrt(1.0 - nz * nz) / nz
+    far_beyond, near_within = d * (1 + depth_jump) + slope, d * depth_jump + slope  # per p, for all four q
     cos_limit = np.cos(np.radians(crease_angle))
     contour = np.zeros(on.shape, bool)
     crease = np.zeros(on.shape, bool)
     for axis in (0, 1):
         for shift in (1, -1):
-            q_on, q_f, q_d = (_neighbour(a, axis, shift, fill) for a, fill in ((on, True), (f, 0), (d, 0.0)))
-            inside = _neighbour(np.ones_like(on), axis, shift, False)
-            q_d = np.where(inside, q_d, d)  # out of frame: as if continuous, never a line
-            q_on = q_on | ~inside
-            q_f = np.where(inside, q_f, f)
-            far = q_on & (q_d > d * (1 + depth_jump) + slope)
-            continuous = q_on & ~far & (np.abs(q_d - d) <= d * depth_jump + slope)
-            other = continuous & (q_f != f)
+            # p and its neighbour q as two views of the box; a q beyond the frame (the frame
+            # border is no contour) is simply never paired.
+            p_at, q_at = _pair_slices(on.ndim, axis, shift)
+            p_on, p_f, p_d = on[p_at], f[p_at], d[p_at]
+            q_on, q_f, q_d = on[q_at], f[q_at], d[q_at]
+            far = q_on & (q_d > far_beyond[p_at])
+            continuous = q_on & ~far & (np.abs(q_d - p_d) <= near_within[p_at])
+            contour[p_at] |= p_on & (~q_on | far)
+            # Face changes on a continuous surface are few (a face spans many pixels): the face
+            # rules below run on those pixels alone.
+            at = np.flatnonzero(p_on & continuous & (q_f != p_f))
+            fp, fq = p_f.ravel()[at], q_f.ravel()[at]
             # A fold: the surface turns away between p and q. Either q's face is seen from behind,
             # or the back-facing faces between them cover no pixel (q's face is no neighbour of
             # p's, and p's face borders a back-facing one).
-            hidden_fold = folds[f] & ~_adjacent(pair_keys, f, q_f, len(facing))
-            turned = other & facing[f] & ((facing[f] != facing[q_f]) | hidden_fold)
-            contour |= on & (~q_on | far | turned)
+            turned = facing[fp] & (facing[fp] != facing[fq])
+            maybe = facing[fp] & ~turned & folds[fp]
+            turned[maybe] = ~_adjacent(table.adjacent, fp[maybe], fq[maybe], len(facing))
+            _mark(contour[p_at], at[turned])
             if shift == 1:
-                bent = np.einsum("...i,...i->...", n_view[f], n_view[q_f]) < cos_limit
-                crease |= on & other & (bent | (table.component[f] != table.component[q_f]))
+                bent = np.einsum("ij,ij->i", n_view[fp], n_view[fq]) < cos_limit
+                _mark(crease[p_at], at[bent | (table.component[fp] != table.component[fq])])
     # Where the box was cut by the growing margin rather than the frame, its edge pixels are
     # off the object: the frame-border rule (`inside`) only ever applies at the real frame.
     out_contour, out_crease = np.zeros(full, bool), np.zeros(full, bool)
@@ -280,26 +290,20 @@ def _fold_faces(table: EdgeTable, facing: np.ndarray) -> np.ndarray:
     return out
 
 
-def _adjacent_keys(table: EdgeTable, m: int) -> np.ndarray:
-    """Sorted keys min(f, g) * M + max(f, g) of face pairs sharing an edge."""
-    pairs = table.faces[table.count == 2]
-    return np.sort(pairs.min(1).astype(np.int64) * m + pairs.max(1))
-
-
 def _adjacent(keys: np.ndarray, f: np.ndarray, g: np.ndarray, m: int) -> np.ndarray:
     query = np.minimum(f, g).astype(np.int64) * m + np.maximum(f, g)
     at = np.minimum(np.searchsorted(keys, query), max(len(keys) - 1, 0))
     return keys[at] == query if len(keys) else np.zeros(query.shape, bool)
 
 
-def _neighbour(a: np.ndarray, axis: int, shift: int, fill) -> np.ndarray:
-    """a shifted so that out[p] = a[p + shift along axis]; `fill` where that leaves the frame."""
-    out = np.full_like(a, fill)
-    src = [slice(None)] * a.ndim
-    dst = [slice(None)] * a.ndim
-    if shift > 0:
-        src[axis], dst[axis] = slice(shift, None), slice(None, -shift)
-    else:
-        src[axis], dst[axis] = slice(None, shift), slice(-shift, None)
-    out[tuple(dst)] = a[tuple(src)]
-    return out
+def _pair_slices(ndim: int, axis: int, shift: int) -> tuple[tuple[slice, ...], tuple[slice, ...]]:
+    """Index tuples (p, q) such that a[q] is a[p] moved `shift` pixels along `axis` (both in frame)."""
+    p, q = [slice(None)] * ndim, [slice(None)] * ndim
+    p[axis], q[axis] = (slice(None, -shift), slice(shift, None)) if shift > 0 else (slice(-shift, None), slice(None, shift))
+    return tuple(p), tuple(q)
+
+
+def _mark(view: np.ndarray, flat: np.ndarray) -> None:
+    """Set the pixels of `view` (a 2-D slice of a larger array) at C-order flat indices `flat`."""
+    rows, cols = np.divmod(flat, view.shape[1])
+    view[rows, cols] = True

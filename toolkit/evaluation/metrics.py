@@ -201,6 +201,8 @@ def strokes(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | N
     ink = density >= threshold
     if mask is not None:
         ink &= mask
+    box = bounding_slices(ink, 1)  # thinning, labels and neighbour counts see nothing beyond
+    ink = ink[box]
     skeleton = morphology.skeletonize(ink)
     labels = measure.label(skeleton, connectivity=2)
     sizes = np.bincount(labels.ravel())[1:]
@@ -296,20 +298,37 @@ def edge_accuracy(lines: np.ndarray, truth: np.ndarray, *, tolerance: float = 2.
         return {"precision": float(both_empty), "recall": float(both_empty), "f1": float(both_empty)}
     box = bounding_slices(lines | truth, 0)  # every pixel and its nearest partner lie in it
     lines, truth = lines[box], truth[box]
-    to_truth = ndimage.distance_transform_edt(~truth)
-    to_lines = ndimage.distance_transform_edt(~lines)
-    precision = float((to_truth[lines] <= tolerance).mean())
-    recall = float((to_lines[truth] <= tolerance).mean())
+    precision = float(within(truth, tolerance)[lines].mean())
+    recall = float(within(lines, tolerance)[truth].mean())
     f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
     return {"precision": precision, "recall": recall, "f1": f1}
+
+
+def within(pixels: np.ndarray, radius: float) -> np.ndarray:
+    """Pixels at Euclidean distance <= `radius` from a set pixel: a dilation by the disc of
+    integer offsets (dy, dx) with dy^2 + dx^2 <= radius^2, the same set as thresholding a
+    distance transform at a small fraction of its cost."""
+    import cv2
+
+    r = int(np.floor(radius))
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    disc = (dy * dy + dx * dx <= radius * radius).astype(np.uint8)
+    padded = cv2.copyMakeBorder(pixels.astype(np.uint8), r, r, r, r, cv2.BORDER_CONSTANT, value=0)
+    return cv2.dilate(padded, disc)[r:r + pixels.shape[0], r:r + pixels.shape[1]].astype(bool)
 
 
 def drawn_lines(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | None = None) -> np.ndarray:
     """Thin drawn line pixels: the skeleton of ink at or above `threshold`."""
     ink = density >= threshold
     if mask is not None:
-        ink &= ndimage.binary_dilation(mask, iterations=3)
-    return morphology.skeletonize(ink)
+        near = np.zeros_like(ink)
+        box = bounding_slices(mask, 4)  # dilating by 3 reaches no further
+        near[box] = ndimage.binary_dilation(mask[box], iterations=3)
+        ink &= near
+    out = np.zeros_like(ink)
+    box = bounding_slices(ink, 1)
+    out[box] = morphology.skeletonize(ink[box])
+    return out
 
 
 def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarray) -> dict[str, float]:
@@ -318,10 +337,13 @@ def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarr
     Both images grey in [0, 1]; the SSIM map and squared error are averaged over `mask`
     eroded by 3 px (so outlines do not count). PSNR = 10 log10(1 / MSE), capped at 100 dB.
     """
-    inner = ndimage.binary_erosion(mask, iterations=3)
+    inner = np.zeros_like(mask)
+    box = bounding_slices(mask, 1)  # eroding sees nothing past the mask's box
+    inner[box] = ndimage.binary_erosion(mask[box], iterations=3)
     box = bounding_slices(inner, 4)  # SSIM's 7x7 window reaches 3 px past the counted pixels
     a, b, inner = grey(image[box]), grey(reference[box]), inner[box]
-    _, ssim_map = metrics.structural_similarity(a, b, data_range=1.0, full=True)
+    _, ssim_map = metrics.structural_similarity(a.astype(np.float32), b.astype(np.float32), data_range=1.0,
+                                                full=True)  # float32: half the filtering, SSIM equal within 1e-5
     mse = float(((a - b) ** 2)[inner].mean()) if inner.any() else 0.0
     return {"ssim": float(ssim_map[inner].mean()) if inner.any() else 1.0,
             "psnr_db": 100.0 if mse == 0 else float(min(100.0, 10 * np.log10(1.0 / mse)))}
@@ -336,13 +358,14 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     `region` restricts it (e.g. to surfaces facing the camera, n.v > 0.7, so outline strokes
     where projected triangles crowd at the silhouette do not count).
     """
-    g = grey(image)
-    grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
     on = (face_id >= 0) if region is None else (face_id >= 0) & region
+    box = bounding_slices(on, 2)  # the Sobel gradient of a counted pixel reads 1 px around it
+    g, face_id, on = grey(image[box]), face_id[box], on[box]
+    grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
     edge = np.zeros(on.shape, bool)
-    for axis in (0, 1):
-        nb = np.roll(face_id, 1, axis)
-        edge |= on & (nb >= 0) & (nb != face_id)
+    # A pixel whose upper or left neighbour (in the frame) lies on another face.
+    edge[1:] |= on[1:] & (face_id[:-1] >= 0) & (face_id[:-1] != face_id[1:])
+    edge[:, 1:] |= on[:, 1:] & (face_id[:, :-1] >= 0) & (face_id[:, :-1] != face_id[:, 1:])
     inner = on & ~edge
     if not edge.any() or not inner.any():
         return 1.0
@@ -356,9 +379,12 @@ def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarra
         return 0.0
     box = bounding_slices(mask, 0)
     image, front_only, mask = image[box], front_only[box], mask[box]
-    diff = np.abs(as_float(image) - as_float(front_only))
-    diff = diff.max(-1) if diff.ndim == 3 else diff
-    return float((diff > tolerance)[mask].mean())
+    if image.dtype == np.uint8 and front_only.dtype == np.uint8:  # in levels: no float copies of the frames
+        diff = np.abs(image.astype(np.int16) - front_only.astype(np.int16)) > round(tolerance * 255, 6)
+    else:
+        diff = np.abs(as_float(image) - as_float(front_only)) > tolerance
+    diff = diff.any(-1) if diff.ndim == 3 else diff
+    return float(diff[mask].mean())
 
 
 def flicker(frames: list[np.ndarray]) -> float:

@@ -20,6 +20,7 @@ from toolkit.mesh import textures
 from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
+from toolkit.rendering.post import screen_rect
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 
@@ -459,11 +460,14 @@ class Renderer:
         """The framebuffer holding the last frame (the viewer blits it to its window)."""
         return self._result
 
-    def _readback(self, fbo: moderngl.Framebuffer, components: int, dtype: str, attachment: int = 0) -> np.ndarray:
-        """The one place pixels come back: (H, W, components), top row first."""
-        raw = fbo.read(components=components, attachment=attachment, dtype=dtype, alignment=1)
+    def _readback(self, fbo: moderngl.Framebuffer, components: int, dtype: str, attachment: int = 0,
+                  rect: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """The one place pixels come back: (H, W, components), top row first; only the pixel
+        rectangle `rect` (x, y, w, h from the bottom left) when given."""
+        x, y, w, h = rect or (0, 0, self.width, self.height)
+        raw = fbo.read(viewport=(x, y, w, h), components=components, attachment=attachment, dtype=dtype, alignment=1)
         kind = {"f1": np.uint8, "f4": np.float32}[dtype]
-        return np.frombuffer(raw, kind).reshape(self.height, self.width, components)[::-1].copy()
+        return np.frombuffer(raw, kind).reshape(h, w, components)[::-1].copy()
 
     @current
     def read(self) -> np.ndarray:
@@ -484,11 +488,22 @@ class Renderer:
             self._gbuffer_fbo = self.ctx.framebuffer(
                 color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
                 depth_attachment=self.ctx.depth_texture(size))
-        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, np.eye(4) if model is None else model, False, False)], camera)
-        normal, depth = (self._readback(self._gbuffer_fbo, 4, "f4", i) for i in (0, 1))
+        model = np.eye(4) if model is None else model
+        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera)
+        # Only the mesh's screen rectangle comes back; everything outside it is off the object.
+        x, y, w, h = screen_rect(camera, [(gpu.extremes @ model.T)[:, :3]], self.width, self.height, 2)
+        out = GBuffer(np.zeros((self.height, self.width, 3), np.float32),
+                      np.full((self.height, self.width), np.inf, np.float32),
+                      np.full((self.height, self.width), -1, np.int64))
+        if w == 0 or h == 0:  # wholly off screen
+            return out
+        normal, depth = (self._readback(self._gbuffer_fbo, 4, "f4", i, (x, y, w, h)) for i in (0, 1))
         on = normal[..., 3] > 0.5
-        face_id = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
-        return GBuffer(normal[..., :3].copy(), np.where(on, depth[..., 0], np.inf).astype(np.float32), face_id)
+        box = slice(self.height - y - h, self.height - y), slice(x, x + w)
+        out.normal[box] = normal[..., :3]
+        out.depth[box] = np.where(on, depth[..., 0], np.inf)
+        out.face_id[box] = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
+        return out
 
     @current
     def visible_edges(self, gpu: GpuMesh, camera: Camera, segments: np.ndarray, *,
