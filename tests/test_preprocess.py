@@ -163,3 +163,38 @@ def test_decimation_keeps_thin_parts_of_a_subdivided_flat_mesh():
     fast = op_decimate(dense, {"faces": 1500, "method": "fast"})
     assert hausdorff_pct(dense, kept)[1] < 1.0
     assert hausdorff_pct(dense, kept)[1] < hausdorff_pct(dense, fast)[1]
+
+
+def test_unique_positions_equals_numpy_unique_rows():
+    # The lexsort weld behind position counts, same_surface, topology and the edge tables.
+    from toolkit.mesh.core import unique_positions
+
+    rng = np.random.default_rng(4)
+    points = rng.integers(-3, 4, (5000, 3)).astype(np.float32) / 2  # many repeats
+    rows, inverse = unique_positions(points)
+    expect, expect_inverse = np.unique(points, axis=0, return_inverse=True)
+    assert np.array_equal(rows, expect) and np.array_equal(inverse, expect_inverse.reshape(-1))
+    assert len(unique_positions(np.array([[0.0, -0.0, 1.0], [0.0, 0.0, 1.0]], np.float32))[0]) == 1
+
+
+def test_a_step_that_keeps_the_triangles_reports_without_measuring_again(monkeypatch):
+    # lowpoly-fix on the 1.7M-face airplane: the normals step (positions kept) re-sampled the
+    # Hausdorff distance and re-ran the topology and shape measures, a third of the step.
+    from toolkit.preprocessing import recipes
+
+    mesh = get_mesh("cow")
+    repair, normals = Step("repair"), Step("normals", {"crease": 40.0})
+    before, (first,) = run_steps(mesh, [repair], use_cache=False)
+    after = recipes._apply(normals, before)
+    assert after.vertex_count > before.vertex_count  # crease splits: the same triangles, more vertices
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("measured again")
+
+    for name in ("hausdorff_pct", "topology", "triangle_angles", "aspect_ratios"):
+        monkeypatch.setattr(quality, name, refuse)
+    report = recipes._report(normals, before, after, mesh, 0.1, "", first)
+    assert (report.op, report.vertices_after, report.faces_after) == ("normals", after.position_count, after.face_count)
+    for key in ("hausdorff_mean_pct", "hausdorff_max_pct", "min_angle_deg", "p5_angle_deg", "mean_aspect",
+                "manifold", "watertight"):
+        assert getattr(report, key) == getattr(first, key), key

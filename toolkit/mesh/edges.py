@@ -35,8 +35,8 @@ class Edges:
 
 def weld(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     """(distinct positions (P, 3) float64, faces (M, 3) over them): vertices split at UV seams merged."""
-    positions, inverse = np.unique(mesh.vertices, axis=0, return_inverse=True)
-    return positions.astype(np.float64), inverse.reshape(-1)[mesh.faces]
+    positions, inverse = mesh.welded
+    return positions.astype(np.float64), inverse[mesh.faces]
 
 
 def mesh_edges(mesh: Mesh) -> Edges:

@@ -270,7 +270,7 @@ def crease_vertices(mesh: Mesh, crease_deg: float, *, flat_deg: float = 10.0) ->
     a wing or a cylinder's cap. A sharp edge among bent ones (a coarse cow's leg) is
     curvature, not a crease. Over welded positions, so UV seams are not edges."""
     fn = face_normals(mesh.vertices, mesh.faces)
-    pos = np.unique(mesh.vertices, axis=0, return_inverse=True)[1].reshape(-1)
+    pos = mesh.welded[1]
     welded = pos[mesh.faces]
     edges = np.sort(welded[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)  # face f's edges: rows 3f..3f+2
     _, edge_id = np.unique(edges, axis=0, return_inverse=True)

@@ -42,19 +42,23 @@ def _sampled_hausdorff(a: Mesh, b: Mesh) -> tuple[float, float]:
 
 
 def same_surface(a: Mesh, b: Mesh) -> bool:
-    """Whether two meshes have the same triangles in space (vertex splits, reordering and normals
-    aside): equal face counts, equal distinct positions, equal sorted face areas."""
+    """Whether two meshes have the same triangles in space (vertex splits, reordering, winding
+    and normals aside): equal distinct positions and equal sets of triangles over them."""
     if a.face_count != b.face_count:
         return False
-    pa, pb = np.unique(a.vertices, axis=0), np.unique(b.vertices, axis=0)
+    (pa, ia), (pb, ib) = a.welded, b.welded
     if pa.shape != pb.shape or not np.array_equal(pa, pb):
         return False
-    return bool(np.allclose(np.sort(_areas(a)), np.sort(_areas(b)), rtol=1e-6, atol=0.0))
+    return bool(np.array_equal(_triangle_keys(ia[a.faces], len(pa)), _triangle_keys(ib[b.faces], len(pb))))
 
 
-def _areas(mesh: Mesh) -> np.ndarray:
-    tri = mesh.vertices[mesh.faces].astype(np.float64)
-    return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+def _triangle_keys(faces: np.ndarray, n: int) -> np.ndarray:
+    """The triangles over `n` positions, each as its sorted corner ids, in sorted order (one
+    int64 key each while ids fit in 21 bits: a 1-D sort, 10x faster than sorting rows)."""
+    f = np.sort(faces, axis=1).astype(np.int64)
+    if n < 1 << 21:
+        return np.sort((f[:, 0] << 42) | (f[:, 1] << 21) | f[:, 2])
+    return f[np.lexsort(f.T[::-1])]
 
 
 def triangle_angles(mesh: Mesh) -> np.ndarray:
@@ -77,12 +81,21 @@ def mean_edge_length(mesh: Mesh) -> float:
     return float(np.linalg.norm(tri[:, [1, 2, 0]] - tri, axis=2).mean())
 
 
+_TOPOLOGY: dict[str, tuple[bool, bool]] = {}  # by mesh content: a step that keeps the surface asks again
+
+
 def topology(mesh: Mesh) -> tuple[bool, bool]:
     """(two-manifold, watertight) from pymeshlab's topological measures, on welded positions."""
-    from toolkit.preprocessing.bridge import to_meshset
+    import pymeshlab
 
-    ms = to_meshset(mesh)
-    ms.meshing_remove_duplicate_vertices()
-    t = ms.get_topological_measures()
-    manifold = bool(t["is_mesh_two_manifold"])
-    return manifold, manifold and int(t["boundary_edges"]) == 0
+    key = mesh.content_hash()
+    if key not in _TOPOLOGY:
+        if len(_TOPOLOGY) >= 64:
+            _TOPOLOGY.pop(next(iter(_TOPOLOGY)))
+        positions, inverse = mesh.welded  # welded here: faster than meshlab's own
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(positions.astype(np.float64), inverse[mesh.faces].astype(np.int32)))
+        t = ms.get_topological_measures()
+        manifold = bool(t["is_mesh_two_manifold"])
+        _TOPOLOGY[key] = manifold, manifold and int(t["boundary_edges"]) == 0
+    return _TOPOLOGY[key]

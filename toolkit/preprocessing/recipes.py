@@ -7,7 +7,7 @@ import json
 import logging
 import math
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from typing import Any
 
 import numpy as np
@@ -159,17 +159,22 @@ def _apply(step: Step, mesh: Mesh):
 
 def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: float, note: str,
             previous: StepReport | None) -> StepReport:
-    """What the step did; its Hausdorff distance to the input is the previous step's when the
-    step left the surface as it was (normals, splits), so an unchanged mesh costs no sampling."""
+    """What the step did. A step that left the triangles as they were (normals, splits) has the
+    previous step's distance and shape numbers: on the 1.7M-face airplane sampling and
+    measuring them again cost a third of the step."""
+    counts = (before.position_count, before.face_count, after.position_count, after.face_count)
     if quality.same_surface(before, after):
-        mean, worst = (previous.hausdorff_mean_pct, previous.hausdorff_max_pct) if previous else (0.0, 0.0)
+        if previous is not None:
+            return replace(previous, op=step.op, params=step.params, seconds=seconds, note=note,
+                           vertices_before=counts[0], faces_before=counts[1], vertices_after=counts[2],
+                           faces_after=counts[3])
+        mean, worst = 0.0, 0.0
     else:
         mean, worst = quality.hausdorff_pct(original, after)
-    angles = quality.triangle_angles(after)
+    angles = quality.triangle_angles(after).min(1)
     manifold, watertight = quality.topology(after)
-    return StepReport(step.op, step.params, seconds, before.position_count, before.face_count,
-                      after.position_count, after.face_count, mean, worst, float(angles.min()),
-                      float(np.percentile(angles.min(1), 5)), float(quality.aspect_ratios(after).mean()),
+    return StepReport(step.op, step.params, seconds, *counts, mean, worst, float(angles.min()),
+                      float(np.percentile(angles, 5)), float(quality.aspect_ratios(after).mean()),
                       manifold, watertight, note)
 
 
