@@ -58,6 +58,7 @@ def ratio_table(repeats: int) -> list[dict]:
     """Bunny, 1024x768, interleaved A B A B: every renderer's median ms and its ratio to proto."""
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.gl import create_context
+    from toolkit.rendering.presets import preset_style
     from toolkit.rendering.renderer import Renderer
     from toolkit.rendering.style import Style
 
@@ -69,6 +70,7 @@ def ratio_table(repeats: int) -> list[dict]:
                               ("toolkit faithful", lambda: toolkit_frame_ms(renderer, gpu, Style())),
                               ("toolkit lines", lambda: toolkit_frame_ms(renderer, gpu, Style(**LINES))),
                               ("toolkit full", lambda: toolkit_frame_ms(renderer, gpu, Style(**FULL))),
+                              ("toolkit ink preset", lambda: toolkit_frame_ms(renderer, gpu, preset_style("ink"))),
                               ("PyVista silhouette + toon",
                                lambda: peer_frame_ms("render_pyvista.py", "bunny", "none"))):
             value = measure()
@@ -81,26 +83,34 @@ def ratio_table(repeats: int) -> list[dict]:
 
 
 def pass_table(meshes: list[str]) -> list[dict]:
-    """`sumie bench --passes` of the full pipeline at 1024x768."""
+    """`sumie bench --passes` of the full pipeline and of the ink preset at 1024x768 (the same view)."""
     from toolkit.camera import Camera, Light
     from toolkit.rendering.bench import bench_meshes
+    from toolkit.rendering.presets import preset_style
     from toolkit.rendering.style import Style
 
-    return bench_meshes(meshes, Style(**FULL), Camera(), Light(), 1024, 768, frames=10, warmup=2, passes=True)
+    rows = []
+    for name, style in (("full", Style(**FULL)), ("ink", preset_style("ink"))):
+        rows += [{**row, "style": name} for row in bench_meshes(meshes, style, Camera(), Light(), 1024, 768, frames=10,
+                                                              warmup=2, passes=True)]
+    return rows
 
 
 def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[dict]:
     """Faithful and full frame ms (draw + finish) per mesh and size, and their ratio."""
     from toolkit.camera import Camera, Light
     from toolkit.rendering.bench import bench_meshes
+    from toolkit.rendering.presets import preset_style
     from toolkit.rendering.style import Style
 
     rows = []
     for w, h in sizes:
         faithful = bench_meshes(meshes, Style(), Camera(), Light(), w, h, frames=10, warmup=2)
         full = bench_meshes(meshes, Style(**FULL), Camera(), Light(), w, h, frames=10, warmup=2)
+        ink = bench_meshes(meshes, preset_style("ink"), Camera(), Light(), w, h, frames=10, warmup=2)
         rows += [{"mesh": a["mesh"], "size": f"{w}x{h}", "faithful_ms": a["median_ms"], "full_ms": b["median_ms"],
-                  "full_x_faithful": b["median_ms"] / a["median_ms"]} for a, b in zip(faithful, full)]
+                  "full_x_faithful": b["median_ms"] / a["median_ms"], "ink_ms": c["median_ms"],
+                  "ink_x_faithful": c["median_ms"] / a["median_ms"]} for a, b, c in zip(faithful, full, ink)]
     return rows
 
 
@@ -124,6 +134,20 @@ def metric_timings(repeats: int = 3) -> dict[str, float]:
         measure_render(renderer, gpu, gpu, image, Style(), Camera(), Light(), profile=profile, timings=timings)
         runs.append(timings)
     return {k: statistics.median(r[k] for r in runs) * 1e3 for k in runs[0]}
+
+
+def preprocess_reports(mesh: str = "cartoon-airplane-855k") -> dict[str, float]:
+    """`lowpoly-fix` on `mesh` without the cache: its steps' seconds and what the reports added."""
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.preprocessing.recipes import recipe_steps, run_steps
+
+    m = get_mesh(mesh)
+    start = time.perf_counter()
+    _, reports = run_steps(m, recipe_steps("lowpoly-fix"), use_cache=False)
+    total = time.perf_counter() - start
+    steps = {r.op: r.seconds for r in reports}
+    return {"mesh": mesh, "faces": m.face_count, "total_s": total, "steps_s": sum(steps.values()),
+            "reports_s": total - sum(steps.values()), **{f"{k}_s": v for k, v in steps.items()}}
 
 
 BARE = """import moderngl, numpy
@@ -160,7 +184,11 @@ def main() -> None:
     meshes = ["bunny", "bamboo", "cartoon-airplane-855k"]
     data = {"ratios": ratio_table(args.repeats), "passes": pass_table(meshes),
             "resolution": resolution_sweep(meshes, [(512, 384), (1024, 768), (2048, 1536)]),
-            "metrics_ms": metric_timings(), "startup": startup(3), "cpus": os.cpu_count()}
+            "metrics_ms": metric_timings(), "startup": startup(3), "preprocess": preprocess_reports(),
+            "cpus": os.cpu_count()}
+    previous = out / "performance.json"  # the last committed run: its numbers go beside the new ones
+    old = json.loads(previous.read_text()) if previous.is_file() else {}
+    data["previous"] = {k: v for k, v in old.items() if k != "previous"} or None
     from toolkit.files import write_text_atomic
 
     write_text_atomic(out / "performance.json", json.dumps(data, indent=1, default=str))
@@ -177,27 +205,39 @@ def tables(data: dict, args: argparse.Namespace) -> str:
                  for r in rows]
         return markdown_table(shown, keys)
 
+    old = data.get("previous") or {}
+    old_ratio = {r["renderer"]: r["x_proto"] for r in old.get("ratios", [])}
+    ratios = [{**r, "x_proto_previous": old_ratio.get(r["renderer"])} for r in data["ratios"]]
     passes = []
     for row in data["passes"]:
         total = sum(row["passes"].values())
-        passes += [{"mesh": row["mesh"], "pass": name, "ms": ms, "share": f"{100 * ms / total:.1f}%"}
-                   for name, ms in row["passes"].items()]
-    metrics = [{"step": k, "ms": v} for k, v in data["metrics_ms"].items()]
-    metrics.append({"step": "total", "ms": sum(data["metrics_ms"].values())})
+        passes += [{"mesh": row["mesh"], "style": row.get("style", "full"), "pass": name, "ms": ms,
+                    "share": f"{100 * ms / total:.1f}%"} for name, ms in row["passes"].items()]
+    old_metrics = old.get("metrics_ms", {})
+    metrics = [{"step": k, "ms": v, "previous_ms": old_metrics.get(k)} for k, v in data["metrics_ms"].items()]
+    metrics.append({"step": "total", "ms": sum(data["metrics_ms"].values()),
+                    "previous_ms": sum(old_metrics.values()) if old_metrics else None})
+    p = data["preprocess"]
     s = data["startup"]
     return "\n".join([
         f"# Performance tables (`.venv/bin/python scripts/performance.py --repeats {args.repeats}`)", "",
         f"Machine: {data['cpus']} CPU cores, llvmpipe; ratios measured side by side in this run.", "",
         "## Ratio table: bunny, 1024x768, median of 5 frames with readback (peers' protocol), interleaved", "",
-        fmt(data["ratios"], ["renderer", "median_ms", "x_proto", "x_proto_issue", "runs_ms"]), "",
-        "`x_proto_issue`: the performance issue's measurement (before this round's changes).", "",
-        "## Per pass: full pipeline, 1024x768 (`sumie bench MESH --passes` with the full style)", "",
-        fmt(passes, ["mesh", "pass", "ms", "share"]), "",
+        fmt(ratios, ["renderer", "median_ms", "x_proto", "x_proto_previous", "x_proto_issue", "runs_ms"]), "",
+        "`x_proto_issue`: the performance issue's measurement; `x_proto_previous`: the run this one replaced.", "",
+        "## Per pass, 1024x768 (`sumie bench MESH --passes`, the full style and the ink preset, same view)", "",
+        fmt(passes, ["mesh", "style", "pass", "ms", "share"]), "",
         f"Method: {data['passes'][0]['pass_method']}.", "",
         "## Resolution sweep: draw + finish, median of 10 frames", "",
-        fmt(data["resolution"], ["mesh", "size", "faithful_ms", "full_ms", "full_x_faithful"]), "",
+        fmt(data["resolution"], ["mesh", "size", "faithful_ms", "full_ms", "full_x_faithful", "ink_ms",
+                                 "ink_x_faithful"]), "",
         "## Metrics of one 1024x768 render (bunny, default style, all groups), median of 3", "",
-        fmt(metrics, ["step", "ms"]), "",
+        fmt(metrics, ["step", "ms", "previous_ms"]), "",
+        f"## Preprocessing reports: `lowpoly-fix` on {p['mesh']} ({p['faces']:,} faces), no cache", "",
+        f"Steps {p['steps_s']:.1f} s (" + ", ".join(f"{k[:-2]} {v:.1f} s" for k, v in p.items()
+                                                   if k.endswith("_s") and k not in ("total_s", "steps_s", "reports_s"))
+        + f"); reports {p['reports_s']:.1f} s = {100 * p['reports_s'] / p['steps_s']:.0f}% of the steps; "
+        f"total {p['total_s']:.1f} s.", "",
         "## Start-up (median of 3 processes)", "",
         f"`sumie render sphere-482 --preset faithful`: {s['sumie_render_s']:.2f} s; with the default ink preset: "
         f"{s.get('sumie_render_ink_s', float('nan')):.2f} s; a bare moderngl process (context, one "
