@@ -2,6 +2,20 @@
 // Ink on paper: diffusion (bleeding) into the fibres, granulation by the paper grain,
 // atmospheric lightening with depth, then ink laid over the paper, fixed to the world/surfaces
 // (triplanar on objects, the cube map behind them) or to the screen.
+// Switches are defines, not uniform branches: llvmpipe runs both sides of a branch for every
+// pixel, so a path a style never takes still cost its texture fetches (10 ms a bunny frame).
+#ifndef PAPER_SCREEN
+#error PAPER_SCREEN must be defined (1 paper fixed to the screen)
+#endif
+#ifndef PAPER_SURFACE
+#error PAPER_SURFACE must be defined (1 on objects, the paper the colour pass laid on the surface, g_depth.yz)
+#endif
+#ifndef BLEED
+#error BLEED must be defined (1 ink diffuses into the fibres, by `bleed` pixels)
+#endif
+#ifndef ATMOSPHERE
+#error ATMOSPHERE must be defined (1 ink lightens with depth, by `atmosphere`)
+#endif
 uniform sampler2D ink_tex;    // from strokes.frag
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
@@ -16,13 +30,10 @@ uniform float grain_cover;
 uniform float atmosphere;
 uniform vec2 depth_range;
 uniform vec2 paper_stats;     // mean and spread of paper luminance, to centre the grain
-uniform int paper_screen;     // 1: paper fixed to the screen
 uniform vec3 paper_tint;      // the paper's colour
 uniform samplerCube stains;   // age stains, fixed to the world as the background paper is
 uniform float paper_age;
 uniform float ink_max;        // density of the darkest ink
-uniform int paper_surface;    // 1: on objects, the paper luminance and stain the colour pass laid on
-                              // the surface (g_depth.yz), so the paper turns with the object
 uniform vec3 paper_mean;      // the paper tile's mean colour
 
 in vec2 v_uv;
@@ -31,14 +42,17 @@ out vec4 frag_color;
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
 vec3 paper_texture(vec2 uv, ivec2 p) {
-    if (paper_screen == 1) {
-        return texture(paper_flat, vec2(p) / vec2(textureSize(paper_flat, 0))).rgb;
-    }
+#if PAPER_SCREEN
+    return texture(paper_flat, vec2(p) / vec2(textureSize(paper_flat, 0))).rgb;
+#else
     vec4 n = texelFetch(g_normal, p, 0);
     if (n.w < 0.5) {
         vec4 world = inv_view_proj * vec4(uv * 2.0 - 1.0, 1.0, 1.0);
         return texture(paper, normalize(world.xyz / world.w)).rgb;
     }
+#if PAPER_SURFACE
+    return vec3(0.0);  // not reached: main() reads the surface paper on objects
+#else
     float depth = texelFetch(g_depth, p, 0).x;
     vec3 pos_view = vec3((uv * 2.0 - 1.0) * tan_half_fov, -1.0) * depth;
     vec3 pos = (inv_view * vec4(pos_view, 1.0)).xyz * 1.5;     // paper tiles 1.5x per unit
@@ -46,6 +60,8 @@ vec3 paper_texture(vec2 uv, ivec2 p) {
     w /= (w.x + w.y + w.z);
     return w.x * texture(paper_flat, pos.yz).rgb + w.y * texture(paper_flat, pos.zx).rgb
          + w.z * texture(paper_flat, pos.xy).rgb;
+#endif
+#endif
 }
 
 void main() {
@@ -53,11 +69,14 @@ void main() {
     vec2 texel = 1.0 / vec2(textureSize(ink_tex, 0));
     vec3 paper_raw;
     float stain;
-    if (paper_surface == 1 && texelFetch(g_normal, p, 0).w > 0.5) {  // laid on by the colour pass
+#if PAPER_SURFACE
+    if (texelFetch(g_normal, p, 0).w > 0.5) {  // laid on by the colour pass
         vec3 surface = texelFetch(g_depth, p, 0).xyz;
         paper_raw = paper_mean * surface.y / max(luminance(paper_mean), 1e-3);
         stain = surface.z;
-    } else {
+    } else
+#endif
+    {
         paper_raw = paper_texture(v_uv, p);
         vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
         stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
@@ -66,7 +85,8 @@ void main() {
     float grain = clamp((luminance(paper_raw) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
     vec2 here = texelFetch(ink_tex, p, 0).xy;
     float ink = here.x;
-    if (bleed > 0.0) {
+#if BLEED
+    {
         // 8-tap disc on two rings; the radius follows the fibres: ink runs further in lighter grain.
         float r = bleed * (0.6 + 0.8 * grain);
         float spread = 0.0;
@@ -77,12 +97,15 @@ void main() {
         }
         ink = max(ink, 0.8 * spread / 8.0);
     }
+#endif
     // Pigment settles in the darker fibres; with grain_cover it shows in washes more than where
     // dense strokes cover the grain.
     ink *= 1.0 - granulation * 0.9 * (grain - 0.5) * (1.0 - grain_cover * clamp(ink, 0.0, 1.0));
-    if (atmosphere > 0.0 && here.y > 0.5) {
+#if ATMOSPHERE
+    if (here.y > 0.5) {
         float depth = texelFetch(g_depth, p, 0).x;
         ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);
     }
+#endif
     frag_color = vec4(paper_rgb * (1.0 - ink_max * clamp(ink, 0.0, 1.0)), 1.0);
 }

@@ -1,12 +1,25 @@
 #version 330
 // Second half of the distance transform, then the brush stroke along the line and the ink of
 // the faithful image, as one ink density (0 = paper, 1 = black).
+// Switches are defines (llvmpipe runs both sides of a uniform branch for every pixel):
+#ifndef SCREEN_EDGES
+#error SCREEN_EDGES must be defined (1 lines from the G-buffer, 0 only the faithful ink passes through)
+#endif
+#ifndef STROKE_BRUSH
+#error STROKE_BRUSH must be defined (1 the brush texture along the lines, 0 solid)
+#endif
+#ifndef PATHS
+#error PATHS must be defined (1 add the contour strokes' ink, path.frag)
+#endif
+#ifndef COMPOSE
+#error COMPOSE must be defined (1 no ink pass follows: write the final colour, lines over the faithful image)
+#endif
 uniform sampler2D dist_h;     // from dist_h.frag
 uniform sampler2D colour;     // the faithful pass (paper skybox included)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
 uniform sampler2D brush_texture;
-uniform sampler2D path_ink;   // contour strokes (path.frag), when `paths`
+uniform sampler2D path_ink;   // contour strokes (path.frag), when PATHS
 uniform samplerCube paper;
 uniform mat4 inv_view_proj;   // as skybox.vert: pixel -> world direction
 uniform int radius;
@@ -17,13 +30,9 @@ uniform float atmosphere;
 uniform float brush_length;   // pixels per brush-texture repeat along the line
 uniform vec3 light_dir_view;  // unit direction to the light, view space
 uniform vec2 depth_range;     // nearest and farthest object depth, for atmosphere
-uniform int screen_edges;     // 0: no lines, only the faithful ink passes through
-uniform int stroke_brush;
-uniform int paths;            // 1: add the contour strokes' ink
 uniform vec3 paper_tint;      // the paper's colour and age (skybox.frag draws the background with them)
 uniform samplerCube stains;
 uniform float paper_age;
-uniform int compose;          // 1: no ink pass follows; write the final colour (lines over the faithful image)
 
 in vec2 v_uv;
 out vec4 out_ink;             // x ink density, y 1 on an object (or the final colour, see compose)
@@ -64,7 +73,11 @@ float line_ink(ivec2 p, ivec2 size, float on_object) {
     vec2 uv = vec2(dot(vec2(p), along) / brush_length,
                    0.5 + 0.2 * side * clamp(d / max(half_width, 1e-3), 0.0, 1.0));
     float bristles = 1.0 - luminance(texture(brush_texture, uv).rgb);
-    float stroke = stroke_brush == 1 ? smoothstep(0.05, 0.5, bristles) : 1.0;
+#if STROKE_BRUSH
+    float stroke = smoothstep(0.05, 0.5, bristles);
+#else
+    float stroke = 1.0;
+#endif
     return cover * stroke * (1.0 - 0.5 * fog);
 }
 
@@ -73,14 +86,17 @@ void main() {
     ivec2 size = textureSize(colour, 0);
     vec3 rgb = texelFetch(colour, p, 0).rgb;
     float on_object = texelFetch(g_normal, p, 0).w;
-    float line = screen_edges == 1 ? line_ink(p, size, on_object) : 0.0;
-    if (paths == 1) {
-        line = 1.0 - (1.0 - line) * (1.0 - texelFetch(path_ink, p, 0).x);
-    }
-    if (compose == 1) {  // lines alone: the faithful image darkened by the line ink
-        out_ink = vec4(rgb * (1.0 - line), 1.0);
-        return;
-    }
+#if SCREEN_EDGES
+    float line = line_ink(p, size, on_object);
+#else
+    float line = 0.0;
+#endif
+#if PATHS
+    line = 1.0 - (1.0 - line) * (1.0 - texelFetch(path_ink, p, 0).x);
+#endif
+#if COMPOSE  // lines alone: the faithful image darkened by the line ink
+    out_ink = vec4(rgb * (1.0 - line), 1.0);
+#else
     // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
     vec4 world = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
     vec3 ray = normalize(world.xyz / world.w);
@@ -92,4 +108,5 @@ void main() {
     }
     float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
     out_ink = vec4(1.0 - (1.0 - ink) * (1.0 - line), on_object, 0.0, 1.0);
+#endif
 }

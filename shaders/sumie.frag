@@ -28,6 +28,9 @@
 #ifndef LISTING8
 #error LISTING8 must be defined (1 reproduce listing 8's sphere map and edge test literally)
 #endif
+#ifndef OUTLINE
+#error OUTLINE must be defined (0: both outline thicknesses are 0, so eq. 2.1 selects no pixel; its branch is compiled out, since llvmpipe runs both sides of a branch)
+#endif
 
 in vec3 v_world_pos;
 in vec3 v_world_normal;
@@ -160,7 +163,9 @@ void main() {
     float intensity = dot(l, n);                                      // eq. 2.5 / 2.6
     float n_dot_v = dot(v, n);
     float thickness = mix(unlit_outline, lit_outline, max(0.0, dot(n, l)));
-#if LISTING8
+#if !OUTLINE
+    bool edge = false;
+#elif LISTING8
     bool edge = n_dot_v < thickness;                                   // listing 8, line 56
 #else
     bool edge = 0.0 <= n_dot_v && n_dot_v <= thickness;               // eq. 2.1 with eq. 3.1

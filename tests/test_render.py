@@ -14,7 +14,7 @@ from toolkit.errors import ToolkitError
 from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.paths import StrokeStyle
 from toolkit.rendering.renderer import style_defines
-from toolkit.rendering.shaders import SHADER_DIR, with_defines
+from toolkit.rendering.shaders import SHADER_DIR, switches_of, with_defines
 from toolkit.rendering.style import STYLE_FIELDS, Style
 
 TABLE_3_1 = [(0.6, 1.0), (0.525, 0.89), (0.475, 0.8), (0.4, 0.737), (0.325, 0.6235), (0.275, 0.43),
@@ -24,9 +24,12 @@ SWITCHES = list(style_defines(Style(), True))
 
 @pytest.mark.parametrize("bits", list(itertools.product((0, 1), repeat=len(SWITCHES))))
 def test_every_switch_combination_compiles(gl, small_renderer, bits):
-    program = small_renderer.programs.compile("sumie.vert", "sumie.frag", dict(zip(SWITCHES, bits)))
+    switches = dict(zip(SWITCHES, bits))
+    program = small_renderer.programs.compile("sumie.vert", "sumie.frag", switches)
     assert "frag_color" not in program  # outputs are not uniforms; the program linked
-    assert "light_pos" in program and "view" in program
+    # The light sets outline thickness and shading: without either (edges alone, no N.V band)
+    # the compiler drops it.
+    assert "view" in program and ("light_pos" in program) == bool(switches["OUTLINE"] or switches["INTERIOR"])
     program.release()
 
 
@@ -50,10 +53,13 @@ def test_style_keys_and_shader_uniforms_stay_in_sync(small_renderer):
     post_declared = set(re.findall(r"^uniform\s+\w+\s+(\w+);", post_src, re.MULTILINE))
     post_styles = {"line_width": "line_width", "crease_angle": "crease_cos", "taper": "taper",
                    "pressure": "pressure", "bleed": "bleed", "granulation": "granulation", "grain_cover": "grain_cover",
-                   "atmosphere": "atmosphere", "paper_space": "paper_screen", "stroke_brush": "stroke_brush",
-                   "screen_edges": "screen_edges", "ink_max": "ink_max", "paper_age": "paper_age",
+                   "atmosphere": "atmosphere", "ink_max": "ink_max", "paper_age": "paper_age",
                    "dry_brush": "dry"}
     assert set(post_styles.values()) <= post_declared
+    # Post-pass switches are defines (llvmpipe runs both sides of a uniform branch).
+    post_switches = {"paper_space": "PAPER_SCREEN", "stroke_brush": "STROKE_BRUSH", "screen_edges": "SCREEN_EDGES"}
+    assert set(post_switches.values()) <= switches_of(post_src)
+    post_styles.update(post_switches)
     # Stroke geometry is built on the CPU (paths.StrokeStyle); framing moves the camera.
     cpu_styles = {"stroke_jitter": "jitter", "stroke_length": "length", "stroke_gaps": "gaps"}
     assert set(cpu_styles.values()) <= set(StrokeStyle.__dataclass_fields__)

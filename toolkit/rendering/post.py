@@ -79,8 +79,8 @@ class PostPasses:
         self._vaos.clear()
 
     def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissor: tuple[int, int, int, int],
-              uniforms: dict, textures: dict) -> None:
-        program = self.programs.get("post.vert", frag)
+              uniforms: dict, textures: dict, defines: dict[str, int] | None = None) -> None:
+        program = self.programs.get("post.vert", frag, defines)
         for unit, (name, tex) in enumerate(textures.items()):
             tex.use(unit)
             if name in program:
@@ -185,12 +185,12 @@ class PostPasses:
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
-            "depth_range": depth_range, "screen_edges": int(style.screen_edges),
-            "stroke_brush": int(style.stroke_brush), "compose": int(compose), "paths": int(paths is not None),
-            "paper_tint": style.paper_tint, "paper_age": style.paper_age},
+            "depth_range": depth_range, "paper_tint": style.paper_tint, "paper_age": style.paper_age},
             {"stains": stains, "dist_h": self.h_fbo.color_attachments[0], "path_ink": self.path_fbo.color_attachments[0],
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
-             "g_depth": g_depth, "brush_texture": brush, "paper": paper})
+             "g_depth": g_depth, "brush_texture": brush, "paper": paper},
+            {"SCREEN_EDGES": style.screen_edges, "STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None,
+             "COMPOSE": compose})
         if compose:
             return self._unscissored(self.out_fbo)
         self._pass("ink.frag", self.out_fbo, rect, {
@@ -198,11 +198,12 @@ class PostPasses:
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "grain_cover": style.grain_cover,
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
-            "paper_screen": int(style.paper_space == "screen"), "paper_tint": style.paper_tint, "ink_max": style.ink_max,
-            "paper_age": style.paper_age,
-            "paper_surface": int(paper_on_surface), "paper_mean": self.paper_mean},
+            "paper_tint": style.paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age,
+            "paper_mean": self.paper_mean},
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
-             "paper_flat": self.paper_flat, "paper": paper})
+             "paper_flat": self.paper_flat, "paper": paper},
+            {"PAPER_SCREEN": style.paper_space == "screen", "PAPER_SURFACE": paper_on_surface,
+             "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0})
         return self._unscissored(self.out_fbo)
 
     @staticmethod

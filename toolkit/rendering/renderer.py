@@ -171,6 +171,9 @@ def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
         "INTERIOR": int(style.interior),
         "WASH": int(style.washes),
         "PAPER_OBJECT": int(style.paper_space == "object"),
+        # Zero thickness draws no N.V band (eq. 2.1 then holds only where n.v is exactly 0);
+        # listing 8's test `n.v < thickness` still marks back faces, so it keeps the branch.
+        "OUTLINE": int(style.unlit_outline > 0 or style.lit_outline > 0 or style.listing8),
     }
 
 
@@ -224,7 +227,7 @@ class Renderer:
         self._gbuffer_clear: moderngl.Framebuffer | None = None  # belong to self.fbo and _scene_gbuffer)
         self._post = None
         self._result = self.fbo
-        self._sky_vao = ctx.vertex_array(self.programs.get("skybox.vert", "skybox.frag"), [])
+        self._sky_vaos: dict[int, moderngl.VertexArray] = {}  # by the STAINS switch
 
     def _texture(self, image: np.ndarray) -> moderngl.Texture:
         """Upload an RGB uint8 image (top row first) as a repeating, mipmapped texture; one larger
@@ -256,16 +259,20 @@ class Renderer:
         return GpuMesh(mesh, vbo, ibo, texture)
 
     def _draw_paper(self, camera: Camera, style: Style) -> None:
-        program = self.programs.get("skybox.vert", "skybox.frag")
+        stains = int(style.paper_age > 0)
+        program = self.programs.get("skybox.vert", "skybox.frag", {"STAINS": stains})
         program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
         program["paper_tint"].value = style.paper_tint
-        program["paper_age"].value = style.paper_age
         self.paper.use(0)
-        self.stains.use(1)
         program["paper"].value = 0
-        program["stains"].value = 1
+        if stains:
+            program["paper_age"].value = style.paper_age
+            self.stains.use(1)
+            program["stains"].value = 1
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        self._sky_vao.render(moderngl.TRIANGLES, vertices=3)
+        if stains not in self._sky_vaos:
+            self._sky_vaos[stains] = self.ctx.vertex_array(program, [])
+        self._sky_vaos[stains].render(moderngl.TRIANGLES, vertices=3)
 
     def frame_uniforms(self, style: Style, camera: Camera, light: Light, model: np.ndarray) -> dict:
         """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
@@ -552,8 +559,8 @@ class Renderer:
         # moderngl rebinds the last bound framebuffer when it makes a new one: bind framebuffer 0
         # first, or the next renderer on this context would rebind a deleted one (GL error).
         self.ctx.detect_framebuffer(0).use()
-        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.stains, self.stains_flat, self.depth, self.fbo, self._sky_vao,
-                    *self.fbo.color_attachments]:
+        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.stains, self.stains_flat, self.depth, self.fbo,
+                    *self._sky_vaos.values(), *self.fbo.color_attachments]:
             obj.release()
         for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo, self._depth_fbo):
             if fbo is not None:
