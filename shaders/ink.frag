@@ -16,7 +16,7 @@
 #ifndef ATMOSPHERE
 #error ATMOSPHERE must be defined (1 ink lightens with depth, by `atmosphere`)
 #endif
-uniform sampler2D ink_tex;    // from strokes.frag
+uniform sampler2D ink_tex;    // from strokes.frag: ink density alone (one channel: the bleed taps filter less)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
 uniform sampler2D paper_flat; // the paper tile as a 2D texture
@@ -83,8 +83,7 @@ void main() {
     }
     vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);
     float grain = clamp((luminance(paper_raw) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
-    vec2 here = texelFetch(ink_tex, p, 0).xy;
-    float ink = here.x;
+    float ink = texelFetch(ink_tex, p, 0).x;
 #if BLEED
     {
         // 8-tap disc on two rings; the radius follows the fibres: ink runs further in lighter grain.
@@ -102,7 +101,7 @@ void main() {
     // dense strokes cover the grain.
     ink *= 1.0 - granulation * 0.9 * (grain - 0.5) * (1.0 - grain_cover * clamp(ink, 0.0, 1.0));
 #if ATMOSPHERE
-    if (here.y > 0.5) {
+    if (texelFetch(g_normal, p, 0).w > 0.5) {
         float depth = texelFetch(g_depth, p, 0).x;
         ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);
     }

@@ -60,7 +60,7 @@ class PostPasses:
             return ctx.framebuffer(color_attachments=[tex])
 
         self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
-        self.ink_fbo, self.out_fbo = target(2, "f2"), target(4, "f1")
+        self.ink_fbo, self.out_fbo = target(1, "f2"), target(4, "f1")
         self.path_fbo = target(1, "f2")
         self._path_vbo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
