@@ -36,20 +36,30 @@ def test_faithful_preset_is_the_dissertation_defaults():
         preset_style("watercolour")
 
 
+def _chain_list(ends: np.ndarray) -> list[np.ndarray]:
+    ids, chain = chains(ends)
+    return np.split(ids, np.flatnonzero(np.diff(chain)) + 1)
+
+
 def test_chains_link_edges_into_paths_and_loops():
     # a path 0-1-2-3, a loop 4-5-6 and a junction at 7 with three arms
     ends = np.array([[0, 1], [2, 1], [2, 3], [4, 5], [5, 6], [6, 4], [7, 8], [7, 9], [7, 10]])
-    found = sorted(sorted(c.tolist()) for c in chains(ends))
+    found = sorted(sorted(c.tolist()) for c in _chain_list(ends))
     assert [0, 1, 2, 3] in found
     assert [4, 4, 5, 6] in found  # a loop closes on its first id
     assert sum(1 for c in found if 7 in c) == 3  # a junction ends three chains
     assert sum(len(c) - 1 for c in found) == len(ends)  # every edge in exactly one chain
+    # The order the pointer-jumping linker must keep (it replaced a walk along the edges): open
+    # chains from the end met first in id order, then loops from the smaller end of their lowest edge.
+    assert [c.tolist() for c in _chain_list(ends)] == [[0, 1, 2, 3], [7, 8], [7, 9], [7, 10], [4, 5, 6, 4]]
+    ids, chain = chains(np.array([[3, 9], [9, 5], [5, 3], [1, 2]]))  # a loop given before a path
+    assert ids.tolist() == [1, 2, 3, 9, 5, 3] and chain.tolist() == [0, 0, 1, 1, 1, 1]
 
 
 def test_contour_edges_of_a_sphere_form_one_closed_silhouette():
     graph = edge_graph(get_mesh("sphere-482"))
     edges = line_edges(graph, np.array([0.0, 0.0, 5.0]), crease_angle=60.0)
-    loops = chains(graph.ends[edges])
+    loops = _chain_list(graph.ends[edges])
     longest = max(loops, key=len)
     assert longest[0] == longest[-1]  # closed
     assert len(longest) - 1 >= 0.9 * len(edges)  # the silhouette is (nearly) all of it

@@ -1,7 +1,7 @@
 """Object-space lines for brush strokes: a mesh's contour, crease and boundary edges seen from
 an eye, linked into chains (after Jiang et al., *Real-time GPU contour curves from 3D meshes*,
-EGSR 2022: contour edges -> linked chains -> parameterised strokes; here on the CPU, vectorised
-except the chain walk, which no library offers on an edge list).
+EGSR 2022: contour edges -> linked chains -> parameterised strokes; here on the CPU, vectorised,
+the chain linking by pointer jumping, which no library offers on an edge list).
 
 Face-based contours (an edge between a face turned towards the eye and one turned away) are the
 exact silhouette of the polygonal mesh, so a 482-vertex sphere's strokes follow its polygon, and
@@ -111,39 +111,93 @@ def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.
     return np.flatnonzero(contour | crease | ~two)
 
 
-def chains(ends: np.ndarray) -> list[np.ndarray]:
+def chains(ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Link edges (K, 2) into chains of position ids: maximal paths through positions of degree
-    2, so a chain ends at a line end or a junction; closed loops start at their smallest id."""
+    2, so a chain ends at a line end or a junction; a closed loop starts and ends at the smaller
+    end of its lowest edge. Returns the ids chain after chain and each id's chain number: open
+    chains first, each from its end met first in id order, then loops by their lowest edge.
+
+    Vectorised over half-edges (h leaves ends.flat[h] along edge h // 2) by pointer jumping: a
+    Python walk along the edges cost 9 ms a bamboo frame."""
     if not len(ends):
-        return []
-    flat = ends.reshape(-1)
-    order = np.argsort(flat, kind="stable")
-    ids, starts, degree = np.unique(flat[order], return_index=True, return_counts=True)
-    slot = {int(v): i for i, v in enumerate(ids)}
-    incident = order // 2  # edges in the order of their sorted end ids
-    used = np.zeros(len(ends), bool)
-    out: list[np.ndarray] = []
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    flat = ends.reshape(-1).astype(np.int64)
+    n = len(flat)
+    half = np.arange(n)
+    order = np.argsort(flat, kind="stable")        # half-edges by (from id, h): the visiting order
+    rank = np.empty(n, np.int64)
+    rank[order] = half
+    _, group, degree = np.unique(flat, return_inverse=True, return_counts=True)
+    first = np.r_[0, np.cumsum(degree)[:-1]][group]  # where each half-edge's from-id group starts
+    through = degree[group] == 2                    # from-id of degree 2: a path passes through it
+    # The successor of h: at its to-id, the other half-edge leaving it, when that id has degree 2.
+    back = half ^ 1
+    partner = order[np.clip(2 * first[back] + 1 - rank[back], 0, n - 1)]  # meaningful where `through`
+    succ = np.where(through[back], partner, -1)
+    steps = int(np.ceil(np.log2(n))) + 2
+    last, dist = _jump_to_ends(succ, steps)
+    on_path = succ[last] < 0
+    # Open chains: each is met from both ends; keep the direction whose start comes first.
+    starts = np.flatnonzero(~through)
+    starts = starts[rank[starts] < rank[last[starts] ^ 1]]
+    starts = starts[np.argsort(rank[starts])]
+    chain_of_end = np.full(n, -1)
+    chain_of_end[last[starts]] = np.arange(len(starts))
+    ids, chain = [], []
+    member = np.flatnonzero(on_path)
+    member = member[chain_of_end[last[member]] >= 0]
+    c = chain_of_end[last[member]]
+    size = dist[starts] + 2                          # ids per chain: its half-edges and the last to-id
+    offset = np.r_[0, np.cumsum(size)[:-1]]
+    open_ids = np.empty(int(size.sum()), np.int64)
+    open_ids[offset[c] + dist[starts][c] - dist[member]] = flat[member]
+    open_ids[offset + size - 1] = flat[last[starts] ^ 1]
+    ids.append(open_ids)
+    chain.append(np.repeat(np.arange(len(starts)), size))
+    loops = np.flatnonzero(~on_path)
+    if len(loops):
+        ids_loop, chain_loop = _loops(loops, succ, flat, steps)
+        ids.append(ids_loop)
+        chain.append(chain_loop + len(starts))
+    return np.concatenate(ids), np.concatenate(chain)
 
-    def walk(v: int, e: int) -> np.ndarray:
-        path = [v]
-        while True:
-            used[e] = True
-            a, b = ends[e]
-            v = int(b if a == v else a)
-            path.append(v)
-            i = slot[v]
-            if degree[i] != 2:
-                return np.array(path)
-            pair = incident[starts[i]:starts[i] + 2]
-            e = int(pair[0] if pair[1] == e else pair[1])
-            if used[e]:
-                return np.array(path)
 
-    for i in np.flatnonzero(degree != 2):  # open chains first, from every end and junction
-        for e in incident[starts[i]:starts[i] + degree[i]]:
-            if not used[e]:
-                out.append(walk(int(ids[i]), int(e)))
-    for e in range(len(ends)):  # what is left is closed loops
-        if not used[e]:
-            out.append(walk(int(min(ends[e])), e))
-    return out
+def _jump_to_ends(succ: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pointer jumping: each half-edge's last half-edge and distance to it (on a loop, where
+    `steps` doublings left it: succ of that is still >= 0)."""
+    half = np.arange(len(succ))
+    last = np.where(succ >= 0, succ, half)
+    dist = (succ >= 0).astype(np.int64)
+    for _ in range(steps):
+        dist = dist + dist[last]
+        last = last[last]
+    return last, dist
+
+
+def _loops(members: np.ndarray, succ: np.ndarray, flat: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Closed loops among the half-edges `members` (both directions of each): by lowest edge,
+    each walked from the smaller end of that edge along it, its first id repeated at its end."""
+    n = len(succ)
+    low_edge = np.full(n, n)
+    low_half = np.full(n, n)
+    low_edge[members], low_half[members] = members // 2, members
+    jump = succ.copy()
+    for _ in range(steps):                           # each directed loop's lowest edge and half-edge
+        low_edge[members] = np.minimum(low_edge[members], low_edge[jump[members]])
+        low_half[members] = np.minimum(low_half[members], low_half[jump[members]])
+        jump[members] = jump[jump[members]]
+    edge = low_edge[members]
+    start = 2 * edge + (flat[2 * edge + 1] < flat[2 * edge])  # leaving the smaller end
+    keep = low_half[members] == low_half[start]
+    members, edge, start = members[keep], edge[keep], start[keep]
+    cut = succ.copy()                                 # each kept loop opened before its start
+    cut[np.flatnonzero(np.isin(succ, start) & np.isin(np.arange(n), members))] = -1
+    _, dist = _jump_to_ends(np.where(np.isin(np.arange(n), members), cut, -1), steps)
+    loop_edges, loop_of = np.unique(edge, return_inverse=True)
+    size = np.bincount(loop_of) + 1
+    offset = np.r_[0, np.cumsum(size)[:-1]]
+    starts = start[np.unique(loop_of, return_index=True)[1]]
+    out = np.empty(int(size.sum()), np.int64)
+    out[offset[loop_of] + dist[starts][loop_of] - dist[members]] = flat[members]
+    out[offset + size - 1] = flat[starts]
+    return out, np.repeat(np.arange(len(loop_edges)), size)

@@ -136,15 +136,16 @@ def _project(points: np.ndarray, to_eye: np.ndarray, to_clip: np.ndarray,
             clip[:, 3])
 
 
-def _contour_strokes(graph: EdgeGraph, paths: list[np.ndarray], to_eye: np.ndarray, to_clip: np.ndarray,
-                     model: np.ndarray, size: tuple[int, int], light_dir: np.ndarray, style: StrokeStyle,
-                     depth_range: tuple[float, float]) -> Polylines:
-    """The chains as curved, projected, smoothed polylines cut into strokes, with widths."""
-    if not paths:
+def _contour_strokes(graph: EdgeGraph, linked: tuple[np.ndarray, np.ndarray], to_eye: np.ndarray,
+                     to_clip: np.ndarray, model: np.ndarray, size: tuple[int, int], light_dir: np.ndarray,
+                     style: StrokeStyle, depth_range: tuple[float, float]) -> Polylines:
+    """The chains (`contours.chains`: ids and chain numbers) as curved, projected, smoothed
+    polylines cut into strokes, with widths."""
+    ids, chain = linked
+    if not len(ids):
         return Polylines(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, int))
     scale = size[1] / REFERENCE_ROWS
-    ids = np.concatenate(paths)
-    chain = np.repeat(np.arange(len(paths)), [len(c) for c in paths])
+    n_chains = int(chain[-1]) + 1
     pair = np.flatnonzero(chain[1:] == chain[:-1])  # edges within chains
     curve, normal = curved_edges(graph, ids[pair], ids[pair + 1], crease_angle=style.crease_angle)
     ends = np.flatnonzero(np.r_[chain[1:] != chain[:-1], True])  # each chain's last vertex
@@ -156,7 +157,7 @@ def _contour_strokes(graph: EdgeGraph, paths: list[np.ndarray], to_eye: np.ndarr
     at_vertex = np.r_[np.tile(np.arange(CURVE_SAMPLES) == 0, len(pair)), np.ones(len(ends), bool)][order]
     line = np.r_[np.repeat(chain[pair], CURVE_SAMPLES), chain[ends]][order]
     pixels, depth, w = _project(points, to_eye, to_clip, size)
-    keep = np.bincount(line, w <= 0, minlength=len(paths))[line] == 0   # chains reaching behind the camera go
+    keep = np.bincount(line, w <= 0, minlength=n_chains)[line] == 0   # chains reaching behind the camera go
     near, far = depth_range
     fog = np.clip((depth - near) / max(far - near, 1e-9), 0, 1) * style.atmosphere
     lit = np.clip((normals @ model[:3, :3].T) @ light_dir, 0.0, 1.0)
