@@ -73,8 +73,8 @@ def test_stroke_width_scales_with_the_output_height(renderers):
     widths = {}
     for h in (240, 480, 2160):
         w = h * 4 // 3
-        v = stroke_vertices(gpu.edge_graph, np.eye(4), cam.view(), cam.projection(w / h), (w, h),
-                            np.array([0.0, 0.6, 0.8]), shape)
+        v, _ = stroke_vertices(gpu.edge_graph, np.eye(4), cam.view(), cam.projection(w / h), (w, h),
+                               np.array([0.0, 0.6, 0.8]), shape)
         widths[h] = float(np.median(v[:, 8]))
     assert widths[480] / widths[240] == pytest.approx(2.0, rel=0.05)
     assert widths[2160] / widths[240] == pytest.approx(9.0, rel=0.05)  # a 4K frame is not hairlines

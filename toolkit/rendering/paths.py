@@ -107,8 +107,9 @@ def _arc_length(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.nd
 def stroke_vertices(graph: EdgeGraph, model: np.ndarray, view: np.ndarray, proj: np.ndarray,
                     size: tuple[int, int], light_dir: np.ndarray, style: StrokeStyle,
                     thin: ThinParts | None = None) -> np.ndarray:
-    """(V, VERTEX_FLOATS) float32 triangle vertices of every stroke of one object this frame;
-    with `thin`, its thin parts are one stroke each and their own edges draw no lines."""
+    """Every stroke of one object this frame as triangles: (V, VERTEX_FLOATS) float32 vertices
+    and (T * 3,) int32 indices into them; with `thin`, its thin parts are one stroke each and
+    their own edges draw no lines."""
     scale = size[1] / REFERENCE_ROWS
     eye_model = np.linalg.inv(model) @ np.linalg.inv(view) @ [0, 0, 0, 1.0]
     edges = line_edges(graph, eye_model[:3] / eye_model[3], crease_angle=style.crease_angle)
@@ -122,8 +123,16 @@ def stroke_vertices(graph: EdgeGraph, model: np.ndarray, view: np.ndarray, proj:
                                  depth_range), style.taper)]
     if thin is not None and len(thin.spines):  # a leaf's own outline tapers it: little taper on top
         strokes.append((_thin_strokes(thin, to_eye, to_clip, size, style, depth_range), 0.3 * style.taper))
-    pieces = [_triangles(lines, taper, scale) for lines, taper in strokes if len(lines.line)]
-    return np.concatenate(pieces).astype(np.float32) if pieces else np.zeros((0, VERTEX_FLOATS), np.float32)
+    return join_triangles([_triangles(lines, taper, scale) for lines, taper in strokes if len(lines.line)])
+
+
+def join_triangles(pieces: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Indexed triangle sets as one: vertices stacked, each set's indices moved past the ones before."""
+    if not pieces:
+        return np.zeros((0, VERTEX_FLOATS), np.float32), np.zeros(0, np.int32)
+    offsets = np.r_[0, np.cumsum([len(v) for v, _ in pieces])[:-1]]
+    return (np.concatenate([v for v, _ in pieces]).astype(np.float32, copy=False),
+            np.concatenate([i + o for (_, i), o in zip(pieces, offsets)]).astype(np.int32))
 
 
 def _project(points: np.ndarray, to_eye: np.ndarray, to_clip: np.ndarray,
@@ -221,10 +230,11 @@ def _thin_strokes(thin: ThinParts, to_eye: np.ndarray, to_clip: np.ndarray, size
     return lines.take(index, np.unique(line[index], return_inverse=True)[1].reshape(-1))
 
 
-def _triangles(lines: Polylines, taper: float, scale: float) -> np.ndarray:
-    """Two triangles per segment of every stroke, each vertex with its centreline point on the
-    mesh, depth, side (-1, 1), arc length in brush repeats, position along the stroke, width
-    and ink (VERTEX_FLOATS)."""
+def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two triangles per segment of every stroke, indexed: a left and a right vertex per point,
+    each with its centreline point on the mesh, depth, side (-1, 1), arc length in brush
+    repeats, position along the stroke, width and ink (VERTEX_FLOATS). Indexed, not six copies
+    a segment: a third of the floats to build and upload."""
     p, line = lines.points, lines.line
     s, length = _arc_length(p, line)
     t = s / np.maximum(length, 1e-9)
@@ -240,8 +250,10 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> np.ndarray:
     half = (0.5 * w + 0.75)[:, None]  # + the antialiasing ramp of path.frag
     u = s / (48.0 * scale)
     common = np.c_[lines.on_mesh, lines.depth, np.zeros(len(p)), u, t, w, lines.ink]
-    left, right = np.c_[p + normal * half, common], np.c_[p - normal * half, common]
-    left[:, 5], right[:, 5] = 1.0, -1.0
-    i = np.flatnonzero(~last)  # a segment from each point but a stroke's last
-    quads = np.stack([left[i], right[i], left[i + 1], right[i], right[i + 1], left[i + 1]], axis=1)
-    return quads.reshape(-1, VERTEX_FLOATS)
+    vertices = np.empty((len(p), 2, VERTEX_FLOATS), np.float32)  # point k: left 2k, right 2k + 1
+    vertices[:, 0, :2], vertices[:, 1, :2] = p + normal * half, p - normal * half
+    vertices[:, :, 2:] = common[:, None, :]
+    vertices[:, 0, 5], vertices[:, 1, 5] = 1.0, -1.0
+    i = 2 * np.flatnonzero(~last)  # a segment from each point but a stroke's last
+    quads = np.stack([i, i + 1, i + 2, i + 1, i + 3, i + 2], axis=1)  # left k, right k, left k+1, ...
+    return vertices.reshape(-1, VERTEX_FLOATS), quads.reshape(-1).astype(np.int32)

@@ -63,13 +63,15 @@ class PostPasses:
         self.ink_fbo, self.out_fbo = target(1, "f2"), target(4, "f1")
         self.path_fbo = target(1, "f2")
         self._path_vbo: moderngl.Buffer | None = None
+        self._path_ibo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.timed = lambda name: contextlib.nullcontext()  # the renderer's pass timer, when it has one
 
     def release(self) -> None:
         """Free the intermediate targets and vertex arrays (programs belong to the cache)."""
-        if self._path_vbo is not None:
-            self._path_vbo.release()
+        for buffer in (self._path_vbo, self._path_ibo):
+            if buffer is not None:
+                buffer.release()
         for fbo in (self.edge_fbo, self.h_fbo, self.ink_fbo, self.out_fbo, self.path_fbo):
             for tex in fbo.color_attachments:
                 tex.release()
@@ -99,25 +101,34 @@ class PostPasses:
         with self.timed(frag):
             self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
 
-    def _paths(self, vertices: np.ndarray, style: Style, g_depth: moderngl.Texture, brush: moderngl.Texture) -> None:
-        """Contour strokes (paths.py's triangles) into path_fbo, MAX-blended: overlaps do not
-        darken twice. Cleared every frame, so no stroke of an earlier frame remains."""
+    def _paths(self, triangles: tuple[np.ndarray, np.ndarray], style: Style, g_depth: moderngl.Texture,
+               brush: moderngl.Texture) -> None:
+        """Contour strokes (paths.py's indexed triangles) into path_fbo, MAX-blended: overlaps
+        do not darken twice. Cleared every frame, so no stroke of an earlier frame remains."""
         self.path_fbo.scissor = None
         self.path_fbo.use()
         self.path_fbo.clear(0.0, 0.0, 0.0, 0.0)
-        if not len(vertices):
+        vertices, indices = triangles
+        if not len(indices):
             return
         data = np.ascontiguousarray(vertices, np.float32).tobytes()
-        if self._path_vbo is None or self._path_vbo.size < len(data):
-            if self._path_vbo is not None:
-                self._path_vbo.release()
+        index_data = np.ascontiguousarray(indices, np.int32).tobytes()
+        if (self._path_vbo is None or self._path_vbo.size < len(data) or self._path_ibo is None
+                or self._path_ibo.size < len(index_data)):
+            for buffer in (self._path_vbo, self._path_ibo):
+                if buffer is not None:
+                    buffer.release()
+            if -1 in self._vaos:
                 self._vaos.pop(-1).release()
             self._path_vbo = self.ctx.buffer(reserve=max(len(data), 1 << 16) * 2, dynamic=True)
+            self._path_ibo = self.ctx.buffer(reserve=max(len(index_data), 1 << 16) * 2, dynamic=True)
         self._path_vbo.write(data)
+        self._path_ibo.write(index_data)
         program = self.programs.get("path.vert", "path.frag")
         if -1 not in self._vaos:
             layout = "2f 2f 1f 1f 1f 1f 1f 1f"
-            self._vaos[-1] = self.ctx.vertex_array(program, [(self._path_vbo, layout, *PATH_ATTRIBUTES)])
+            self._vaos[-1] = self.ctx.vertex_array(program, [(self._path_vbo, layout, *PATH_ATTRIBUTES)],
+                                                   index_buffer=self._path_ibo, index_element_size=4)
         for unit, (name, tex) in enumerate((("g_depth", g_depth), ("brush_texture", brush))):
             tex.use(unit)
             program[name].value = unit
@@ -128,7 +139,7 @@ class PostPasses:
         self.ctx.enable(moderngl.BLEND)
         self.ctx.blend_equation = moderngl.MAX
         with self.timed("path.frag"):
-            self._vaos[-1].render(moderngl.TRIANGLES, vertices=len(vertices))
+            self._vaos[-1].render(moderngl.TRIANGLES, vertices=len(indices))
         self.ctx.blend_equation = moderngl.FUNC_ADD
         self.ctx.disable(moderngl.BLEND)
 
@@ -136,7 +147,8 @@ class PostPasses:
             radii: list[float], extremes: list[np.ndarray], *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
             brush: moderngl.Texture, paper: moderngl.TextureCube, stains: moderngl.TextureCube,
-            paths: np.ndarray | None = None, paper_on_surface: bool = False) -> moderngl.Framebuffer:
+            paths: tuple[np.ndarray, np.ndarray] | None = None,
+            paper_on_surface: bool = False) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
         The passes are scissored to the objects' screen rectangle (plus line and bleed margins):

@@ -435,10 +435,11 @@ class Renderer:
                 brush=self.brushes[effects.brush], paper=self.paper, stains=self.stains, paths=paths,
                 paper_on_surface=effects.paper_space == "object" and not own_pass)
 
-    def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light, effects: Style) -> np.ndarray:
-        """Every object's brush strokes along its contours this frame, as triangles (paths.py),
-        each object with its own width, taper and pressure; one draw call for all."""
-        from toolkit.rendering.paths import StrokeStyle, stroke_vertices
+    def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light,
+                         effects: Style) -> tuple[np.ndarray, np.ndarray]:
+        """Every object's brush strokes along its contours this frame, as indexed triangles
+        (paths.py), each object with its own width, taper and pressure; one draw call for all."""
+        from toolkit.rendering.paths import StrokeStyle, join_triangles, stroke_vertices
 
         view, proj = camera.view(), camera.projection(self.width / self.height)
         pieces = []
@@ -451,7 +452,7 @@ class Renderer:
                 thin = obj.gpu.thin_parts if s.thin_strokes else None
                 pieces.append(stroke_vertices(obj.gpu.edge_graph, obj.model, view, proj, (self.width, self.height),
                                               to_light / max(np.linalg.norm(to_light), 1e-9), shape, thin))
-        return np.concatenate(pieces)
+            return join_triangles(pieces)
 
     def draw(self, gpu: GpuMesh, style: Style, camera: Camera, light: Light = Light(),
              model: np.ndarray | None = None, *, front_only: bool = False) -> None:
