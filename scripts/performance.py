@@ -157,12 +157,17 @@ fbo = ctx.simple_framebuffer((1024, 768)); fbo.use(); ctx.clear(1, 1, 1, 1); fbo
 
 def startup(repeats: int) -> dict[str, float]:
     """Wall seconds of `sumie render sphere-482` against a bare moderngl process (medians)."""
+    # As an installed package starts: with its bytecode cached (pip compiles it at install; a
+    # PYTHONDONTWRITEBYTECODE environment made every start recompile the checkout, +35 ms).
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
     def wall(cmd: list[str]) -> float:
         start = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
         return time.perf_counter() - start
 
     with tempfile.TemporaryDirectory() as tmp:
+        wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"])  # writes the bytecode
         sumie, ink, bare = [], [], []
         for _ in range(repeats):  # interleaved; the faithful preset is the number earlier rounds reported
             sumie.append(wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png",

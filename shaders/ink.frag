@@ -16,6 +16,9 @@
 #ifndef ATMOSPHERE
 #error ATMOSPHERE must be defined (1 ink lightens with depth, by `atmosphere`)
 #endif
+#ifndef STAINS
+#error STAINS must be defined (1 age stains by paper_age; 0 none, no fetch)
+#endif
 uniform sampler2D ink_tex;    // from strokes.frag: ink density alone (one channel: the bleed taps filter less)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
@@ -81,7 +84,11 @@ void main() {
         vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
         stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
     }
+#if STAINS
     vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);
+#else
+    vec3 paper_rgb = paper_raw * paper_tint;
+#endif
     float grain = clamp((luminance(paper_raw) - paper_stats.x) / max(paper_stats.y, 1e-3) * 0.5 + 0.5, 0.0, 1.0);
     float ink = texelFetch(ink_tex, p, 0).x;
 #if BLEED

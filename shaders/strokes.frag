@@ -14,6 +14,9 @@
 #ifndef COMPOSE
 #error COMPOSE must be defined (1 no ink pass follows: write the final colour, lines over the faithful image)
 #endif
+#ifndef STAINS
+#error STAINS must be defined (1 age stains by paper_age; 0 none, no fetch)
+#endif
 uniform sampler2D dist_h;     // from dist_h.frag
 uniform sampler2D colour;     // the faithful pass (paper skybox included)
 uniform sampler2D g_normal;
@@ -104,7 +107,11 @@ void main() {
     // shade was computed against white paper, so there the paper texture alone.
     vec3 paper_rgb = texture(paper, ray).rgb;
     if (on_object < 0.5) {
+#if STAINS
         paper_rgb *= paper_tint * (1.0 - 0.3 * paper_age * (1.0 - texture(stains, ray).r));
+#else
+        paper_rgb *= paper_tint;
+#endif
     }
     float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
     out_ink = vec4(1.0 - (1.0 - ink) * (1.0 - line), on_object, 0.0, 1.0);

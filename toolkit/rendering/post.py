@@ -202,7 +202,7 @@ class PostPasses:
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper},
             {"SCREEN_EDGES": style.screen_edges, "STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None,
-             "COMPOSE": compose})
+             "COMPOSE": compose, "STAINS": style.paper_age > 0})
         if compose:
             return self._unscissored(self.out_fbo)
         self._pass("ink.frag", self.out_fbo, rect, {
@@ -215,7 +215,7 @@ class PostPasses:
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": self.paper_flat, "paper": paper},
             {"PAPER_SCREEN": style.paper_space == "screen", "PAPER_SURFACE": paper_on_surface,
-             "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0})
+             "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0, "STAINS": style.paper_age > 0})
         return self._unscissored(self.out_fbo)
 
     @staticmethod
