@@ -11,6 +11,7 @@ welded positions make UV seams and flat-shaded splits no lines.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -46,9 +47,24 @@ class EdgeGraph:
     def corners(self) -> np.ndarray:
         return self.edges.corners
 
-    @property
+    @cached_property  # this and the two below: per mesh, not per frame (2.5M edges on the 855k airplane)
     def flipped(self) -> np.ndarray:
         return self.edges.flipped & (self.edges.count == 2)
+
+    @cached_property
+    def sides(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(E,) whether each edge has two faces, its first face, its second (0 when none)."""
+        return self.faces[:, 1] >= 0, self.faces[:, 0], np.maximum(self.faces[:, 1], 0)
+
+    def creases(self, crease_angle: float) -> np.ndarray:
+        """(E,) two-faced edges whose dihedral angle exceeds `crease_angle` degrees."""
+        if crease_angle not in self._creases:
+            self._creases[crease_angle] = self.sides[0] & (self.dihedral_cos < np.cos(np.radians(crease_angle)))
+        return self._creases[crease_angle]
+
+    @cached_property
+    def _creases(self) -> dict[float, np.ndarray]:
+        return {}
 
     def edge_of(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return self.edges.edge_of(a, b)
@@ -103,11 +119,10 @@ def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.
     one away), creases (dihedral angle above `crease_angle`, at least one face towards the eye)
     and boundaries (open or non-manifold edges). Visibility is the depth test's job."""
     facing = np.einsum("ij,ij->i", graph.face_normals, np.asarray(eye, float) - graph.centroids) > 0
-    two = graph.faces[:, 1] >= 0
-    front0 = facing[graph.faces[:, 0]]
-    front1 = facing[np.maximum(graph.faces[:, 1], 0)]
+    two, f0, f1 = graph.sides
+    front0, front1 = facing[f0], facing[f1]
     contour = two & ((front0 != front1) ^ graph.flipped)
-    crease = two & (graph.dihedral_cos < np.cos(np.radians(crease_angle))) & (front0 | front1)
+    crease = graph.creases(crease_angle) & (front0 | front1)
     return np.flatnonzero(contour | crease | ~two)
 
 
