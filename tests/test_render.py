@@ -33,6 +33,17 @@ def test_every_switch_combination_compiles(gl, small_renderer, bits):
     program.release()
 
 
+@pytest.mark.parametrize("vert, frag", [("post.vert", "strokes.frag"), ("post.vert", "ink.frag"),
+                                        ("skybox.vert", "skybox.frag")])
+def test_every_post_pass_switch_combination_compiles(gl, small_renderer, vert, frag):
+    # The passes' style switches are defines (llvmpipe runs both sides of a uniform branch):
+    # each of their combinations must build, whichever a style picks.
+    names = sorted(switches_of((SHADER_DIR / frag).read_text()))
+    assert names
+    for bits in itertools.product((0, 1), repeat=len(names)):
+        small_renderer.programs.compile(vert, frag, dict(zip(names, bits))).release()
+
+
 def test_missing_define_is_a_compile_error(gl, small_renderer):
     with pytest.raises(ToolkitError, match="OUTLINE_TEXTURE must be defined"):
         small_renderer.programs.compile("sumie.vert", "sumie.frag", {"CEL_SHADER": 1})
