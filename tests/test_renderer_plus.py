@@ -13,6 +13,7 @@ from toolkit.mesh.catalog import get_mesh, sample_meshes_dir
 from toolkit.mesh.core import make_mesh
 from toolkit.mesh.io import load_mesh
 from toolkit.preprocessing.operations import op_normals
+from toolkit.rendering.presets import preset_style
 from toolkit.rendering.renderer import SceneObject
 from toolkit.rendering.scene import model_matrix
 from toolkit.rendering.style import Style
@@ -265,3 +266,23 @@ def test_gbuffer_read_back_on_the_mesh_rectangle_equals_the_whole_frame(gl, smal
     assert np.array_equal(gb.normal, np.where(on[..., None], normal[..., :3], 0.0))
     assert np.array_equal(gb.depth, np.where(on, depth[..., 0], np.inf))
     assert np.array_equal(gb.face_id, np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1))
+
+
+def test_a_prepass_that_cannot_change_the_frame_is_skipped(gl, small_renderer, monkeypatch):
+    # Without blending or alpha skip the depth test alone keeps the front-most surface: the
+    # pre-pass drew all geometry again for nothing (92 ms a frame on the 1.7M-face airplane).
+    gpu = small_renderer.upload(get_mesh("cow"))
+    for style in (Style(depth_prepass=True, screen_edges=True, bleed=2.0), preset_style("ink")):
+        calls = []
+        monkeypatch.setattr(small_renderer, "_depth_prepass", lambda *a: calls.append(a))
+        skipped = small_renderer.render(gpu, style, Camera())
+        monkeypatch.undo()
+        assert not calls
+        assert np.array_equal(skipped, small_renderer.render(gpu, style.updated(depth_prepass=False), Camera()))
+    blended = Style(alpha=True, alpha_threshold=0.9, culling=False, depth_prepass=True)
+    calls = []
+    real = small_renderer._depth_prepass
+    monkeypatch.setattr(small_renderer, "_depth_prepass", lambda *a: (calls.append(a), real(*a)))
+    small_renderer.render(gpu, blended, Camera())
+    assert len(calls) == 1  # where blending shows the back, it still runs
+    gpu.release()
