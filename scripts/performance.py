@@ -114,8 +114,10 @@ def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[di
     return rows
 
 
-def metric_timings(repeats: int = 3) -> dict[str, float]:
-    """measure_render's steps on one 1024x768 bunny render (default style), median of `repeats`."""
+def metric_timings(rendered: str = "bunny", truth: str = "bunny", repeats: int = 3) -> dict[str, float]:
+    """measure_render's steps on one 1024x768 render of `rendered` (default style) judged
+    against `truth`, median of `repeats`. The same mesh: the image is its own shading reference;
+    another (a preprocessed cell) draws the truth too."""
     from toolkit.camera import Camera, Light
     from toolkit.evaluation.measure import measure_render
     from toolkit.evaluation.references import load_profile
@@ -125,13 +127,14 @@ def metric_timings(repeats: int = 3) -> dict[str, float]:
     from toolkit.rendering.style import Style
 
     renderer = Renderer(create_context(), 1024, 768)
-    gpu, profile = renderer.upload(get_mesh("bunny")), load_profile(None)
+    gpu, profile = renderer.upload(get_mesh(rendered)), load_profile(None)
+    truth_gpu = gpu if truth == rendered else renderer.upload(get_mesh(truth))
     image = renderer.render(gpu, Style(), Camera())
-    measure_render(renderer, gpu, gpu, image, Style(), Camera(), Light(), profile=profile)  # caches warm
+    measure_render(renderer, gpu, truth_gpu, image, Style(), Camera(), Light(), profile=profile)  # caches warm
     runs = []
     for _ in range(repeats):
         timings: dict[str, float] = {}
-        measure_render(renderer, gpu, gpu, image, Style(), Camera(), Light(), profile=profile, timings=timings)
+        measure_render(renderer, gpu, truth_gpu, image, Style(), Camera(), Light(), profile=profile, timings=timings)
         runs.append(timings)
     return {k: statistics.median(r[k] for r in runs) * 1e3 for k in runs[0]}
 
@@ -189,7 +192,8 @@ def main() -> None:
     meshes = ["bunny", "bamboo", "cartoon-airplane-855k"]
     data = {"ratios": ratio_table(args.repeats), "passes": pass_table(meshes),
             "resolution": resolution_sweep(meshes, [(512, 384), (1024, 768), (2048, 1536)]),
-            "metrics_ms": metric_timings(), "startup": startup(3), "preprocess": preprocess_reports(),
+            "metrics_ms": metric_timings(), "metrics_preprocessed_ms": metric_timings("bunny-2503", "bunny"),
+            "startup": startup(3), "preprocess": preprocess_reports(),
             "cpus": os.cpu_count()}
     previous = out / "performance.json"  # the last committed run: its numbers go beside the new ones
     old = json.loads(previous.read_text()) if previous.is_file() else {}
@@ -219,8 +223,11 @@ def tables(data: dict, args: argparse.Namespace) -> str:
         passes += [{"mesh": row["mesh"], "style": row.get("style", "full"), "pass": name, "ms": ms,
                     "share": f"{100 * ms / total:.1f}%"} for name, ms in row["passes"].items()]
     old_metrics = old.get("metrics_ms", {})
-    metrics = [{"step": k, "ms": v, "previous_ms": old_metrics.get(k)} for k, v in data["metrics_ms"].items()]
+    other = data.get("metrics_preprocessed_ms", {})
+    metrics = [{"step": k, "ms": v, "preprocessed_ms": other.get(k), "previous_ms": old_metrics.get(k)}
+               for k, v in data["metrics_ms"].items()]
     metrics.append({"step": "total", "ms": sum(data["metrics_ms"].values()),
+                    "preprocessed_ms": sum(other.values()) if other else None,
                     "previous_ms": sum(old_metrics.values()) if old_metrics else None})
     p = data["preprocess"]
     s = data["startup"]
@@ -237,7 +244,10 @@ def tables(data: dict, args: argparse.Namespace) -> str:
         fmt(data["resolution"], ["mesh", "size", "faithful_ms", "full_ms", "full_x_faithful", "ink_ms",
                                  "ink_x_faithful"]), "",
         "## Metrics of one 1024x768 render (bunny, default style, all groups), median of 3", "",
-        fmt(metrics, ["step", "ms", "previous_ms"]), "",
+        fmt(metrics, ["step", "ms", "preprocessed_ms", "previous_ms"]), "",
+        "`ms`: the bunny judged against itself (the image is its own shading reference); "
+        "`preprocessed_ms`: bunny-2503 against the bunny, as a preprocessed cell is (the truth is drawn "
+        "too); `previous_ms`: the last run (the bunny against itself, every reference drawn).", "",
         f"## Preprocessing reports: `lowpoly-fix` on {p['mesh']} ({p['faces']:,} faces), no cache", "",
         f"Steps {p['steps_s']:.1f} s (" + ", ".join(f"{k[:-2]} {v:.1f} s" for k, v in p.items()
                                                    if k.endswith("_s") and k not in ("total_s", "steps_s", "reports_s"))

@@ -131,6 +131,29 @@ def test_high_wobble_scores_as_more_broken(gl, ctx, name):
     assert endpoints[1] > endpoints[0] * 1.02
 
 
+def test_reference_renders_of_the_same_frame_are_not_drawn_again(gl, small_renderer, monkeypatch):
+    # measure_render reuses the image as the shading reference (truth is the rendered mesh) and
+    # as the front-only render (nothing shows through): every value as with the renders drawn.
+    from toolkit.camera import Camera, Light
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.presets import preset_style
+    from toolkit.rendering.style import Style
+
+    gpu = small_renderer.upload(get_mesh("cow"))
+    for style in (Style(), preset_style("ink"), Style(alpha=True, alpha_threshold=0.9, culling=False)):
+        image = small_renderer.render(gpu, style, Camera())
+        drawn = measure_render(small_renderer, gpu, gpu, image, style, Camera(), Light(), image_is_render=False)
+        renders = []
+        real = small_renderer.render
+        monkeypatch.setattr(small_renderer, "render", lambda *a, **k: (renders.append(k), real(*a, **k))[1])
+        reused = measure_render(small_renderer, gpu, gpu, image, style, Camera(), Light())
+        monkeypatch.undo()
+        assert reused == drawn
+        assert len(renders) == (2 if style.alpha else 1)  # the lines-only render (+ front-only when blending)
+    gpu.release()
+
+
 def test_fast_lightness_and_seal_mask_match_scikit_image_within_stated_tolerances(references_dir):
     # ink_density's L* and seal mask moved from scikit-image's float64 rgb2lab/rgb2hsv to a
     # uint8 table + float32 (3x faster): L* within 1e-5, seal masks on 99.9% of pixels.

@@ -14,7 +14,7 @@ from toolkit.camera import Camera, Light
 from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.likeness import likeness_to
 from toolkit.evaluation.linetruth import image_lines
-from toolkit.rendering.style import Style
+from toolkit.rendering.style import Style, shows_through
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 
@@ -22,13 +22,16 @@ METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                    metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
                    tolerance_px: float = 2.0, line_threshold: float = 0.5,
-                   timings: dict[str, float] | None = None) -> dict[str, float]:
+                   timings: dict[str, float] | None = None, image_is_render: bool = True) -> dict[str, float]:
     """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh.
 
     tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
     shading: against the ground-truth mesh rendered in the same style; leak: against the
-    front-only render. `timings`, when given, receives each step's seconds (the metric timing
-    table of the performance experiment)."""
+    front-only render. `image_is_render`: `image` is `renderer.render(gpu, style, camera,
+    light)` itself (not a scene's frame), so a reference render that would draw the same frame
+    again is not drawn: the truth mesh's when it is `gpu`, the front-only one when nothing can
+    show through (`shows_through`). `timings`, when given, receives each step's seconds (the
+    metric timing table of the performance experiment)."""
     from toolkit.evaluation.references import describe_tone, load_profile, score
 
     clock = _Clock(timings)
@@ -69,14 +72,16 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
             row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
     if "shading" in metrics:
         with clock("shading: reference render (GL + readback)"):
-            reference = renderer.render(truth_gpu, style, camera, light)
+            same = image_is_render and truth_gpu is gpu
+            reference = image if same else renderer.render(truth_gpu, style, camera, light)
         with clock("shading: SSIM, PSNR, faceting"):
             row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
             buffers = own_buffers()
             row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
     if "leak" in metrics:
         with clock("leak: front-only render (GL + readback)"):
-            front = renderer.render(gpu, style, camera, light, front_only=True)
+            same = image_is_render and not shows_through(style)
+            front = image if same else renderer.render(gpu, style, camera, light, front_only=True)
         with clock("leak: difference"):
             row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
     return {k: float(v) for k, v in row.items()}

@@ -84,7 +84,7 @@ def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, styl
     truth_gpu = gpu if is_scene(cell.mesh) else resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])[2]
     return measure_render(renderer, gpu, truth_gpu, image, style, camera, light, metrics=cfg.metrics,
                           profile=profile_for(experiment), tolerance_px=cfg.tolerance_px,
-                          line_threshold=cfg.line_threshold)
+                          line_threshold=cfg.line_threshold, image_is_render=not is_scene(cell.mesh))
 
 
 def cell_result(experiment: Experiment, cell: Cell) -> dict:

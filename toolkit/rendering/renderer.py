@@ -22,7 +22,7 @@ from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import screen_rect
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
-from toolkit.rendering.style import Style
+from toolkit.rendering.style import Style, shows_through
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 HULL_FROM = 50_000  # vertices from which a mesh's screen extremes are its convex hull's, not all
@@ -340,7 +340,7 @@ class Renderer:
         through the front-most one, by blending (alpha) or where alpha skip discards. Without
         either the depth test alone leaves the front-most surface (the same image, tested), and
         the pre-pass only cost geometry: 92 ms a frame on the 1.7M-face airplane."""
-        return any(o.style.alpha or o.style.alpha_skip > 0 for o in objects)
+        return any(shows_through(o.style) for o in objects)
 
     def _depth_prepass(self, objects: list[SceneObject], camera: Camera) -> None:
         """Depth alone into the colour pass's depth buffer: the pre-pass when no screen-space

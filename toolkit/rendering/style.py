@@ -161,3 +161,10 @@ def style_from_dict(values: dict[str, Any], where: str = "style") -> Style:
     if unknown:
         raise ToolkitError(f"{where}.{unknown[0]}", f"unknown style key (known: {', '.join(STYLE_FIELDS)})")
     return Style(**values)
+
+
+def shows_through(style: Style) -> bool:
+    """Whether a surface behind the front-most one can show in a frame of `style`: by blending
+    (alpha) or where alpha skip discards. Without either, a depth pre-pass (the front-only
+    render) changes nothing."""
+    return style.alpha or style.alpha_skip > 0
