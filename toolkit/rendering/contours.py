@@ -152,29 +152,31 @@ def chains(ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     steps = int(np.ceil(np.log2(n))) + 2
     last, dist = _jump_to_ends(succ, steps)
     on_path = succ[last] < 0
-    # Open chains: each is met from both ends; keep the direction whose start comes first.
-    starts = np.flatnonzero(~through)
+    ids, chain = _open_chains(np.flatnonzero(~through), rank, last, dist, on_path, flat)
+    loops = np.flatnonzero(~on_path)
+    if len(loops):
+        ids_loop, chain_loop = _loops(loops, succ, flat, steps)
+        ids, chain = np.r_[ids, ids_loop], np.r_[chain, chain_loop + (chain[-1] + 1 if len(chain) else 0)]
+    return ids, chain
+
+
+def _open_chains(starts: np.ndarray, rank: np.ndarray, last: np.ndarray, dist: np.ndarray, on_path: np.ndarray,
+                 flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The open chains from the half-edges leaving a line end or junction (`starts`): each is met
+    from both ends, and walked from the end whose half-edge comes first in the visiting order."""
     starts = starts[rank[starts] < rank[last[starts] ^ 1]]
     starts = starts[np.argsort(rank[starts])]
-    chain_of_end = np.full(n, -1)
+    chain_of_end = np.full(len(flat), -1)
     chain_of_end[last[starts]] = np.arange(len(starts))
-    ids, chain = [], []
     member = np.flatnonzero(on_path)
     member = member[chain_of_end[last[member]] >= 0]
     c = chain_of_end[last[member]]
     size = dist[starts] + 2                          # ids per chain: its half-edges and the last to-id
     offset = np.r_[0, np.cumsum(size)[:-1]]
-    open_ids = np.empty(int(size.sum()), np.int64)
-    open_ids[offset[c] + dist[starts][c] - dist[member]] = flat[member]
-    open_ids[offset + size - 1] = flat[last[starts] ^ 1]
-    ids.append(open_ids)
-    chain.append(np.repeat(np.arange(len(starts)), size))
-    loops = np.flatnonzero(~on_path)
-    if len(loops):
-        ids_loop, chain_loop = _loops(loops, succ, flat, steps)
-        ids.append(ids_loop)
-        chain.append(chain_loop + len(starts))
-    return np.concatenate(ids), np.concatenate(chain)
+    ids = np.empty(int(size.sum()), np.int64)
+    ids[offset[c] + dist[starts][c] - dist[member]] = flat[member]
+    ids[offset + size - 1] = flat[last[starts] ^ 1]
+    return ids, np.repeat(np.arange(len(starts)), size)
 
 
 def _jump_to_ends(succ: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
@@ -205,9 +207,10 @@ def _loops(members: np.ndarray, succ: np.ndarray, flat: np.ndarray, steps: int) 
     start = 2 * edge + (flat[2 * edge + 1] < flat[2 * edge])  # leaving the smaller end
     keep = low_half[members] == low_half[start]
     members, edge, start = members[keep], edge[keep], start[keep]
-    cut = succ.copy()                                 # each kept loop opened before its start
-    cut[np.flatnonzero(np.isin(succ, start) & np.isin(np.arange(n), members))] = -1
-    _, dist = _jump_to_ends(np.where(np.isin(np.arange(n), members), cut, -1), steps)
+    kept = np.zeros(n, bool)
+    kept[members] = True
+    cut = np.where(kept & ~np.isin(succ, start), succ, -1)  # each kept loop opened before its start
+    _, dist = _jump_to_ends(cut, steps)
     loop_edges, loop_of = np.unique(edge, return_inverse=True)
     size = np.bincount(loop_of) + 1
     offset = np.r_[0, np.cumsum(size)[:-1]]
