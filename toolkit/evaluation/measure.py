@@ -14,7 +14,7 @@ from toolkit.camera import Camera, Light
 from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.likeness import likeness_to
 from toolkit.evaluation.linetruth import image_lines
-from toolkit.rendering.style import Style, shows_through
+from toolkit.rendering.style import Style
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 
@@ -30,7 +30,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     front-only render. `image_is_render`: `image` is `renderer.render(gpu, style, camera,
     light)` itself (not a scene's frame), so a reference render that would draw the same frame
     again is not drawn: the truth mesh's when it is `gpu`, the front-only one when nothing can
-    show through (`shows_through`). `timings`, when given, receives each step's seconds (the
+    show through (`Style.shows_through`). `timings`, when given, receives each step's seconds (the
     metric timing table of the performance experiment)."""
     from toolkit.evaluation.references import describe_tone, load_profile, score
 
@@ -80,7 +80,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
             row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
     if "leak" in metrics:
         with clock("leak: front-only render (GL + readback)"):
-            same = image_is_render and not shows_through(style)
+            same = image_is_render and not style.shows_through
             front = image if same else renderer.render(gpu, style, camera, light, front_only=True)
         with clock("leak: difference"):
             row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolkit.mesh.core import Mesh, corner_angles
+from toolkit.mesh.edges import weld
 
 
 _HAUSDORFF: dict[tuple[str, str], tuple[float, float]] = {}  # repair's bound and its step report ask alike
@@ -92,9 +93,9 @@ def topology(mesh: Mesh) -> tuple[bool, bool]:
     if key not in _TOPOLOGY:
         if len(_TOPOLOGY) >= 64:
             _TOPOLOGY.pop(next(iter(_TOPOLOGY)))
-        positions, inverse = mesh.welded  # welded here: faster than meshlab's own
+        positions, corners = weld(mesh)  # welded by us: faster than meshlab's own merge
         ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(positions.astype(np.float64), inverse[mesh.faces].astype(np.int32)))
+        ms.add_mesh(pymeshlab.Mesh(positions, corners.astype(np.int32)))
         t = ms.get_topological_measures()
         manifold = bool(t["is_mesh_two_manifold"])
         _TOPOLOGY[key] = manifold, manifold and int(t["boundary_edges"]) == 0

@@ -20,9 +20,9 @@ from toolkit.mesh import textures
 from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
-from toolkit.rendering.post import screen_rect
+from toolkit.rendering.post import PostPasses, screen_rect
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
-from toolkit.rendering.style import Style, shows_through
+from toolkit.rendering.style import Style
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 HULL_FROM = 50_000  # vertices from which a mesh's screen extremes are its convex hull's, not all
@@ -334,14 +334,6 @@ class Renderer:
         computed either way), which a pass of their own still sees."""
         return not any(o.style.alpha_skip > 0 for o in objects)
 
-    @staticmethod
-    def prepass_matters(objects: list[SceneObject]) -> bool:
-        """Whether a depth pre-pass can change the frame: only where a surface behind can show
-        through the front-most one, by blending (alpha) or where alpha skip discards. Without
-        either the depth test alone leaves the front-most surface (the same image, tested), and
-        the pre-pass only cost geometry: 92 ms a frame on the 1.7M-face airplane."""
-        return any(shows_through(o.style) for o in objects)
-
     def _depth_prepass(self, objects: list[SceneObject], camera: Camera) -> None:
         """Depth alone into the colour pass's depth buffer: the pre-pass when no screen-space
         pass needs the G-buffer's normals (writing them cost as much as the colour pass)."""
@@ -407,7 +399,10 @@ class Renderer:
         object's style) holds the scene-wide switches: depth pre-pass and screen-space passes.
         With them off this is exactly the faithful pipeline."""
         effects = effects or objects[0].style
-        prepass = effects.depth_prepass and self.prepass_matters(objects)
+        # The pre-pass only where it can change the frame (Style.shows_through): without it the
+        # depth test alone keeps the front-most surface (tested), and the pre-pass drew all
+        # geometry again (92 ms a frame on the 1.7M-face airplane).
+        prepass = effects.depth_prepass and any(o.style.shows_through for o in objects)
         own_pass = effects.post_effects and not self.gbuffer_in_colour_pass(objects)
         if own_pass:
             self._scene_gbuffer_pass(objects, camera)  # also the pre-pass
@@ -428,8 +423,6 @@ class Renderer:
         self._result = self.fbo
         if effects.post_effects:
             if self._post is None:
-                from toolkit.rendering.post import PostPasses
-
                 self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
                                         self.paper_flat, self.paper_stats, self.paper_mean)
                 self._post.timed = self.timed
@@ -466,7 +459,7 @@ class Renderer:
              model: np.ndarray | None = None, *, front_only: bool = False) -> None:
         """Render one mesh (no readback). front_only forces the depth pre-pass: only the
         front-most surface is shaded, the reference for measuring back-face leak (the same frame
-        where nothing can show through: `prepass_matters`)."""
+        where nothing can show through: `Style.shows_through`)."""
         if front_only and not style.depth_prepass:
             style = style.updated(depth_prepass=True)
         obj = SceneObject(gpu, style, np.eye(4) if model is None else model)

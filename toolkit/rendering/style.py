@@ -91,6 +91,13 @@ class Style:
         return PAPER_TINTS[self.paper_tone]
 
     @property
+    def shows_through(self) -> bool:
+        """Whether a surface behind the front-most one can show: by blending (alpha) or where
+        alpha skip discards. Without either a depth pre-pass (the front-only render) changes
+        nothing, so the renderer skips it."""
+        return self.alpha or self.alpha_skip > 0
+
+    @property
     def post_effects(self) -> bool:
         """Whether the screen-space passes run (otherwise the image is the faithful pipeline's)."""
         return self.screen_edges or self.contour_strokes or self.ink_effects
@@ -161,10 +168,3 @@ def style_from_dict(values: dict[str, Any], where: str = "style") -> Style:
     if unknown:
         raise ToolkitError(f"{where}.{unknown[0]}", f"unknown style key (known: {', '.join(STYLE_FIELDS)})")
     return Style(**values)
-
-
-def shows_through(style: Style) -> bool:
-    """Whether a surface behind the front-most one can show in a frame of `style`: by blending
-    (alpha) or where alpha skip discards. Without either, a depth pre-pass (the front-only
-    render) changes nothing."""
-    return style.alpha or style.alpha_skip > 0
