@@ -339,7 +339,9 @@ def test_the_shipped_profile_is_the_references_profile_made_by_this_code(referen
     assert shipped["code"] == fresh["code"] and sorted(shipped["images"]) == sorted(fresh["images"])
     for name, entry in fresh["images"].items():
         for key, value in entry["features"].items():
-            assert shipped["images"][name]["features"][key] == pytest.approx(value, rel=1e-6, abs=1e-9), (name, key)
+            # rel 1e-5: float32 colour conversions take other SIMD paths on other CPUs (an AMD EPYC
+            # VM moved edge_softness of painting 19 by 1.7e-6 relative); the code hash above pins the code.
+            assert shipped["images"][name]["features"][key] == pytest.approx(value, rel=1e-5, abs=1e-9), (name, key)
 
 
 def test_a_stale_shipped_profile_is_refused(tmp_path, monkeypatch):

@@ -166,7 +166,7 @@ def test_preprocess_writes_the_input_coordinates(tmp_path):
 
 
 def test_a_texture_over_the_gl_limit_is_scaled_not_black(gl, small_renderer):
-    from toolkit.rendering.renderer import fit_texture
+    from toolkit.rendering.texture_set import fit_texture
 
     wide = np.zeros((4, 40, 3), np.uint8)
     wide[:, 20:] = 255

@@ -8,7 +8,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from toolkit.images import read_rgb
@@ -26,6 +25,7 @@ def _periodic_noise(rng: np.random.Generator, size: int, sigma: float) -> np.nda
 
 def paper(seed: int = 0, size: int = 512) -> np.ndarray:
     """Tileable torinoko (eggshell) paper: warm off-white, cloudy formation and gampi fibres."""
+    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
     rng = np.random.default_rng(seed)
     cloud = 0.6 * _periodic_noise(rng, size, 24) + 0.4 * _periodic_noise(rng, size, 4)
     fibres = np.zeros((size * 3, size * 3), np.float32)
@@ -65,6 +65,7 @@ def brush(seed: int = 0, size: int = 256, *, streaks: int = 60, dryness: float =
 
     Streaks run along u; `dryness` in [0, 1] sets how many bristle gaps break the ink.
     """
+    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
     rng = np.random.default_rng(seed)
     v = np.linspace(0, 1, size)[:, None]
     u = np.linspace(0, 1, size)[None, :]
@@ -94,6 +95,7 @@ def tone(size: int = 256, *, blur_sigma: float = 10.0) -> np.ndarray:
     Band values follow table 3.1's main colours (0, 82, 188, 255); the Gaussian blur eases
     transitions (section 2.4.1). Blurred with BORDER_REPLICATE so u=0 stays black and u=1 white.
     """
+    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
     bands = np.repeat(np.array([0, 82, 188, 255], np.float32), size // 4)
     row = cv2.GaussianBlur(bands[None, :], (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)[0]
     img = np.repeat(row[None, :], 16, axis=0)
@@ -102,6 +104,7 @@ def tone(size: int = 256, *, blur_sigma: float = 10.0) -> np.ndarray:
 
 def orange_peel(seed: int = 0, size: int = 512) -> np.ndarray:
     """Orange peel (figure 4.8): orange base with dimpled oil glands, tileable."""
+    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
     rng = np.random.default_rng(seed)
     pores = np.zeros((size, size), np.float32)
     for x, y in rng.uniform(0, size, (2600, 2)):
@@ -116,6 +119,7 @@ def orange_peel(seed: int = 0, size: int = 512) -> np.ndarray:
 
 def bamboo_culm(seed: int = 0, size: int = 256) -> np.ndarray:
     """Bamboo culm texture: green with lengthwise fibre streaks and darker blotches."""
+    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
     rng = np.random.default_rng(seed)
     streak = cv2.resize(rng.uniform(0, 1, (1, size // 4)), (size, size), interpolation=cv2.INTER_CUBIC)
     blotch = _periodic_noise(rng, size, 12)

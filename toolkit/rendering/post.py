@@ -6,7 +6,9 @@ granulation and atmospheric depth (shaders/edges, dist_h, strokes, ink).
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
+from collections.abc import Callable
 
 import moderngl
 import numpy as np
@@ -15,6 +17,7 @@ from toolkit.camera import Camera, Light
 from toolkit.rendering.gl import mat4_bytes
 from toolkit.rendering.shaders import ProgramCache
 from toolkit.rendering.style import REFERENCE_ROWS, Style
+from toolkit.rendering.texture_set import TextureSet
 
 BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
@@ -48,10 +51,8 @@ class PostPasses:
     """The four full-screen passes and their intermediate textures, for one framebuffer size."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, width: int, height: int,
-                 paper_flat: moderngl.Texture, paper_stats: tuple[float, float],
-                 paper_mean: tuple[float, float, float]) -> None:
-        self.ctx, self.programs, self.size = ctx, programs, (width, height)
-        self.paper_flat, self.paper_stats, self.paper_mean = paper_flat, paper_stats, paper_mean
+                 textures: TextureSet) -> None:
+        self.ctx, self.programs, self.size, self.textures = ctx, programs, (width, height), textures
 
         def target(components: int, dtype: str) -> moderngl.Framebuffer:
             tex = ctx.texture(self.size, components, dtype=dtype)
@@ -81,12 +82,16 @@ class PostPasses:
         self._vaos.clear()
 
     def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissor: tuple[int, int, int, int],
-              uniforms: dict, textures: dict, defines: dict[str, int] | None = None) -> None:
+              uniforms: dict, textures: dict[str, moderngl.Texture | Callable[[], moderngl.Texture]],
+              defines: dict[str, int] | None = None) -> None:
+        """One full-screen pass of `frag` into `fbo` within `scissor`; a texture may be given as a
+        function that makes it (TextureSet's), called only where the program samples it."""
         program = self.programs.get("post.vert", frag, defines)
-        for unit, (name, tex) in enumerate(textures.items()):
+        used = {name: (unit, tex() if callable(tex) else tex)  # a texture the defines leave unsampled
+                for unit, (name, tex) in enumerate(textures.items()) if name in program}  # is not made
+        for name, (unit, tex) in used.items():
             tex.use(unit)
-            if name in program:
-                program[name].value = unit
+            program[name].value = unit
         for name, value in uniforms.items():
             if name in program:
                 if isinstance(value, bytes):
@@ -146,13 +151,13 @@ class PostPasses:
     def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
             radii: list[float], extremes: list[np.ndarray], *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
-            brush: moderngl.Texture, paper: moderngl.TextureCube, stains: moderngl.TextureCube,
-            paths: tuple[np.ndarray, np.ndarray] | None = None,
+            brush: moderngl.Texture, paths: tuple[np.ndarray, np.ndarray] | None = None,
             paper_on_surface: bool = False) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
         The passes are scissored to the objects' screen rectangle (plus line and bleed margins):
-        outside it the image is the faithful one, copied first.
+        outside it the image is the faithful one (ink.frag writes over it in place; strokes.frag,
+        composing lines alone, into a copy of it).
         """
         w, h = self.size
         line_width = style.line_width * h / REFERENCE_ROWS
@@ -161,8 +166,13 @@ class PostPasses:
         rect = screen_rect(camera, extremes, w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
             rect = (0, 0, w, h)
-        with self.timed("copy colour"):
-            self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
+        # Lines alone need no ink pass: strokes.frag then writes the final colour itself, reading
+        # the colour pass's image, so into a copy of it. ink.frag never reads that image: it writes
+        # over it in place (no copy: its first blit in a process cost 39 ms of llvmpipe JIT).
+        compose = not style.ink_effects
+        if compose:
+            with self.timed("copy colour"):
+                self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
         view = camera.view()
         inv_view_proj = mat4_bytes(camera.ray_matrix(w / h))
         centres = [-(view @ m @ [0, 0, 0, 1.0])[2] for m in models]
@@ -187,8 +197,8 @@ class PostPasses:
                        {"edge_mask": self.edge_fbo.color_attachments[0]})
         if paths is not None:
             self._paths(paths, style, g_depth, brush)
-        # Lines alone need no ink pass: strokes.frag then writes the final colour itself.
-        compose = not style.ink_effects
+        paper, stains = functools.partial(self.textures.cube, "paper"), functools.partial(self.textures.cube, "stains")
+        paper_flat = functools.partial(self.textures.flat, "paper")
         if not compose:  # ink.frag reads up to the bleed radius past the rectangle: no stale texels there
             self.ink_fbo.scissor = None
             self.ink_fbo.use()
@@ -205,18 +215,18 @@ class PostPasses:
              "COMPOSE": compose, "STAINS": style.paper_age > 0})
         if compose:
             return self._unscissored(self.out_fbo)
-        self._pass("ink.frag", self.out_fbo, rect, {
+        self._pass("ink.frag", colour_fbo, rect, {
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "grain_cover": style.grain_cover,
-            "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.paper_stats,
+            "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.textures.paper_stats,
             "paper_tint": style.paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age,
-            "paper_mean": self.paper_mean},
+            "paper_mean": self.textures.paper_mean},
             {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
-             "paper_flat": self.paper_flat, "paper": paper},
+             "paper_flat": paper_flat, "paper": paper},
             {"PAPER_SCREEN": style.paper_space == "screen", "PAPER_SURFACE": paper_on_surface,
              "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0, "STAINS": style.paper_age > 0})
-        return self._unscissored(self.out_fbo)
+        return self._unscissored(colour_fbo)
 
     @staticmethod
     def _unscissored(fbo: moderngl.Framebuffer) -> moderngl.Framebuffer:

@@ -1,7 +1,8 @@
 """The renderer: the dissertation's pipeline on moderngl, offscreen, one readback point.
 
 Usage: ``r = Renderer(ctx, 1024, 768); gpu = r.upload(mesh); image = r.render(gpu, style, cam)``.
-Mesh data and textures go to the GPU once (`upload`, constructor); `draw` only sets uniforms
+Mesh data go to the GPU once (`upload`), the renderer's textures at their first use
+(texture_set.py); `draw` only sets uniforms
 and state; `read` is the only place pixels come back.
 """
 
@@ -16,15 +17,16 @@ import moderngl
 import numpy as np
 
 from toolkit.camera import Camera, Light
-from toolkit.mesh import textures
 from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import PostPasses, screen_rect
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
+from toolkit.rendering.texture_set import TextureSet, upload_texture
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
+SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
 HULL_FROM = 50_000  # vertices from which a mesh's screen extremes are its convex hull's, not all
 
 
@@ -143,22 +145,6 @@ class SceneObject:
     model: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
-def fit_texture(image: np.ndarray, limit: int) -> np.ndarray:
-    """`image` scaled (area filter) so neither side exceeds `limit` texels."""
-    import warnings
-
-    import cv2
-
-    side = max(image.shape[:2])
-    if side <= limit:
-        return image
-    warnings.warn(f"texture of {image.shape[1]}x{image.shape[0]} exceeds the GL limit of {limit}: scaled down",
-                  stacklevel=3)
-    scale = limit / side
-    size = (max(1, min(limit, round(image.shape[1] * scale))), max(1, min(limit, round(image.shape[0] * scale))))
-    return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
-
-
 def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
     """The compile-time switches of sumie.frag for a style."""
     return {
@@ -205,18 +191,7 @@ class Renderer:
         """Textures, framebuffers and the skybox, created once with the context current."""
         ctx, width, height = self.ctx, self.width, self.height
         self.programs = ProgramCache(ctx, shader_dir)
-        texture_set = texture_set or {}
-        tex = {name: texture_set[name] if name in texture_set else textures.built(name, self.seed)
-               for name in textures.RENDERER_TEXTURES}
-        self.brushes = [self._texture(tex[f"brush-{i}"]) for i in range(len(textures.BRUSH_PRESETS))]
-        self.tone = self._texture(tex["tone"])
-        self.paper = self._cube(tex["paper"])
-        self.paper_flat = self._texture(tex["paper"])
-        self.stains = self._cube(tex["stains"])
-        self.stains_flat = self._texture(tex["stains"])
-        lum = tex["paper"].astype(np.float64) @ [0.2126, 0.7152, 0.0722] / 255
-        self.paper_stats = (float(lum.mean()), float(2 * lum.std()))
-        self.paper_mean = tuple(float(c) for c in tex["paper"].reshape(-1, 3).mean(axis=0) / 255)
+        self.textures = TextureSet(ctx, texture_set, self.seed)
         self.depth = ctx.depth_texture((width, height))
         self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)], depth_attachment=self.depth)
         self._gbuffer_fbo: moderngl.Framebuffer | None = None
@@ -229,25 +204,6 @@ class Renderer:
         self._result = self.fbo
         self._sky_vaos: dict[int, moderngl.VertexArray] = {}  # by the STAINS switch
 
-    def _texture(self, image: np.ndarray) -> moderngl.Texture:
-        """Upload an RGB uint8 image (top row first) as a repeating, mipmapped texture; one larger
-        than the driver's limit is scaled down to it (with a warning), never left black."""
-        image = fit_texture(image, int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
-        image = np.ascontiguousarray(image[::-1])
-        t = self.ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
-        t.repeat_x = t.repeat_y = True
-        t.build_mipmaps()
-        t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-        return t
-
-    def _cube(self, image: np.ndarray) -> moderngl.TextureCube:
-        """The paper tile on all six faces of a cube map (the dissertation's skybox)."""
-        side = min(image.shape[:2])
-        face = np.ascontiguousarray(image[:side, :side])
-        cube = self.ctx.texture_cube((side, side), 3, face.tobytes() * 6)
-        cube.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        return cube
-
     @current
     def upload(self, mesh: Mesh) -> GpuMesh:
         """Send a mesh's vertices, indices and texture to the GPU once."""
@@ -255,7 +211,7 @@ class Renderer:
         data = np.hstack([mesh.vertices, mesh.normals, uvs]).astype(np.float32)
         vbo = self.ctx.buffer(data.tobytes())
         ibo = self.ctx.buffer(mesh.faces.astype(np.int32).tobytes())
-        texture = self._texture(mesh.texture if mesh.texture is not None else WHITE)
+        texture = upload_texture(self.ctx, mesh.texture if mesh.texture is not None else WHITE)
         return GpuMesh(mesh, vbo, ibo, texture)
 
     def _draw_paper(self, camera: Camera, style: Style) -> None:
@@ -263,11 +219,11 @@ class Renderer:
         program = self.programs.get("skybox.vert", "skybox.frag", {"STAINS": stains})
         program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
         program["paper_tint"].value = style.paper_tint
-        self.paper.use(0)
+        self.textures.cube("paper").use(0)
         program["paper"].value = 0
         if stains:
             program["paper_age"].value = style.paper_age
-            self.stains.use(1)
+            self.textures.cube("stains").use(1)
             program["stains"].value = 1
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         if stains not in self._sky_vaos:
@@ -285,8 +241,8 @@ class Renderer:
             "solid_outline_color": style.solid_outline_color, "wobble": style.wobble,
             "texture_luminance": style.texture_luminance, "alpha_threshold": style.alpha_threshold,
             "alpha_skip": style.alpha_skip, "wet_edge": style.wet_edge, "turbulence": style.turbulence,
-            "tone_size": float(self.tone.width),
-            "brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4,
+            "tone_size": float(self.textures.image("tone").shape[1]),
+            **SAMPLER_UNITS,
         }
 
     def _set_uniforms(self, program: moderngl.Program, style: Style, camera: Camera, light: Light,
@@ -372,11 +328,13 @@ class Renderer:
         style = obj.style
         program = self.programs.get("sumie.vert", "sumie.frag", style_defines(style, obj.gpu.mesh.texture is not None))
         self._set_uniforms(program, style, camera, light, obj.model)
-        self.brushes[style.brush].use(0)
-        obj.gpu.texture.use(1)
-        self.tone.use(2)
-        self.paper_flat.use(3)
-        self.stains_flat.use(4)
+        makers = {"brush_texture": lambda: self.textures.flat(f"brush-{style.brush}"),
+                  "mesh_texture": lambda: obj.gpu.texture, "tone_texture": lambda: self.textures.flat("tone"),
+                  "paper_texture": lambda: self.textures.flat("paper"),
+                  "stains_texture": lambda: self.textures.flat("stains")}
+        used = {unit: makers[name]() for name, unit in SAMPLER_UNITS.items() if name in program}
+        for unit, texture in used.items():  # only those this program's switches sample, made before any is bound
+            texture.use(unit)
         self.ctx.enable(moderngl.DEPTH_TEST)
         if style.alpha:
             self.ctx.enable(moderngl.BLEND)
@@ -423,8 +381,7 @@ class Renderer:
         self._result = self.fbo
         if effects.post_effects:
             if self._post is None:
-                self._post = PostPasses(self.ctx, self.programs, self.width, self.height,
-                                        self.paper_flat, self.paper_stats, self.paper_mean)
+                self._post = PostPasses(self.ctx, self.programs, self.width, self.height, self.textures)
                 self._post.timed = self.timed
             normal, depth = self._scene_gbuffer_fbo().color_attachments
             paths = self._stroke_vertices(objects, camera, light, effects) if effects.contour_strokes else None
@@ -433,7 +390,7 @@ class Renderer:
                 [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
                 [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
-                brush=self.brushes[effects.brush], paper=self.paper, stains=self.stains, paths=paths,
+                brush=self.textures.flat(f"brush-{effects.brush}"), paths=paths,
                 paper_on_surface=effects.paper_space == "object" and not own_pass)
 
     def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light,
@@ -562,7 +519,8 @@ class Renderer:
         # moderngl rebinds the last bound framebuffer when it makes a new one: bind framebuffer 0
         # first, or the next renderer on this context would rebind a deleted one (GL error).
         self.ctx.detect_framebuffer(0).use()
-        for obj in [*self.brushes, self.tone, self.paper, self.paper_flat, self.stains, self.stains_flat, self.depth, self.fbo,
+        self.textures.release()
+        for obj in [self.depth, self.fbo,
                     *self._sky_vaos.values(), *self.fbo.color_attachments]:
             obj.release()
         for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo, self._depth_fbo):

@@ -1,0 +1,87 @@
+"""Mipmapped textures with their levels built on the CPU.
+
+glGenerateMipmap filters with the driver's own, implementation-defined kernel (so a texture
+could differ between llvmpipe and a GPU), and on llvmpipe its first call in a process compiles
+a blit shader: 110-170 ms of a 0.8 s `sumie render`. For power-of-two images the levels are
+built here instead, with the filter llvmpipe itself uses (texel pairs averaged along x, then
+along y, each rounded half up: equal to its levels texel for texel, tested) and uploaded one by
+one; other sizes keep the driver's mipmaps.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import os
+
+import moderngl
+import numpy as np
+
+GL_TEXTURE_2D, GL_RGB8, GL_RGB, GL_UNSIGNED_BYTE, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x8051, 0x1907, 0x1401, 0x0CF5
+
+
+def halve(level: np.ndarray) -> np.ndarray:
+    """The next mip level of a (H, W, C) uint8 level with even sides (or a side of 1)."""
+    p = level.astype(np.uint16)
+    if p.shape[1] > 1:
+        p = (p[:, 0::2] + p[:, 1::2] + 1) >> 1
+    if p.shape[0] > 1:
+        p = (p[0::2] + p[1::2] + 1) >> 1
+    return p.astype(np.uint8)
+
+
+def mip_chain(image: np.ndarray) -> list[np.ndarray]:
+    """Levels 1.. of a power-of-two (H, W, C) uint8 image, down to 1x1."""
+    levels, level = [], image
+    while level.shape[0] > 1 or level.shape[1] > 1:
+        level = halve(level)
+        levels.append(np.ascontiguousarray(level))
+    return levels
+
+
+def is_power_of_two(n: int) -> bool:
+    return n > 0 and n & (n - 1) == 0
+
+
+@functools.cache
+def _gl_entry_points() -> tuple | None:
+    """glTexImage2D and glPixelStorei from the libGL that glcontext loads, or None without one.
+    moderngl 5 writes only levels that glGenerateMipmap allocated, hence the raw calls."""
+    try:
+        lib = ctypes.CDLL(os.environ.get("GLCONTEXT_LINUX_LIBGL") or "libGL.so.1")
+        tex_image = lib.glTexImage2D
+        pixel_store = lib.glPixelStorei
+    except (OSError, AttributeError):
+        return None
+    tex_image.argtypes = [ctypes.c_uint, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int,
+                          ctypes.c_int, ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p]
+    tex_image.restype = None
+    pixel_store.argtypes = [ctypes.c_uint, ctypes.c_int]
+    pixel_store.restype = None
+    return tex_image, pixel_store
+
+
+def _upload_levels(texture: moderngl.Texture, levels: list[np.ndarray]) -> bool:
+    """Define mip levels 1.. of an RGB8 texture; False where raw GL is not reachable."""
+    entry = _gl_entry_points()
+    if entry is None:
+        return False
+    tex_image, pixel_store = entry
+    texture.use(texture.ctx.default_texture_unit)  # moderngl's own unit for uploads: no draw's binding moves
+    pixel_store(GL_UNPACK_ALIGNMENT, 1)
+    for i, level in enumerate(levels, start=1):
+        tex_image(GL_TEXTURE_2D, i, GL_RGB8, level.shape[1], level.shape[0], 0, GL_RGB, GL_UNSIGNED_BYTE,
+                  level.ctypes.data)
+    return True
+
+
+def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
+    """A repeating, trilinear RGB texture of an (H, W, 3) uint8 image (its first row at v = 0)."""
+    image = np.ascontiguousarray(image)
+    texture = ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
+    pot = is_power_of_two(image.shape[0]) and is_power_of_two(image.shape[1])
+    if not (pot and _upload_levels(texture, mip_chain(image))):
+        texture.build_mipmaps()
+    texture.repeat_x = texture.repeat_y = True
+    texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    return texture
