@@ -87,6 +87,26 @@ def test_contour_continuity_counts_breaks():
     assert result["contour_covered_by_one"] < 0.5
 
 
+def test_shading_fidelity_of_equal_images_is_what_ssim_gives_them_exactly():
+    """shading_fidelity returns 1 and 100 dB for equal crops without filtering: the values
+    skimage's SSIM map and the squared error give an image and its copy, bit for bit."""
+    from scipy import ndimage
+    from skimage import metrics
+
+    rng = np.random.default_rng(4)
+    img = rng.integers(0, 256, (60, 80, 3), dtype=np.uint8)
+    mask = np.zeros((60, 80), bool)
+    mask[10:50, 15:70] = True
+    inner = ndimage.binary_erosion(mask, iterations=3)
+    a = ev.grey(img).astype(np.float32)
+    _, ssim_map = metrics.structural_similarity(a, a.copy(), data_range=1.0, full=True)
+    assert float(ssim_map[inner].mean()) == 1.0
+    assert ev.shading_fidelity(img, img.copy(), mask=mask) == {"ssim": 1.0, "psnr_db": 100.0}
+    other = img.copy()
+    other[30, 40] = 255 - other[30, 40]  # one pixel inside: the filtered path
+    assert ev.shading_fidelity(other, img, mask=mask)["ssim"] < 1.0
+
+
 def test_shading_fidelity_identity_and_faceting():
     rng = np.random.default_rng(1)
     img = rng.uniform(0, 1, (40, 40))

@@ -191,7 +191,7 @@ def test_a_step_that_keeps_the_triangles_reports_without_measuring_again(monkeyp
     def refuse(*args, **kwargs):
         raise AssertionError("measured again")
 
-    for name in ("hausdorff_pct", "topology", "triangle_angles", "aspect_ratios"):
+    for name in ("hausdorff_pct", "topology", "triangle_shapes"):
         monkeypatch.setattr(quality, name, refuse)
     report = recipes._report(normals, before, after, mesh, 0.1, "", first)
     assert (report.op, report.vertices_after, report.faces_after) == ("normals", after.position_count, after.face_count)

@@ -49,7 +49,8 @@ class EdgeTable:
     second face of a boundary edge); count (E,) faces per edge (> 2: non-manifold);
     flipped (E,) the two faces are oriented inconsistently across the edge; component (M,)
     each face's connected part; intersections (I, 2, 3) segments where parts cross; adjacent
-    sorted keys min(f, g) * M + max(f, g) of the face pairs that share a manifold edge."""
+    sorted keys min(f, g) * M + max(f, g) of the face pairs that share a manifold edge;
+    normals (M, 3) unit face normals and centroids (M, 3), float64 (kept: every view asks)."""
 
     positions: np.ndarray
     ends: np.ndarray
@@ -59,6 +60,8 @@ class EdgeTable:
     component: np.ndarray
     intersections: np.ndarray
     adjacent: np.ndarray
+    normals: np.ndarray
+    centroids: np.ndarray
 
 
 _EDGE_TABLES: dict[str, EdgeTable] = {}  # by mesh content: the runner scores one truth mesh many times
@@ -81,7 +84,8 @@ def _build_edge_table(mesh: Mesh) -> EdgeTable:
     pairs = edges.faces[edges.count == 2]
     adjacent = np.sort(pairs.min(1).astype(np.int64) * len(mesh.faces) + pairs.max(1))
     return EdgeTable(edges.positions, edges.ends, edges.faces, edges.count, edges.flipped, component, segments,
-                     adjacent)
+                     adjacent, face_normals(mesh.vertices, mesh.faces),
+                     mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1))
 
 
 def _components(faces: np.ndarray, n_positions: int) -> np.ndarray:
@@ -181,8 +185,7 @@ def feature_edges(mesh: Mesh, eye: np.ndarray, *, crease_angle: float) -> tuple[
     face turned towards the eye and the other away (Hertzmann and Zorin 2000). Intersections
     of separate parts count as creases."""
     table = edge_table(mesh)
-    normals = face_normals(mesh.vertices, mesh.faces)
-    centroids = mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1)
+    normals, centroids = table.normals, table.centroids
     facing = np.einsum("ij,ij->i", normals, np.asarray(eye, float) - centroids) > 0
     manifold = table.count == 2
     f0, f1 = table.faces[:, 0], np.maximum(table.faces[:, 1], 0)
@@ -208,12 +211,11 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     the other way. Crease when the surface is continuous and the two faces' normals are more
     than `crease_angle` apart, or belong to different connected parts (where parts meet or
     cross); marked on one side only, so lines are 1 px wide."""
-    normals = face_normals(mesh.vertices, mesh.faces)
     table = edge_table(mesh)
+    normals = table.normals
     view = camera.view()
     n_view = normals @ view[:3, :3].T
-    centroids = mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1)
-    to_eye = camera.eye()[None, :] - centroids
+    to_eye = camera.eye()[None, :] - table.centroids
     facing = np.einsum("ij,ij->i", normals, to_eye) > 0
     folds = _fold_faces(table, facing)
     cos_view = np.abs(np.einsum("ij,ij->i", normals, to_eye)) / np.maximum(np.linalg.norm(to_eye, axis=1), 1e-30)

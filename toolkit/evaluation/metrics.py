@@ -341,6 +341,8 @@ def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarr
     box = bounding_slices(mask, 1)  # eroding sees nothing past the mask's box
     inner[box] = ndimage.binary_erosion(mask[box], iterations=3)
     box = bounding_slices(inner, 4)  # SSIM's 7x7 window reaches 3 px past the counted pixels
+    if np.array_equal(image[box], reference[box]):  # what the formulas give for equal windows, exactly
+        return {"ssim": 1.0, "psnr_db": 100.0}  # (tested), without filtering the frame five times
     a, b, inner = grey(image[box]), grey(reference[box]), inner[box]
     _, ssim_map = metrics.structural_similarity(a.astype(np.float32), b.astype(np.float32), data_range=1.0,
                                                 full=True)  # float32: half the filtering, SSIM equal within 1e-5

@@ -67,14 +67,28 @@ def triangle_angles(mesh: Mesh) -> np.ndarray:
     return np.degrees(corner_angles(mesh.vertices, mesh.faces))
 
 
-def aspect_ratios(mesh: Mesh) -> np.ndarray:
-    """Longest edge over shortest altitude, normalised so an equilateral triangle is 1."""
-    tri = mesh.vertices[mesh.faces].astype(np.float64)
-    edges = np.linalg.norm(tri[:, [1, 2, 0]] - tri, axis=2)
-    area2 = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    longest = edges.max(1)
-    altitude = area2 / np.maximum(longest, 1e-30)
-    return longest / np.maximum(altitude, 1e-30) * (np.sqrt(3) / 2)
+def triangle_shapes(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Per face, from one pass over the triangles: its smallest corner angle in degrees (that of
+    triangle_angles, from one arccos of the largest cosine) and its aspect ratio, longest edge
+    over shortest altitude, normalised so an equilateral triangle is 1. Edge by edge in (M, 3)
+    arrays: 0.56 s on 1.7M faces, 2.7 s as separate angle and aspect passes."""
+    p, f = mesh.vertices.astype(np.float64), mesh.faces
+    c0, c1, c2 = p[f[:, 0]], p[f[:, 1]], p[f[:, 2]]
+    e0, e1, e2 = c1 - c0, c2 - c1, c0 - c2  # edge k runs from corner k to corner k + 1
+    l0, l1, l2 = np.sqrt(_dot(e0, e0)), np.sqrt(_dot(e1, e1)), np.sqrt(_dot(e2, e2))
+    # Corner k lies between edge k and edge k + 2 reversed.
+    cos = np.maximum(np.maximum(-_dot(e0, e2) / np.maximum(l0 * l2, 1e-30), -_dot(e1, e0) / np.maximum(l1 * l0, 1e-30)),
+                     -_dot(e2, e1) / np.maximum(l2 * l1, 1e-30))
+    smallest = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    cross = np.cross(e0, c2 - c0)
+    longest = np.maximum(np.maximum(l0, l1), l2)
+    altitude = np.sqrt(_dot(cross, cross)) / np.maximum(longest, 1e-30)
+    return smallest, longest / np.maximum(altitude, 1e-30) * (np.sqrt(3) / 2)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of two (M, 3) arrays."""
+    return np.einsum("ij,ij->i", a, b)
 
 
 def mean_edge_length(mesh: Mesh) -> float:
@@ -86,17 +100,50 @@ _TOPOLOGY: dict[str, tuple[bool, bool]] = {}  # by mesh content: a step that kee
 
 
 def topology(mesh: Mesh) -> tuple[bool, bool]:
-    """(two-manifold, watertight) from pymeshlab's topological measures, on welded positions."""
-    import pymeshlab
-
+    """(two-manifold, watertight) on welded positions, as pymeshlab's topological measures
+    define them: no edge on more than two faces and one fan of faces around every vertex;
+    watertight adds no boundary edge. By hand (tested against pymeshlab): its measures took
+    4.8 s of a report on the 1.7M-face airplane, this 1.4 s."""
     key = mesh.content_hash()
     if key not in _TOPOLOGY:
         if len(_TOPOLOGY) >= 64:
             _TOPOLOGY.pop(next(iter(_TOPOLOGY)))
-        positions, corners = weld(mesh)  # welded by us: faster than meshlab's own merge
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(positions, corners.astype(np.int32)))
-        t = ms.get_topological_measures()
-        manifold = bool(t["is_mesh_two_manifold"])
-        _TOPOLOGY[key] = manifold, manifold and int(t["boundary_edges"]) == 0
+        positions, corners = weld(mesh)
+        runs, pairs = _edge_runs(corners, len(positions))
+        manifold = bool(runs.max() <= 2) and _fans(corners, pairs) == np.count_nonzero(
+            np.bincount(corners.ravel(), minlength=len(positions)))
+        _TOPOLOGY[key] = bool(manifold), bool(manifold) and not bool((runs == 1).any())
     return _TOPOLOGY[key]
+
+
+def _edge_runs(corners: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Faces per edge (one count each) and the half-edge pairs of two-face edges (K, 2).
+
+    Half-edge h = 3 f + k runs from corner k of face f to corner k + 1; a sort of the
+    undirected edge keys brings the half-edges of one edge together."""
+    start, end = corners.reshape(-1).astype(np.int64), corners[:, [1, 2, 0]].reshape(-1).astype(np.int64)
+    order = np.argsort(np.minimum(start, end) * n + np.maximum(start, end))
+    key = (np.minimum(start, end) * n + np.maximum(start, end))[order]
+    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    runs = np.diff(np.r_[first, len(key)])
+    two = first[runs == 2]
+    return runs, np.stack([order[two], order[two + 1]], axis=1)
+
+
+def _fans(corners: np.ndarray, pairs: np.ndarray) -> int:
+    """Fans of faces around all vertices together: the components of the face corners, two
+    corners at one vertex joined where their faces share an edge through it (each fan stays
+    at its vertex, so one fan a vertex means as many fans as vertices in use)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    def after(h: np.ndarray) -> np.ndarray:  # the corner a half-edge runs to
+        return h - h % 3 + (h % 3 + 1) % 3
+
+    h1, h2 = pairs[:, 0], pairs[:, 1]
+    same_way = corners.reshape(-1)[h1] == corners.reshape(-1)[h2]  # one face flipped against the other
+    rows = np.concatenate([h1, after(h1)])
+    cols = np.concatenate([np.where(same_way, h2, after(h2)), np.where(same_way, after(h2), h2)])
+    n = corners.size
+    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, n)).tocsr()
+    return int(connected_components(graph, directed=False)[0])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -96,15 +97,17 @@ def check_budget(mesh: Mesh, steps: list[Step]) -> None:
     from toolkit.preprocessing.operations import lowpoly_iterations
     from toolkit.preprocessing.quality import mean_edge_length
 
-    faces, area, limit = float(mesh.face_count), surface_area(mesh), max_faces()
-    edge_px = mean_edge_length(mesh) * px_per_unit()  # scaled with the face count below
+    faces, limit = float(mesh.face_count), max_faces()
+    # Measured only for a step that asks (each is a pass over all triangles: 0.6 s on 1.7M faces).
+    area = functools.cache(lambda: surface_area(mesh))
+    edge_px = functools.cache(lambda: mean_edge_length(mesh) * px_per_unit())  # scaled with the face count below
     for step in steps:
         p = step.params
         try:
             if step.op == "subdivide":
                 faces *= 4.0 ** int(p.get("iterations", 1))
             elif step.op == "lowpoly_shading":  # as many splits as the operation itself will make
-                faces *= 4.0 ** lowpoly_iterations(edge_px * math.sqrt(mesh.face_count / faces), p)
+                faces *= 4.0 ** lowpoly_iterations(edge_px() * math.sqrt(mesh.face_count / faces), p)
             elif step.op == "resample":
                 faces = float(p["faces"])
             elif step.op == "decimate" and "faces" in p:
@@ -112,7 +115,7 @@ def check_budget(mesh: Mesh, steps: list[Step]) -> None:
             elif step.op == "remesh" or (step.op == "budget" and p.get("mode") == "match"):
                 view = {k: p[k] for k in ("height", "distance", "fov") if k in p}
                 edge = float(p["edge"]) if "edge" in p else float(p.get("edge_px", 8.0)) / px_per_unit(**view)
-                faces = max(faces, area / (math.sqrt(3) / 4 * max(edge, 1e-9) ** 2))
+                faces = max(faces, area() / (math.sqrt(3) / 4 * max(edge, 1e-9) ** 2))
             elif step.op == "smooth" and int(p.get("steps", 10)) > MAX_SMOOTH_STEPS:
                 raise ToolkitError("step smooth", f"steps={int(p['steps']):,} exceeds {MAX_SMOOTH_STEPS:,} "
                                    "(more changes nothing visible; run the step again to go further)")
@@ -171,11 +174,10 @@ def _report(step: Step, before: Mesh, after: Mesh, original: Mesh, seconds: floa
         mean, worst = 0.0, 0.0
     else:
         mean, worst = quality.hausdorff_pct(original, after)
-    angles = quality.triangle_angles(after).min(1)
+    angles, aspect = quality.triangle_shapes(after)
     manifold, watertight = quality.topology(after)
     return StepReport(step.op, step.params, seconds, *counts, mean, worst, float(angles.min()),
-                      float(np.percentile(angles, 5)), float(quality.aspect_ratios(after).mean()),
-                      manifold, watertight, note)
+                      float(np.percentile(angles, 5)), float(aspect.mean()), manifold, watertight, note)
 
 
 def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple[Mesh, list[StepReport]]:
