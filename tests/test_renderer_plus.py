@@ -164,7 +164,7 @@ def test_screen_paper_alone_is_not_a_silent_no_op(gl, small_renderer):
 def test_post_passes_cover_the_projected_mesh_not_its_bounding_sphere(gl, small_renderer):
     from toolkit.camera import Camera
     from toolkit.mesh.catalog import get_mesh
-    from toolkit.rendering.post import screen_rect
+    from toolkit.rendering.region import screen_rect
 
     mesh = get_mesh("bunny")
     x, y, w, h = screen_rect(Camera(), [small_renderer.upload(mesh).extremes[:, :3]], 1024, 768, margin=0)
@@ -190,6 +190,52 @@ def test_ink_from_an_earlier_frame_does_not_bleed_into_the_next(gl):
         after = used.render(used.upload(get_mesh("bamboo")), style, Camera()).astype(int)
         alone = fresh.render(fresh.upload(get_mesh("bamboo")), style, Camera()).astype(int)
     assert np.abs(after - alone).max() <= 1
+
+
+def test_line_targets_hold_no_texels_of_an_earlier_frame(gl):
+    """A frame after another equals the same frame drawn first. The line passes cover bands cut
+    to the hull (region.py), and strokes.frag reads dist_h texels past them: those held an
+    earlier view's lines until the target was cleared each frame (bunny10k: 164 levels)."""
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    style = Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5)
+    with Renderer(gl, 320, 240) as used, Renderer(gl, 320, 240) as fresh:
+        mesh = used.upload(get_mesh("bunny10k"))
+        used.render(mesh, style, Camera(yaw=30.0))
+        after = used.render(mesh, style, Camera(yaw=200.0))
+        alone = fresh.render(fresh.upload(get_mesh("bunny10k")), style, Camera(yaw=200.0))
+    assert np.array_equal(after, alone)
+
+
+def test_bands_hold_every_pixel_near_the_object_and_fewer_than_its_rectangle(gl, small_renderer):
+    """Every object pixel grown by the margin lies in a band; the bands cover less than the
+    rectangle where the silhouette is not a box (the passes cost per pixel covered)."""
+    from scipy import ndimage
+
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.region import screen_bands, screen_rect
+    from toolkit.rendering.renderer import Renderer
+
+    with Renderer(gl, 512, 384) as renderer:
+        for name, camera in [("bunny", Camera()), ("bamboo", Camera(yaw=120.0, pitch=40.0)),
+                             ("sphere-482", Camera(distance=0.9)), ("cartoon-airplane", Camera(yaw=250.0))]:
+            gpu = renderer.upload(get_mesh(name))
+            on = renderer.gbuffer(gpu, camera).face_id[::-1] >= 0  # rows bottom-up, as GL's y
+            near = ndimage.binary_dilation(on, np.ones((13, 13), bool))  # margin 6 in x and y
+            covered = np.zeros_like(on)
+            bands = screen_bands(camera, [gpu.extremes[:, :3]], 512, 384, 6)
+            for x, y, w, h in bands:
+                covered[y:y + h, x:x + w] = True
+            assert not (near & ~covered).any(), name
+            x, y, w, h = screen_rect(camera, [gpu.extremes[:, :3]], 512, 384, 6)
+            assert covered.sum() <= w * h, name
+            if name == "bunny":
+                assert covered.sum() < 0.85 * w * h
+            gpu.release()
 
 
 def test_releasing_a_mesh_of_another_context_leaves_the_current_one_intact(gl):

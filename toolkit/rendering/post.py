@@ -15,6 +15,7 @@ import numpy as np
 
 from toolkit.camera import Camera, Light
 from toolkit.rendering.gl import mat4_bytes
+from toolkit.rendering.region import Rect, screen_bands
 from toolkit.rendering.shaders import ProgramCache
 from toolkit.rendering.style import REFERENCE_ROWS, Style
 from toolkit.rendering.texture_set import TextureSet
@@ -23,28 +24,6 @@ BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
 PATH_DEPTH_TOLERANCE = 0.01  # a stroke's centreline this much (relative) behind the surface still shows
 PATH_ATTRIBUTES = ("in_pos", "in_centre", "in_depth", "in_across", "in_u", "in_t", "in_width", "in_ink")
-
-
-def screen_rect(camera: Camera, extremes: list[np.ndarray], width: int, height: int,
-                margin: int) -> tuple[int, int, int, int]:
-    """Pixel rectangle (x, y, w, h; GL's bottom-left origin) covering every object's projected
-    extreme points (world space: its hull's vertices, `GpuMesh.extremes`), plus `margin` pixels.
-    Not the bounding sphere: at the default view the bunny's sphere covered 97% of the frame."""
-    view_proj = camera.projection(width / height) @ camera.view()
-    clip = np.concatenate(extremes) @ view_proj[:, :3].T + view_proj[:, 3]
-    if np.any(clip[:, 3] <= camera.near):  # the object reaches behind the near plane: the whole screen
-        return 0, 0, width, height
-    ndc = clip[:, :2] / clip[:, 3:4]
-    lo = np.clip(np.floor((ndc.min(axis=0) + 1) / 2 * [width, height]) - margin, 0, [width, height]).astype(int)
-    hi = np.clip(np.ceil((ndc.max(axis=0) + 1) / 2 * [width, height]) + margin, 0, [width, height]).astype(int)
-    return int(lo[0]), int(lo[1]), int(max(hi[0] - lo[0], 0)), int(max(hi[1] - lo[1], 0))
-
-
-def grow(rect: tuple[int, int, int, int], by: int, width: int, height: int) -> tuple[int, int, int, int]:
-    """A scissor rectangle grown by `by` pixels on each side, clipped to the screen."""
-    x, y, w, h = rect
-    x0, y0 = max(x - by, 0), max(y - by, 0)
-    return x0, y0, min(x + w + by, width) - x0, min(y + h + by, height) - y0
 
 
 class PostPasses:
@@ -81,11 +60,12 @@ class PostPasses:
             vao.release()
         self._vaos.clear()
 
-    def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissor: tuple[int, int, int, int],
+    def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissors: list[Rect],
               uniforms: dict, textures: dict[str, moderngl.Texture | Callable[[], moderngl.Texture]],
               defines: dict[str, int] | None = None) -> None:
-        """One full-screen pass of `frag` into `fbo` within `scissor`; a texture may be given as a
-        function that makes it (TextureSet's), called only where the program samples it."""
+        """One full-screen pass of `frag` into `fbo`, drawn within each of `scissors` (region.py's
+        bands); a texture may be given as a function that makes it (TextureSet's), called only
+        where the program samples it."""
         program = self.programs.get("post.vert", frag, defines)
         used = {name: (unit, tex() if callable(tex) else tex)  # a texture the defines leave unsampled
                 for unit, (name, tex) in enumerate(textures.items()) if name in program}  # is not made
@@ -98,13 +78,14 @@ class PostPasses:
                     program[name].write(value)
                 else:
                     program[name].value = value
-        fbo.scissor = scissor
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         if id(program) not in self._vaos:
             self._vaos[id(program)] = self.ctx.vertex_array(program, [])
         with self.timed(frag):
-            self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
+            for scissor in scissors:
+                fbo.scissor = scissor
+                self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
 
     def _paths(self, triangles: tuple[np.ndarray, np.ndarray], style: Style, g_depth: moderngl.Texture,
                brush: moderngl.Texture) -> None:
@@ -163,9 +144,9 @@ class PostPasses:
         line_width = style.line_width * h / REFERENCE_ROWS
         widest = line_width * (1 + style.stroke_jitter if style.contour_strokes else 1.0)  # jitter widens strokes
         margin = int(math.ceil(widest + 2 * style.bleed)) + 4
-        rect = screen_rect(camera, extremes, w, h, margin)
+        bands = screen_bands(camera, extremes, w, h, margin)
         if style.paper_space == "screen":  # the background paper changes too: every pixel
-            rect = (0, 0, w, h)
+            bands = [(0, 0, w, h)]
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself, reading
         # the colour pass's image, so into a copy of it. ink.frag never reads that image: it writes
         # over it in place (no copy: its first blit in a process cost 39 ms of llvmpipe JIT).
@@ -183,12 +164,15 @@ class PostPasses:
         radius = int(math.ceil(line_width / 2)) + 1
         t = math.tan(math.radians(camera.fov) / 2)
         if style.screen_edges:
-            # The line passes cover the rectangle grown by the search radius (strokes.frag reads
-            # that far), on a cleared mask, so no stale texel from an earlier frame is read.
-            self.edge_fbo.scissor = None
-            self.edge_fbo.use()
-            self.edge_fbo.clear(0.0, 0.0, 0.0, 0.0)
-            wide = grow(rect, radius + 1, w, h)
+            # The line passes cover the bands grown by the search radius (strokes.frag reads that
+            # far), on targets cleared to what they hold far from any line (no edge; none within
+            # the radius, dist_h's 1e4), so no stale texel from an earlier frame is read.
+            for fbo, value in ((self.edge_fbo, 0.0), (self.h_fbo, 1e4)):
+                fbo.scissor = None
+                fbo.use()
+                fbo.clear(value, 0.0, 0.0, 0.0)
+            wide = [(0, 0, w, h)] if style.paper_space == "screen" else screen_bands(
+                camera, extremes, w, h, margin + radius + 1)
             self._pass("edges.frag", self.edge_fbo, wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
                         "pixel_angle": camera.pixel_angle(h)},
@@ -203,7 +187,7 @@ class PostPasses:
             self.ink_fbo.scissor = None
             self.ink_fbo.use()
             self.ink_fbo.clear(0.0, 0.0, 0.0, 0.0)
-        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, rect, {
+        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, bands, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
@@ -215,7 +199,7 @@ class PostPasses:
              "COMPOSE": compose, "STAINS": style.paper_age > 0})
         if compose:
             return self._unscissored(self.out_fbo)
-        self._pass("ink.frag", colour_fbo, rect, {
+        self._pass("ink.frag", colour_fbo, bands, {
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "grain_cover": style.grain_cover,

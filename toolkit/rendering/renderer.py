@@ -20,7 +20,8 @@ from toolkit.camera import Camera, Light
 from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
-from toolkit.rendering.post import PostPasses, screen_rect
+from toolkit.rendering.post import PostPasses
+from toolkit.rendering.region import screen_rect
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet, upload_texture
