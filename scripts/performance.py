@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import platform
 import statistics
 import subprocess
 import sys
@@ -41,10 +42,11 @@ def toolkit_frame_ms(renderer, gpu, style) -> float:
     return statistics.median(times)
 
 
-def peer_frame_ms(script: str, *args: str) -> float | None:
-    """A peer's median frame ms (its RESULT line), or None without the peers' venv."""
+def peer_frame_ms(script: str, *args: str) -> float:
+    """A peer's median frame ms (its RESULT line); the peers' venv is required (a ratio table
+    without its baseline would be no table: the first run on a fresh checkout lost it silently)."""
     if not PEER_PYTHON.is_file():
-        return None
+        raise SystemExit(f"performance: {PEER_PYTHON} missing: make the peers' venv as {PEERS / 'README.md'} says")
     with tempfile.TemporaryDirectory() as tmp:
         for folder in ("out", "work"):  # where the peer scripts save their images
             (Path(tmp) / folder).mkdir()
@@ -73,12 +75,10 @@ def ratio_table(repeats: int) -> list[dict]:
                               ("toolkit ink preset", lambda: toolkit_frame_ms(renderer, gpu, preset_style("ink"))),
                               ("PyVista silhouette + toon",
                                lambda: peer_frame_ms("render_pyvista.py", "bunny", "none"))):
-            value = measure()
-            if value is not None:
-                runs.setdefault(name, []).append(value)
-    proto = statistics.median(runs["proto (one moderngl pass)"]) if "proto (one moderngl pass)" in runs else None
+            runs.setdefault(name, []).append(measure())
+    proto = statistics.median(runs["proto (one moderngl pass)"])
     return [{"renderer": name, "median_ms": statistics.median(v), "runs_ms": " ".join(f"{x:.1f}" for x in v),
-             "x_proto": statistics.median(v) / proto if proto else None, "x_proto_issue": ISSUE_RATIOS.get(name)}
+             "x_proto": statistics.median(v) / proto, "x_proto_issue": ISSUE_RATIOS.get(name)}
             for name, v in runs.items()]
 
 
@@ -182,6 +182,13 @@ def startup(repeats: int) -> dict[str, float]:
             "ratio_ink": statistics.median(ink) / statistics.median(bare)}
 
 
+def cpu_model() -> str:
+    """The CPU's model name (runs on different VMs are not comparable in absolute times)."""
+    info = Path("/proc/cpuinfo")
+    lines = info.read_text().splitlines() if info.is_file() else []
+    return next((x.split(":", 1)[1].strip() for x in lines if x.startswith("model name")), platform.processor())
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=2)
@@ -194,7 +201,7 @@ def main() -> None:
             "resolution": resolution_sweep(meshes, [(512, 384), (1024, 768), (2048, 1536)]),
             "metrics_ms": metric_timings(), "metrics_preprocessed_ms": metric_timings("bunny-2503", "bunny"),
             "startup": startup(3), "preprocess": preprocess_reports(),
-            "cpus": os.cpu_count()}
+            "cpus": os.cpu_count(), "cpu": cpu_model()}
     previous = out / "performance.json"  # the last committed run: its numbers go beside the new ones
     old = json.loads(previous.read_text()) if previous.is_file() else {}
     data["previous"] = {k: v for k, v in old.items() if k != "previous"} or None
@@ -233,7 +240,9 @@ def tables(data: dict, args: argparse.Namespace) -> str:
     s = data["startup"]
     return "\n".join([
         f"# Performance tables (`.venv/bin/python scripts/performance.py --repeats {args.repeats}`)", "",
-        f"Machine: {data['cpus']} CPU cores, llvmpipe; ratios measured side by side in this run.", "",
+        f"Machine: {data['cpus']} CPU cores ({data.get('cpu', 'model not recorded')}), llvmpipe; ratios measured "
+        "side by side in this run; the previous run's columns come from its own machine "
+        f"({old.get('cpu', 'model not recorded')}).", "",
         "## Ratio table: bunny, 1024x768, median of 5 frames with readback (peers' protocol), interleaved", "",
         fmt(ratios, ["renderer", "median_ms", "x_proto", "x_proto_previous", "x_proto_issue", "runs_ms"]), "",
         "`x_proto_issue`: the performance issue's measurement; `x_proto_previous`: the run this one replaced.", "",
@@ -247,7 +256,7 @@ def tables(data: dict, args: argparse.Namespace) -> str:
         fmt(metrics, ["step", "ms", "preprocessed_ms", "previous_ms"]), "",
         "`ms`: the bunny judged against itself (the image is its own shading reference); "
         "`preprocessed_ms`: bunny-2503 against the bunny, as a preprocessed cell is (the truth is drawn "
-        "too); `previous_ms`: the last run (the bunny against itself, every reference drawn).", "",
+        "too); `previous_ms`: the run this one replaced (the bunny against itself).", "",
         f"## Preprocessing reports: `lowpoly-fix` on {p['mesh']} ({p['faces']:,} faces), no cache", "",
         f"Steps {p['steps_s']:.1f} s (" + ", ".join(f"{k[:-2]} {v:.1f} s" for k, v in p.items()
                                                    if k.endswith("_s") and k not in ("total_s", "steps_s", "reports_s"))
