@@ -189,7 +189,7 @@ class Renderer:
         return self.timer.measure(name) if self.timer is not None else contextlib.nullcontext()
 
     def _setup(self, texture_set: dict[str, np.ndarray] | None, shader_dir: Path) -> None:
-        """Textures, framebuffers and the skybox, created once with the context current."""
+        """Framebuffers and the texture set (each texture made at its first use), with the context current."""
         ctx, width, height = self.ctx, self.width, self.height
         self.programs = ProgramCache(ctx, shader_dir)
         self.textures = TextureSet(ctx, texture_set, self.seed)
