@@ -90,3 +90,21 @@ def test_odd_sized_texture_keeps_the_drivers_mipmaps(gl, monkeypatch):
     texture = mipmaps.mipmapped_texture(gl, image)
     assert texture.read(level=1, alignment=1)[:3] == bytes([200, 200, 200])
     texture.release()
+
+
+def test_levels_the_driver_refuses_are_built_by_the_driver(gl, monkeypatch):
+    """A glTexImage2D that raises a GL error (here: internal format 0) leaves the texture to
+    glGenerateMipmap, not incomplete (which samples black)."""
+    entry = mipmaps._gl_entry_points()
+    if entry is None:
+        pytest.skip("no libGL entry points here: every texture takes the driver's mipmaps")
+    tex_image, pixel_store = entry
+
+    def refused(target, level, internal, *rest):
+        tex_image(target, level, 0, *rest)
+
+    monkeypatch.setattr(mipmaps, "_gl_entry_points", lambda: (refused, pixel_store))
+    texture = mipmaps.mipmapped_texture(gl, np.full((8, 8, 3), 120, np.uint8))
+    assert gl.error == "GL_NO_ERROR"  # consumed by the fallback's check
+    assert texture.read(level=1, alignment=1)[:3] == bytes([120, 120, 120])  # moderngl reads levels it built
+    texture.release()

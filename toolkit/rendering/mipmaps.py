@@ -62,7 +62,7 @@ def _gl_entry_points() -> tuple | None:
 
 
 def _upload_levels(texture: moderngl.Texture, levels: list[np.ndarray]) -> bool:
-    """Define mip levels 1.. of an RGB8 texture; False where raw GL is not reachable."""
+    """Define mip levels 1.. of an RGB8 texture; False where raw GL is not reachable or refused."""
     entry = _gl_entry_points()
     if entry is None:
         return False
@@ -72,7 +72,7 @@ def _upload_levels(texture: moderngl.Texture, levels: list[np.ndarray]) -> bool:
     for i, level in enumerate(levels, start=1):
         tex_image(GL_TEXTURE_2D, i, GL_RGB8, level.shape[1], level.shape[0], 0, GL_RGB, GL_UNSIGNED_BYTE,
                   level.ctypes.data)
-    return True
+    return texture.ctx.error == "GL_NO_ERROR"  # a driver that refused a level builds them itself
 
 
 def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
