@@ -103,16 +103,16 @@ def topology(mesh: Mesh) -> tuple[bool, bool]:
     """(two-manifold, watertight) on welded positions, as pymeshlab's topological measures
     define them: no edge on more than two faces and one fan of faces around every vertex;
     watertight adds no boundary edge. By hand (tested against pymeshlab): its measures took
-    4.8 s of a report on the 1.7M-face airplane, this 1.4 s."""
+    4.8 s of a report on the 1.7M-face airplane, this 1.5 s."""
     key = mesh.content_hash()
     if key not in _TOPOLOGY:
         if len(_TOPOLOGY) >= 64:
             _TOPOLOGY.pop(next(iter(_TOPOLOGY)))
         positions, corners = weld(mesh)
         runs, pairs = _edge_runs(corners, len(positions))
-        manifold = bool(runs.max() <= 2) and _fans(corners, pairs) == np.count_nonzero(
-            np.bincount(corners.ravel(), minlength=len(positions)))
-        _TOPOLOGY[key] = bool(manifold), bool(manifold) and not bool((runs == 1).any())
+        in_use = np.count_nonzero(np.bincount(corners.ravel(), minlength=len(positions)))
+        manifold = bool(runs.max() <= 2 and _fans(corners, pairs) == in_use)
+        _TOPOLOGY[key] = manifold, manifold and not bool((runs == 1).any())
     return _TOPOLOGY[key]
 
 
@@ -122,8 +122,9 @@ def _edge_runs(corners: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     Half-edge h = 3 f + k runs from corner k of face f to corner k + 1; a sort of the
     undirected edge keys brings the half-edges of one edge together."""
     start, end = corners.reshape(-1).astype(np.int64), corners[:, [1, 2, 0]].reshape(-1).astype(np.int64)
-    order = np.argsort(np.minimum(start, end) * n + np.maximum(start, end))
-    key = (np.minimum(start, end) * n + np.maximum(start, end))[order]
+    key = np.minimum(start, end) * n + np.maximum(start, end)
+    order = np.argsort(key)
+    key = key[order]
     first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
     runs = np.diff(np.r_[first, len(key)])
     two = first[runs == 2]
