@@ -73,7 +73,7 @@ def one(library: str, faces: int) -> dict:
     import numpy as np
 
     from toolkit.mesh.core import make_mesh
-    from toolkit.preprocessing.quality import hausdorff_pct, triangle_angles
+    from toolkit.preprocessing.quality import hausdorff_pct, triangle_shapes
 
     mesh = sphere(faces)
     area = float(0.5 * np.linalg.norm(np.cross(*(mesh.vertices[mesh.faces[:, k]] - mesh.vertices[mesh.faces[:, 0]]
@@ -83,11 +83,11 @@ def one(library: str, faces: int) -> dict:
     v, f = remesh(library, mesh.vertices, mesh.faces, edge, mesh.face_count)
     seconds = time.perf_counter() - start
     out = make_mesh("out", np.asarray(v, np.float32), np.asarray(f))
-    min_angle = triangle_angles(out).min(axis=1)
+    min_angle = triangle_shapes(out)[0]
     return {"library": library, "input_faces": mesh.face_count, "seconds": seconds, "output_faces": out.face_count,
             "hausdorff_max_pct": hausdorff_pct(mesh, out)[1], "min_angle_median": float(np.median(min_angle)),
             "below_30deg_pct": float(100 * np.mean(min_angle < 30)),
-            "input_below_30deg_pct": float(100 * np.mean(triangle_angles(mesh).min(axis=1) < 30))}
+            "input_below_30deg_pct": float(100 * np.mean(triangle_shapes(mesh)[0] < 30))}
 
 
 def main() -> None:

@@ -24,7 +24,7 @@ def test_meshlib_remesh_reaches_the_edge_length_keeps_the_surface_and_thins_sliv
     out = op_remesh(mesh, {"edge": 0.01, "method": "meshlib", "drop_uvs": True})
     assert abs(quality.mean_edge_length(out) - 0.01) / 0.01 < 0.15
     assert quality.hausdorff_pct(mesh, out)[1] < 0.1
-    slivers = [np.mean(quality.triangle_angles(m).min(axis=1) < 30) for m in (mesh, out)]
+    slivers = [np.mean(quality.triangle_shapes(m)[0] < 30) for m in (mesh, out)]
     assert slivers[1] < slivers[0]
     with pytest.raises(ToolkitError, match="method='cgal'"):
         op_remesh(mesh, {"edge": 0.01, "method": "cgal", "drop_uvs": True})

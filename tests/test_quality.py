@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from toolkit.mesh.catalog import get_mesh
-from toolkit.mesh.core import Mesh, make_mesh
+from toolkit.mesh.core import Mesh, corner_angles, make_mesh
 from toolkit.preprocessing import quality
 
 TET = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
@@ -102,7 +102,8 @@ def test_topology_equals_pymeshlab_on_random_triangle_soups():
 def test_triangle_shapes_equal_per_corner_angles_and_the_aspect_definition(name):
     mesh = get_mesh(name)
     smallest, aspect = quality.triangle_shapes(mesh)
-    np.testing.assert_allclose(smallest, quality.triangle_angles(mesh).min(axis=1), rtol=0, atol=1e-9)
+    per_corner = np.degrees(corner_angles(mesh.vertices, mesh.faces))  # each corner's own arccos
+    np.testing.assert_allclose(smallest, per_corner.min(axis=1), rtol=0, atol=1e-9)
     tri = mesh.vertices[mesh.faces].astype(np.float64)
     edges = np.stack([np.linalg.norm(tri[:, (k + 1) % 3] - tri[:, k], axis=1) for k in range(3)], axis=1)
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)

@@ -164,10 +164,10 @@ def test_screen_paper_alone_is_not_a_silent_no_op(gl, small_renderer):
 def test_post_passes_cover_the_projected_mesh_not_its_bounding_sphere(gl, small_renderer):
     from toolkit.camera import Camera
     from toolkit.mesh.catalog import get_mesh
-    from toolkit.rendering.region import screen_rect
+    from toolkit.rendering.region import footprint
 
     mesh = get_mesh("bunny")
-    x, y, w, h = screen_rect(Camera(), [small_renderer.upload(mesh).extremes[:, :3]], 1024, 768, margin=0)
+    x, y, w, h = footprint(Camera(), [small_renderer.upload(mesh).extremes[:, :3]], 1024, 768).rect(0)
     assert w * h < 0.6 * 1024 * 768  # the sphere's rectangle was 97% of the frame
     # Every projected vertex lies inside it.
     cam = Camera()
@@ -217,7 +217,7 @@ def test_bands_hold_every_pixel_near_the_object_and_fewer_than_its_rectangle(gl,
 
     from toolkit.camera import Camera
     from toolkit.mesh.catalog import get_mesh
-    from toolkit.rendering.region import screen_bands, screen_rect
+    from toolkit.rendering.region import footprint
     from toolkit.rendering.renderer import Renderer
 
     with Renderer(gl, 512, 384) as renderer:
@@ -227,11 +227,12 @@ def test_bands_hold_every_pixel_near_the_object_and_fewer_than_its_rectangle(gl,
             on = renderer.gbuffer(gpu, camera).face_id[::-1] >= 0  # rows bottom-up, as GL's y
             near = ndimage.binary_dilation(on, np.ones((13, 13), bool))  # margin 6 in x and y
             covered = np.zeros_like(on)
-            bands = screen_bands(camera, [gpu.extremes[:, :3]], 512, 384, 6)
+            seen = footprint(camera, [gpu.extremes[:, :3]], 512, 384)
+            bands = seen.bands(6)
             for x, y, w, h in bands:
                 covered[y:y + h, x:x + w] = True
             assert not (near & ~covered).any(), name
-            x, y, w, h = screen_rect(camera, [gpu.extremes[:, :3]], 512, 384, 6)
+            x, y, w, h = seen.rect(6)
             assert covered.sum() <= w * h, name
             if name == "bunny":
                 assert covered.sum() < 0.85 * w * h

@@ -1,6 +1,7 @@
 """Procedural, seeded textures: torinoko paper, dry-brush strokes, Kang's tone ramp, orange peel.
 
-All are uint8 RGB arrays; `load_texture` lets a user PNG replace any of them.
+All are uint8 RGB arrays; `load_texture` lets a user PNG replace any of them. Builders import
+cv2 (and skimage) themselves: a start-up only reads the cached textures, and cv2 takes 50 ms.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ def _periodic_noise(rng: np.random.Generator, size: int, sigma: float) -> np.nda
 
 def paper(seed: int = 0, size: int = 512) -> np.ndarray:
     """Tileable torinoko (eggshell) paper: warm off-white, cloudy formation and gampi fibres."""
-    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
+    import cv2
     rng = np.random.default_rng(seed)
     cloud = 0.6 * _periodic_noise(rng, size, 24) + 0.4 * _periodic_noise(rng, size, 4)
     fibres = np.zeros((size * 3, size * 3), np.float32)
@@ -39,7 +40,7 @@ def paper(seed: int = 0, size: int = 512) -> np.ndarray:
         pts = np.stack([px, py], 1).astype(np.int32)
         cv2.polylines(fibres, [pts], False, float(rng.uniform(0.3, 1.0)), 1, cv2.LINE_AA)
     tiles = fibres.reshape(3, size, 3, size).sum(axis=(0, 2))  # fold the 3x3 canvas: fibres wrap
-    from skimage.filters import gaussian  # here, not at import: start-up reads cached textures
+    from skimage.filters import gaussian
 
     fibre = gaussian(tiles, sigma=0.7, mode="wrap")
     grain = _periodic_noise(rng, size, 0.8)
@@ -65,7 +66,7 @@ def brush(seed: int = 0, size: int = 256, *, streaks: int = 60, dryness: float =
 
     Streaks run along u; `dryness` in [0, 1] sets how many bristle gaps break the ink.
     """
-    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
+    import cv2
     rng = np.random.default_rng(seed)
     v = np.linspace(0, 1, size)[:, None]
     u = np.linspace(0, 1, size)[None, :]
@@ -95,7 +96,7 @@ def tone(size: int = 256, *, blur_sigma: float = 10.0) -> np.ndarray:
     Band values follow table 3.1's main colours (0, 82, 188, 255); the Gaussian blur eases
     transitions (section 2.4.1). Blurred with BORDER_REPLICATE so u=0 stays black and u=1 white.
     """
-    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
+    import cv2
     bands = np.repeat(np.array([0, 82, 188, 255], np.float32), size // 4)
     row = cv2.GaussianBlur(bands[None, :], (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)[0]
     img = np.repeat(row[None, :], 16, axis=0)
@@ -104,7 +105,7 @@ def tone(size: int = 256, *, blur_sigma: float = 10.0) -> np.ndarray:
 
 def orange_peel(seed: int = 0, size: int = 512) -> np.ndarray:
     """Orange peel (figure 4.8): orange base with dimpled oil glands, tileable."""
-    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
+    import cv2
     rng = np.random.default_rng(seed)
     pores = np.zeros((size, size), np.float32)
     for x, y in rng.uniform(0, size, (2600, 2)):
@@ -119,7 +120,7 @@ def orange_peel(seed: int = 0, size: int = 512) -> np.ndarray:
 
 def bamboo_culm(seed: int = 0, size: int = 256) -> np.ndarray:
     """Bamboo culm texture: green with lengthwise fibre streaks and darker blotches."""
-    import cv2  # here, not at import: a start-up reads cached textures (cv2 takes 50 ms)
+    import cv2
     rng = np.random.default_rng(seed)
     streak = cv2.resize(rng.uniform(0, 1, (1, size // 4)), (size, size), interpolation=cv2.INTER_CUBIC)
     blotch = _periodic_noise(rng, size, 12)

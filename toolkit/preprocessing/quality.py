@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.mesh.core import Mesh, corner_angles
-from toolkit.mesh.edges import weld
+from toolkit.mesh.core import Mesh
+from toolkit.mesh.edges import Edges, mesh_edges
 
 
 _HAUSDORFF: dict[tuple[str, str], tuple[float, float]] = {}  # repair's bound and its step report ask alike
@@ -62,14 +62,9 @@ def _triangle_keys(faces: np.ndarray, n: int) -> np.ndarray:
     return f[np.lexsort(f.T[::-1])]
 
 
-def triangle_angles(mesh: Mesh) -> np.ndarray:
-    """All corner angles in degrees, shape (M, 3)."""
-    return np.degrees(corner_angles(mesh.vertices, mesh.faces))
-
-
 def triangle_shapes(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
-    """Per face, from one pass over the triangles: its smallest corner angle in degrees (that of
-    triangle_angles, from one arccos of the largest cosine) and its aspect ratio, longest edge
+    """Per face, from one pass over the triangles: its smallest corner angle in degrees (one arccos,
+    of the largest corner cosine) and its aspect ratio, longest edge
     over shortest altitude, normalised so an equilateral triangle is 1. Edge by edge in (M, 3)
     arrays: 0.56 s on 1.7M faces, 2.7 s as separate angle and aspect passes."""
     p, f = mesh.vertices.astype(np.float64), mesh.faces
@@ -102,49 +97,33 @@ _TOPOLOGY: dict[str, tuple[bool, bool]] = {}  # by mesh content: a step that kee
 def topology(mesh: Mesh) -> tuple[bool, bool]:
     """(two-manifold, watertight) on welded positions, as pymeshlab's topological measures
     define them: no edge on more than two faces and one fan of faces around every vertex;
-    watertight adds no boundary edge. By hand (tested against pymeshlab): its measures took
-    4.8 s of a report on the 1.7M-face airplane, this 1.5 s."""
+    watertight adds no boundary edge. By hand on the mesh's edges (tested against pymeshlab):
+    its measures took 4.8 s of a report on the 1.7M-face airplane."""
     key = mesh.content_hash()
     if key not in _TOPOLOGY:
         if len(_TOPOLOGY) >= 64:
             _TOPOLOGY.pop(next(iter(_TOPOLOGY)))
-        positions, corners = weld(mesh)
-        runs, pairs = _edge_runs(corners, len(positions))
-        in_use = np.count_nonzero(np.bincount(corners.ravel(), minlength=len(positions)))
-        manifold = bool(runs.max() <= 2 and _fans(corners, pairs) == in_use)
-        _TOPOLOGY[key] = manifold, manifold and not bool((runs == 1).any())
+        edges = mesh_edges(mesh)
+        in_use = np.count_nonzero(np.bincount(edges.corners.ravel(), minlength=len(edges.positions)))
+        manifold = bool(edges.count.max() <= 2 and _fans(edges) == in_use)
+        _TOPOLOGY[key] = manifold, manifold and not bool((edges.count == 1).any())
     return _TOPOLOGY[key]
 
 
-def _edge_runs(corners: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Faces per edge (one count each) and the half-edge pairs of two-face edges (K, 2).
-
-    Half-edge h = 3 f + k runs from corner k of face f to corner k + 1; a sort of the
-    undirected edge keys brings the half-edges of one edge together."""
-    start, end = corners.reshape(-1).astype(np.int64), corners[:, [1, 2, 0]].reshape(-1).astype(np.int64)
-    key = np.minimum(start, end) * n + np.maximum(start, end)
-    order = np.argsort(key)
-    key = key[order]
-    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-    runs = np.diff(np.r_[first, len(key)])
-    two = first[runs == 2]
-    return runs, np.stack([order[two], order[two + 1]], axis=1)
-
-
-def _fans(corners: np.ndarray, pairs: np.ndarray) -> int:
+def _fans(edges: Edges) -> int:
     """Fans of faces around all vertices together: the components of the face corners, two
     corners at one vertex joined where their faces share an edge through it (each fan stays
     at its vertex, so one fan a vertex means as many fans as vertices in use)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    def after(h: np.ndarray) -> np.ndarray:  # the corner a half-edge runs to
+    def after(h: np.ndarray) -> np.ndarray:  # the corner a half-edge runs to (it starts at corner h)
         return h - h % 3 + (h % 3 + 1) % 3
 
-    h1, h2 = pairs[:, 0], pairs[:, 1]
-    same_way = corners.reshape(-1)[h1] == corners.reshape(-1)[h2]  # one face flipped against the other
-    rows = np.concatenate([h1, after(h1)])
-    cols = np.concatenate([np.where(same_way, h2, after(h2)), np.where(same_way, after(h2), h2)])
-    n = corners.size
+    two = edges.count == 2
+    h1, h2, same_way = edges.halves[two, 0], edges.halves[two, 1], edges.flipped[two]
+    rows = np.r_[h1, after(h1)]
+    cols = np.r_[np.where(same_way, h2, after(h2)), np.where(same_way, after(h2), h2)]
+    n = edges.corners.size
     graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, n)).tocsr()
     return int(connected_components(graph, directed=False)[0])

@@ -8,17 +8,16 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
-from collections.abc import Callable
 
 import moderngl
 import numpy as np
 
 from toolkit.camera import Camera, Light
 from toolkit.rendering.gl import mat4_bytes
-from toolkit.rendering.region import Rect, screen_bands
+from toolkit.rendering.region import Footprint, Rect, footprint
 from toolkit.rendering.shaders import ProgramCache
 from toolkit.rendering.style import REFERENCE_ROWS, Style
-from toolkit.rendering.texture_set import TextureSet
+from toolkit.rendering.texture_set import TextureSet, TextureSource, bind_sampled
 
 BRUSH_LENGTH_PX = 48.0   # one brush-texture repeat along a line
 DEPTH_JUMP = 0.02        # relative depth step that makes an occluding contour
@@ -61,17 +60,13 @@ class PostPasses:
         self._vaos.clear()
 
     def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissors: list[Rect],
-              uniforms: dict, textures: dict[str, moderngl.Texture | Callable[[], moderngl.Texture]],
+              uniforms: dict, textures: dict[str, TextureSource],
               defines: dict[str, int] | None = None) -> None:
         """One full-screen pass of `frag` into `fbo`, drawn within each of `scissors` (region.py's
         bands); a texture may be given as a function that makes it (TextureSet's), called only
         where the program samples it."""
         program = self.programs.get("post.vert", frag, defines)
-        used = {name: (unit, tex() if callable(tex) else tex)  # a texture the defines leave unsampled
-                for unit, (name, tex) in enumerate(textures.items()) if name in program}  # is not made
-        for name, (unit, tex) in used.items():
-            tex.use(unit)
-            program[name].value = unit
+        bind_sampled(program, textures, {name: unit for unit, name in enumerate(textures)})
         for name, value in uniforms.items():
             if name in program:
                 if isinstance(value, bytes):
@@ -144,9 +139,9 @@ class PostPasses:
         line_width = style.line_width * h / REFERENCE_ROWS
         widest = line_width * (1 + style.stroke_jitter if style.contour_strokes else 1.0)  # jitter widens strokes
         margin = int(math.ceil(widest + 2 * style.bleed)) + 4
-        bands = screen_bands(camera, extremes, w, h, margin)
-        if style.paper_space == "screen":  # the background paper changes too: every pixel
-            bands = [(0, 0, w, h)]
+        # With the paper fixed to the screen the background changes too: every pixel.
+        seen = Footprint(None, w, h) if style.paper_space == "screen" else footprint(camera, extremes, w, h)
+        bands = seen.bands(margin)
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself, reading
         # the colour pass's image, so into a copy of it. ink.frag never reads that image: it writes
         # over it in place (no copy: its first blit in a process cost 39 ms of llvmpipe JIT).
@@ -171,8 +166,7 @@ class PostPasses:
                 fbo.scissor = None
                 fbo.use()
                 fbo.clear(value, 0.0, 0.0, 0.0)
-            wide = [(0, 0, w, h)] if style.paper_space == "screen" else screen_bands(
-                camera, extremes, w, h, margin + radius + 1)
+            wide = seen.bands(margin + radius + 1)
             self._pass("edges.frag", self.edge_fbo, wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
                         "pixel_angle": camera.pixel_angle(h)},

@@ -9,6 +9,8 @@ draws the same full-screen triangle, so a pixel inside gets the value the rectan
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -18,60 +20,63 @@ Rect = tuple[int, int, int, int]  # x, y, w, h in pixels, GL's bottom-left origi
 BANDS = 16
 
 
-def projected(camera: Camera, extremes: list[np.ndarray], width: int, height: int) -> np.ndarray | None:
-    """Pixel coordinates (N, 2) of every object's extreme points (world space: its hull's
-    vertices, `GpuMesh.extremes`); None when one lies behind the near plane (then any pixel may
-    be the object's)."""
+@dataclass(frozen=True)
+class Footprint:
+    """Where a frame's objects lie on a width x height screen: their extreme points projected to
+    pixels (N, 2), or None when one lies behind the near plane (then any pixel may be theirs)."""
+
+    points: np.ndarray | None
+    width: int
+    height: int
+
+    def rect(self, margin: int) -> Rect:
+        """Pixel rectangle covering every point plus `margin` pixels, clipped to the screen.
+        Not the bounding sphere: at the default view the bunny's sphere covered 97% of the frame."""
+        if self.points is None:
+            return 0, 0, self.width, self.height
+        size = [self.width, self.height]
+        lo = np.clip(np.floor(self.points.min(axis=0)) - margin, 0, size).astype(int)
+        hi = np.clip(np.ceil(self.points.max(axis=0)) + margin, 0, size).astype(int)
+        return int(lo[0]), int(lo[1]), int(max(hi[0] - lo[0], 0)), int(max(hi[1] - lo[1], 0))
+
+    @cached_property
+    def hull(self) -> np.ndarray | None:
+        """The points' convex hull (K, 2) in order; None without points or with fewer than 3."""
+        if self.points is None:
+            return None
+        import cv2  # here, not at import: a frame without post passes never asks (cv2 takes 50 ms)
+
+        hull = cv2.convexHull(self.points.astype(np.float32)).reshape(-1, 2).astype(np.float64)
+        return hull if len(hull) >= 3 else None
+
+    def bands(self, margin: int, count: int = BANDS) -> list[Rect]:
+        """Scissor rectangles, one per band of rows of `rect(margin)`, that together hold every
+        pixel within `margin` (in x and y) of the hull, hence of the objects."""
+        rect = self.rect(margin)
+        if self.hull is None or rect[2] == 0 or rect[3] == 0:
+            return [rect]
+        x, y, w, h = rect
+        step = math.ceil(h / count)
+        out = []
+        for y0 in range(y, y + h, step):
+            y1 = min(y0 + step, y + h)
+            lo, hi = _hull_extent(self.hull, y0 - margin, y1 + margin)
+            if lo > hi:  # no part of the hull this near the band
+                continue
+            x0, x1 = max(math.floor(lo) - margin, x), min(math.ceil(hi) + margin, x + w)
+            if x1 > x0:
+                out.append((x0, y0, x1 - x0, y1 - y0))
+        return out or [rect]
+
+
+def footprint(camera: Camera, extremes: list[np.ndarray], width: int, height: int) -> Footprint:
+    """The footprint of objects whose extreme points (world space: each mesh's hull vertices,
+    `GpuMesh.extremes`) are `extremes`, seen by `camera`."""
     view_proj = camera.projection(width / height) @ camera.view()
     clip = np.concatenate(extremes) @ view_proj[:, :3].T + view_proj[:, 3]
     if np.any(clip[:, 3] <= camera.near):
-        return None
-    return (clip[:, :2] / clip[:, 3:4] + 1) / 2 * [width, height]
-
-
-def screen_rect(camera: Camera, extremes: list[np.ndarray], width: int, height: int, margin: int) -> Rect:
-    """Pixel rectangle covering every object's projected extreme points plus `margin` pixels.
-    Not the bounding sphere: at the default view the bunny's sphere covered 97% of the frame."""
-    points = projected(camera, extremes, width, height)
-    if points is None:
-        return 0, 0, width, height
-    lo = np.clip(np.floor(points.min(axis=0)) - margin, 0, [width, height]).astype(int)
-    hi = np.clip(np.ceil(points.max(axis=0)) + margin, 0, [width, height]).astype(int)
-    return int(lo[0]), int(lo[1]), int(max(hi[0] - lo[0], 0)), int(max(hi[1] - lo[1], 0))
-
-
-def grow(rect: Rect, by: int, width: int, height: int) -> Rect:
-    """A scissor rectangle grown by `by` pixels on each side, clipped to the screen."""
-    x, y, w, h = rect
-    x0, y0 = max(x - by, 0), max(y - by, 0)
-    return x0, y0, min(x + w + by, width) - x0, min(y + h + by, height) - y0
-
-
-def screen_bands(camera: Camera, extremes: list[np.ndarray], width: int, height: int, margin: int,
-                 bands: int = BANDS) -> list[Rect]:
-    """Scissor rectangles, one per band of rows of `screen_rect`, that together hold every pixel
-    within `margin` (in x and y) of the objects' projected convex hull, hence of the objects."""
-    rect = screen_rect(camera, extremes, width, height, margin)
-    points = projected(camera, extremes, width, height)
-    if points is None or rect[2] == 0 or rect[3] == 0:
-        return [rect]
-    import cv2  # here, not at import: a frame without post passes never asks (cv2 takes 50 ms)
-
-    hull = cv2.convexHull(points.astype(np.float32)).reshape(-1, 2).astype(np.float64)
-    if len(hull) < 3:
-        return [rect]
-    x, y, w, h = rect
-    step = math.ceil(h / bands)
-    out = []
-    for y0 in range(y, y + h, step):
-        y1 = min(y0 + step, y + h)
-        lo, hi = _hull_extent(hull, y0 - margin, y1 + margin)
-        if lo > hi:  # no part of the hull this near the band
-            continue
-        x0, x1 = max(math.floor(lo) - margin, x), min(math.ceil(hi) + margin, x + w)
-        if x1 > x0:
-            out.append((x0, y0, x1 - x0, y1 - y0))
-    return out or [rect]
+        return Footprint(None, width, height)
+    return Footprint((clip[:, :2] / clip[:, 3:4] + 1) / 2 * [width, height], width, height)
 
 
 def _hull_extent(hull: np.ndarray, y_lo: float, y_hi: float) -> tuple[float, float]:

@@ -21,10 +21,10 @@ from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import PostPasses
-from toolkit.rendering.region import screen_rect
+from toolkit.rendering.region import footprint
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
-from toolkit.rendering.texture_set import TextureSet, upload_texture
+from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_texture
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
@@ -333,9 +333,7 @@ class Renderer:
                   "mesh_texture": lambda: obj.gpu.texture, "tone_texture": lambda: self.textures.flat("tone"),
                   "paper_texture": lambda: self.textures.flat("paper"),
                   "stains_texture": lambda: self.textures.flat("stains")}
-        used = {unit: makers[name]() for name, unit in SAMPLER_UNITS.items() if name in program}
-        for unit, texture in used.items():  # only those this program's switches sample, made before any is bound
-            texture.use(unit)
+        bind_sampled(program, makers, SAMPLER_UNITS)
         self.ctx.enable(moderngl.DEPTH_TEST)
         if style.alpha:
             self.ctx.enable(moderngl.BLEND)
@@ -459,7 +457,7 @@ class Renderer:
         model = np.eye(4) if model is None else model
         self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera)
         # Only the mesh's screen rectangle comes back; everything outside it is off the object.
-        x, y, w, h = screen_rect(camera, [(gpu.extremes @ model.T)[:, :3]], self.width, self.height, 2)
+        x, y, w, h = footprint(camera, [(gpu.extremes @ model.T)[:, :3]], self.width, self.height).rect(2)
         out = GBuffer(np.zeros((self.height, self.width, 3), np.float32),
                       np.full((self.height, self.width), np.inf, np.float32),
                       np.full((self.height, self.width), -1, np.int64))

@@ -7,12 +7,26 @@ paper or stains, and each texture costs its upload and mip levels at start-up.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Mapping
 
 import moderngl
 import numpy as np
 
 from toolkit.mesh import textures
 from toolkit.rendering.mipmaps import mipmapped_texture
+
+
+TextureSource = moderngl.Texture | moderngl.TextureCube | Callable[[], moderngl.Texture | moderngl.TextureCube]
+
+
+def bind_sampled(program: moderngl.Program, textures: Mapping[str, TextureSource], units: Mapping[str, int]) -> None:
+    """Bind each texture `program` samples to its unit and set its sampler; one the defines
+    compiled out is neither made (a function given makes it: TextureSet's) nor bound. All are
+    made before any is bound: making one binds it on moderngl's upload unit only, but in order."""
+    used = {name: tex() if callable(tex) else tex for name, tex in textures.items() if name in program}
+    for name, tex in used.items():
+        tex.use(units[name])
+        program[name].value = units[name]
 
 
 def fit_texture(image: np.ndarray, limit: int) -> np.ndarray:
