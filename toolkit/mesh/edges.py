@@ -49,15 +49,17 @@ def weld(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
 def mesh_edges(mesh: Mesh) -> Edges:
     """Every edge of `mesh` once, with its faces."""
     positions, corners = weld(mesh)
-    directed = corners[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
-    lo, hi = directed.min(axis=1), directed.max(axis=1)
-    key = lo * len(positions) + hi
+    # Half-edge h = 3 f + k runs from corner k of face f to corner k + 1 (element-wise minimum
+    # and maximum: a row-wise min over (6M, 2) pairs cost half the function).
+    origin = corners.reshape(-1).astype(np.int64)
+    target = corners[:, [1, 2, 0]].reshape(-1).astype(np.int64)
+    key = np.minimum(origin, target) * len(positions) + np.maximum(origin, target)
     order = np.argsort(key, kind="stable")  # half-edges of one edge together, in id order
     sorted_keys = key[order]
     start = np.flatnonzero(np.r_[True, sorted_keys[1:] != sorted_keys[:-1]])
     keys, count = sorted_keys[start], np.diff(np.r_[start, len(order)])
     first = order[start]
     second = np.where(count >= 2, order[np.minimum(start + 1, len(order) - 1)], -1)
-    flipped = (second >= 0) & (directed[first, 0] == directed[np.maximum(second, 0), 0])
+    flipped = (second >= 0) & (origin[first] == origin[np.maximum(second, 0)])
     ends = np.stack([keys // len(positions), keys % len(positions)], axis=1)
     return Edges(positions, corners, ends, keys, np.stack([first, second], axis=1), count, flipped)
