@@ -129,17 +129,19 @@ def test_building_the_parser_imports_no_stage():
     assert proc.stdout.strip() == ""
 
 
-@pytest.mark.parametrize("preset", ["faithful", "ink"])
-def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, preset):
+@pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2"), ("ink", "skimage scipy")])
+def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, preset, unwanted):
     # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
     # for one blur) at every start, 0.58 s against 0.36 s from the texture cache. The ink preset
     # imported SciPy for the screen hull and the thin-part search of a closed mesh: 0.77 s -> 0.51.
+    # The PNG writer imported OpenCV (50 ms of a 0.54 s faithful start); the ink preset's screen
+    # hull still takes it.
     import subprocess
     import sys
 
     code = ("import sys; from toolkit.cli.main import main; main(['render', 'sphere-482', '-o', sys.argv[1], "
             f"'--width', '64', '--height', '48', '--preset', '{preset}']); "
-            "print('MODULES:' + ' '.join(m for m in ('skimage', 'scipy') if m in sys.modules))")
+            f"print('MODULES:' + ' '.join(m for m in {unwanted.split()!r} if m in sys.modules))")
     for _ in range(2):  # the first run fills the caches
         proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "x.png")], capture_output=True, text=True,
                               check=True)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import tempfile
-import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -99,6 +98,8 @@ def read_toml(path: Path, kind: str) -> dict:
     """A TOML file as a dict; a missing file or bad TOML is one error naming the file."""
     if not path.is_file():
         raise ToolkitError(str(path), f"{kind} file not found")
+    import tomllib  # here: a render that reads no TOML does not import it (start-up)
+
     try:
         return tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:

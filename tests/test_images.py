@@ -1,0 +1,55 @@
+"""Image files: the PNG writer against two independent decoders, JPEG through OpenCV."""
+
+from __future__ import annotations
+
+import io
+
+import cv2
+import numpy as np
+from PIL import Image
+import pytest
+
+from toolkit.images import encode_png, read_rgb, write_png
+
+RNG = np.random.default_rng(7)
+IMAGES = {
+    "rgb": RNG.integers(0, 256, (37, 53, 3), dtype=np.uint8),
+    "rgba": RNG.integers(0, 256, (9, 11, 4), dtype=np.uint8),
+    "grey": RNG.integers(0, 256, (20, 30), dtype=np.uint8),
+    "one pixel": np.array([[[255, 0, 7]]], np.uint8),
+    "flat": np.full((64, 48, 3), 200, np.uint8),
+}
+
+
+@pytest.mark.parametrize("name", IMAGES)
+def test_png_decodes_to_the_same_pixels_in_pillow_and_opencv(name):
+    image = IMAGES[name]
+    data = encode_png(image)
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(data))), image)
+    decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    if image.ndim == 3:  # OpenCV decodes BGR(A)
+        decoded = cv2.cvtColor(decoded, cv2.COLOR_BGR2RGB if image.shape[2] == 3 else cv2.COLOR_BGRA2RGBA)
+    assert np.array_equal(decoded, image)
+
+
+def test_png_of_a_render_sized_image_is_no_larger_than_opencvs_by_more_than_5_percent():
+    # A smooth gradient with noise, like a paper render: the Sub filter must actually predict.
+    y, x = np.mgrid[0:192, 0:256]
+    image = np.clip(np.stack([x, y, x + y], -1) * 0.5 + RNG.normal(0, 2, (192, 256, 3)), 0, 255).astype(np.uint8)
+    ok, theirs = cv2.imencode(".png", image[..., ::-1])
+    assert ok and len(encode_png(image)) <= 1.05 * len(theirs)
+
+
+@pytest.mark.parametrize("bad", [np.zeros((4, 4, 3), np.float32), np.zeros((4, 4, 2), np.uint8), np.zeros(4, np.uint8)])
+def test_png_refuses_what_it_cannot_encode(bad):
+    with pytest.raises(ValueError, match="PNG needs uint8"):
+        encode_png(bad)
+
+
+def test_write_png_and_jpeg_keep_the_channel_order(tmp_path):
+    image = np.zeros((16, 16, 3), np.uint8)
+    image[..., 0] = 250  # red
+    write_png(tmp_path / "red.png", image)
+    write_png(tmp_path / "red.jpg", image)
+    assert np.array_equal(read_rgb(tmp_path / "red.png"), image)
+    assert np.abs(read_rgb(tmp_path / "red.jpg").astype(int) - image).max() <= 3
