@@ -177,9 +177,13 @@ def startup(repeats: int) -> dict[str, float]:
                                "--preset", "faithful"]))
             ink.append(wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]))
             bare.append(wall([sys.executable, "-c", BARE]))
+    # Paired: each round's ratio, then their median (the VM's load drifts by 30% between rounds,
+    # and moves all three processes of a round together).
     return {"sumie_render_s": statistics.median(sumie), "sumie_render_ink_s": statistics.median(ink),
             "bare_moderngl_s": statistics.median(bare), "ratio": statistics.median(sumie) / statistics.median(bare),
-            "ratio_ink": statistics.median(ink) / statistics.median(bare)}
+            "ratio_ink": statistics.median(ink) / statistics.median(bare),
+            "ratio_paired": statistics.median(s / b for s, b in zip(sumie, bare)),
+            "ratio_ink_paired": statistics.median(i / b for i, b in zip(ink, bare)), "rounds": repeats}
 
 
 def cpu_model() -> str:
@@ -200,7 +204,7 @@ def main() -> None:
     data = {"ratios": ratio_table(args.repeats), "passes": pass_table(meshes),
             "resolution": resolution_sweep(meshes, [(512, 384), (1024, 768), (2048, 1536)]),
             "metrics_ms": metric_timings(), "metrics_preprocessed_ms": metric_timings("bunny-2503", "bunny"),
-            "startup": startup(3), "preprocess": preprocess_reports(),
+            "startup": startup(11), "preprocess": preprocess_reports(),
             "cpus": os.cpu_count(), "cpu": cpu_model()}
     previous = out / "performance.json"  # the last committed run: its numbers go beside the new ones
     old = json.loads(previous.read_text()) if previous.is_file() else {}
@@ -262,11 +266,12 @@ def tables(data: dict, args: argparse.Namespace) -> str:
                                                    if k.endswith("_s") and k not in ("total_s", "steps_s", "reports_s"))
         + f"); reports {p['reports_s']:.1f} s = {100 * p['reports_s'] / p['steps_s']:.0f}% of the steps; "
         f"total {p['total_s']:.1f} s.", "",
-        "## Start-up (median of 3 processes)", "",
+        f"## Start-up (median of {s.get('rounds', 3)} rounds of three processes, interleaved)", "",
         f"`sumie render sphere-482 --preset faithful`: {s['sumie_render_s']:.2f} s; with the default ink preset: "
         f"{s.get('sumie_render_ink_s', float('nan')):.2f} s; a bare moderngl process (context, one "
-        f"1024x768 frame read back): {s['bare_moderngl_s']:.2f} s; ratios {s['ratio']:.2f}x and "
-        f"{s.get('ratio_ink', float('nan')):.2f}x.", ""])
+        f"1024x768 frame read back): {s['bare_moderngl_s']:.2f} s; ratios of the medians {s['ratio']:.2f}x and "
+        f"{s.get('ratio_ink', float('nan')):.2f}x; medians of each round's ratio {s.get('ratio_paired', float('nan')):.2f}x "
+        f"and {s.get('ratio_ink_paired', float('nan')):.2f}x.", ""])
 
 
 if __name__ == "__main__":

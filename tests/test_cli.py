@@ -129,7 +129,24 @@ def test_building_the_parser_imports_no_stage():
     assert proc.stdout.strip() == ""
 
 
-@pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2"), ("ink", "skimage scipy")])
+def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
+    # Start-up: every render built the parsers of all 17 commands (argparse's gettext lookups
+    # and the command modules' imports, 10-15 ms); a command main.py defines builds those alone.
+    from toolkit.cli.main import BUILT_IN, build_parser, command_name
+
+    def commands(parser):
+        return set(next(a for a in parser._actions if a.dest == "command").choices)
+
+    everything = commands(build_parser(None))
+    assert commands(build_parser("render")) == set(BUILT_IN) < everything
+    assert commands(build_parser("run")) == everything == commands(build_parser("no-such-command"))
+    assert command_name(["-v", "-q", "render", "-o", "x.png"]) == "render" and command_name(["--version"]) is None
+    args = build_parser("render").parse_args(["render", "bunny", "-o", "x.png", "--width", "64"])
+    assert (args.mesh, args.width, args.func.__name__) == ("bunny", 64, "cmd_render")
+
+
+@pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2 toolkit.cli.run"),
+                                                    ("ink", "skimage scipy toolkit.cli.run")])
 def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, preset, unwanted):
     # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
     # for one blur) at every start, 0.58 s against 0.36 s from the texture cache. The ink preset

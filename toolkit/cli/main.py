@@ -13,7 +13,9 @@ from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
 from toolkit.errors import ToolkitError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Every command's parser; for a `command` defined here (render, bench, ...) only these: the
+    other command modules and their argparse parsers cost 10-15 ms of a 0.45 s render."""
     from toolkit import __version__
 
     parser = Parser(prog="sumie", description="Real-time sumi-e rendering toolkit")
@@ -44,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_view_args(p)
     p.set_defaults(func=cmd_bench)
 
-    for name in COMMAND_MODULES:
+    for name in () if command in BUILT_IN else COMMAND_MODULES:
         importlib.import_module(f"toolkit.cli.{name}").register(sub)
     return parser
 
@@ -52,11 +54,19 @@ def build_parser() -> argparse.ArgumentParser:
 # Modules that add their own subcommands: each has register(subparsers), called as the parser
 # is built (the viewer's window libraries load only when `sumie view` runs).
 COMMAND_MODULES = ("preprocess", "evaluate", "validate", "run", "tune", "animate", "view")
+BUILT_IN = ("meshes", "textures", "render", "bench")  # the commands build_parser adds itself
+
+
+def command_name(argv: list[str]) -> str | None:
+    """The subcommand `argv` names: its first word that is no option (the global options take
+    no values)."""
+    return next((a for a in argv if not a.startswith("-")), None)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run a subcommand; a ToolkitError is one line on stderr and exit status 2."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(command_name(argv))
     args = parser.parse_args(argv)
     configure_logging(args.log_verbose, args.log_quiet)
     warnings.formatwarning = lambda msg, *a, **k: f"warning: {msg}\n"

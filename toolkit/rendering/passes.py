@@ -5,7 +5,6 @@ colour pass read 0.4 ms there against 20 ms between glFinish calls)."""
 
 from __future__ import annotations
 
-import statistics
 import time
 from collections import defaultdict
 from collections.abc import Iterator
@@ -56,4 +55,6 @@ class PassTimer:
 
     def medians(self) -> dict[str, float]:
         """Median ms of each pass, in the order the passes first ran."""
+        import statistics  # here: every render imports this module, only the bench takes medians
+
         return {name: statistics.median(values) for name, values in self.times.items()}
