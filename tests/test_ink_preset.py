@@ -65,6 +65,47 @@ def test_contour_edges_of_a_sphere_form_one_closed_silhouette():
     assert len(longest) - 1 >= 0.9 * len(edges)  # the silhouette is (nearly) all of it
 
 
+def test_facing_from_precomputed_offsets_is_the_per_face_difference():
+    # line_edges tests n . e > n . c (one matrix-vector product a frame) instead of n . (e - c):
+    # the same faces on axis-aligned and random views, near and far.
+    rng = np.random.default_rng(3)
+    for name in ("sphere-482", "bunny-2503", "cartoon-airplane", "bamboo", "bone"):
+        graph = edge_graph(get_mesh(name))
+        for yaw, pitch, distance in [(0, 0, 3.0), (90, 0, 1.0), (0, 90, 3.0), (45, 30, 1.5),
+                                     *((rng.uniform(0, 360), rng.uniform(-80, 80), 2.0) for _ in range(8))]:
+            eye = np.asarray(Camera(yaw=yaw, pitch=pitch, distance=distance).eye(), float)
+            direct = np.einsum("ij,ij->i", graph.face_normals, eye - graph.centroids) > 0
+            assert np.array_equal(graph.face_normals @ eye > graph.face_offsets, direct)
+
+
+def _circle(radius: float, spacing: float):
+    from toolkit.rendering.paths import Polylines
+
+    n = int(2 * np.pi * radius / spacing)
+    a = np.linspace(0, 2 * np.pi, n)
+    p = np.c_[radius * np.cos(a), radius * np.sin(a)] + 200.0
+    ones = np.ones(n)
+    return Polylines(p, p, ones, 4.0 * ones, ones, np.zeros(n, int))
+
+
+def test_dense_strokes_are_tessellated_every_half_pixel_on_the_same_outline():
+    # The 855k airplane's contour points lie 0.05 px apart: 87k stroke triangles (path.frag 42 ms
+    # a frame) for the pixels that 9k cover. Points under MIN_STEP_PX along a stroke are skipped.
+    from toolkit.rendering.paths import MIN_STEP_PX, VERTEX_FLOATS, _spaced, _triangles
+
+    s = np.array([0.0, 0.1, 0.3, 0.55, 0.6, 1.2, 1.25, 0.0, 0.2])  # two polylines
+    first = np.array([1, 0, 0, 0, 0, 0, 0, 1, 0], bool)
+    assert _spaced(s, first, 0.5).tolist() == [0, 3, 5, 6, 7, 8]  # ends, and one per half pixel
+    dense, sparse = _triangles(_circle(50.0, 0.05), 0.0, 1.0), _triangles(_circle(50.0, MIN_STEP_PX), 0.0, 1.0)
+    assert len(dense[0]) <= 1.05 * len(sparse[0]) and len(dense[0]) < len(_circle(50.0, 0.05).line) / 4
+    for vertices, _ in (dense, sparse):
+        v = vertices.reshape(-1, 2, VERTEX_FLOATS)
+        radii = np.linalg.norm(v[:, :, :2] - 200.0, axis=2)  # the left and right outlines
+        half = 0.5 * 4.0 + 0.75
+        assert np.allclose(np.sort(radii[1:-1], axis=1), [50.0 - half, 50.0 + half], atol=0.01)
+        assert v[-1, 0, 6] == pytest.approx(2 * np.pi * 50.0 / 48.0, rel=1e-3)  # brush u: the whole arc
+
+
 def test_stroke_width_scales_with_the_output_height(renderers):
     gpu = renderers[(320, 240)].upload(get_mesh("bunny-2503"))
     shape = StrokeStyle(INK.line_width, INK.taper, INK.pressure, INK.stroke_jitter, INK.stroke_length,

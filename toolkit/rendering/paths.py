@@ -20,6 +20,7 @@ from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
 
 VERTEX_FLOATS = 10       # pos_px 2, centre_px 2, depth, across, u, t, width, ink
+MIN_STEP_PX = 0.5        # points of a stroke closer than this along it are not tessellated
 
 
 @dataclass(frozen=True)
@@ -230,13 +231,27 @@ def _thin_strokes(thin: ThinParts, to_eye: np.ndarray, to_clip: np.ndarray, size
     return lines.take(index, np.unique(line[index], return_inverse=True)[1].reshape(-1))
 
 
+def _spaced(s: np.ndarray, first: np.ndarray, step: float) -> np.ndarray:
+    """Indices of the points to tessellate: each polyline's ends and the first point in each
+    further `step` px of arc length `s`. A dense mesh's contour has points 0.05 px apart (the
+    855k airplane: 92% of its segments under half a pixel), whose triangles cost the rasteriser
+    (path.frag 42 -> 13 ms a frame) and draw the same outline; only the brush's bristles land
+    elsewhere (0.04-0.2% of a 1024x768 frame's pixels move by more than 8 levels)."""
+    last = np.r_[first[1:], True]
+    bucket = np.floor(s / step)
+    new = np.r_[True, bucket[1:] != bucket[:-1]]
+    return np.flatnonzero(first | last | new)
+
+
 def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray, np.ndarray]:
     """Two triangles per segment of every stroke, indexed: a left and a right vertex per point,
     each with its centreline point on the mesh, depth, side (-1, 1), arc length in brush
     repeats, position along the stroke, width and ink (VERTEX_FLOATS). Indexed, not six copies
     a segment: a third of the floats to build and upload."""
+    s, length = _arc_length(lines.points, lines.line)
+    kept = _spaced(s, _starts(lines.line), MIN_STEP_PX)
+    lines, s, length = lines.take(kept, lines.line[kept]), s[kept], length[kept]
     p, line = lines.points, lines.line
-    s, length = _arc_length(p, line)
     t = s / np.maximum(length, 1e-9)
     first = _starts(line)
     last = np.roll(first, -1)
