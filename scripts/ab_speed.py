@@ -1,0 +1,136 @@
+"""Two code versions timed side by side: this checkout against a base commit, round by round
+(base, head, base, head, ...) in fresh processes, so the VM's drift moves both alike.
+
+Per round and version: start-up (`sumie render sphere-482`, faithful and ink, against a bare
+moderngl process), frame ms (`bench_meshes`, 1024x768) of faithful, full and ink on the bunny,
+bamboo and the 855k airplane, and the metric total of one 1024x768 bunny render. Reported: each
+version's medians and the median of the rounds' head/base ratios.
+
+Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out results/performance/same_vm]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MESHES = ("bunny", "bamboo", "cartoon-airplane-855k")
+FULL = {"depth_prepass": True, "screen_edges": True, "bleed": 2.0, "granulation": 0.5}  # as performance.py
+BARE = """import moderngl, numpy
+ctx = moderngl.create_context(standalone=True, backend="egl")
+fbo = ctx.simple_framebuffer((1024, 768)); fbo.use(); ctx.clear(1, 1, 1, 1); fbo.read()"""
+# Run inside each version's tree: only APIs both versions have.
+FRAMES = f"""import json
+from toolkit.camera import Camera, Light
+from toolkit.rendering.bench import bench_meshes
+from toolkit.rendering.presets import preset_style
+from toolkit.rendering.style import Style
+out = {{}}
+for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", preset_style("ink"))):
+    for row in bench_meshes({list(MESHES)!r}, style, Camera(), Light(), 1024, 768, frames=8, warmup=2):
+        out[f"{{row['mesh']}} {{name}}"] = row["median_ms"]
+print("RESULT " + json.dumps(out))"""
+METRICS = """import json, time
+from toolkit.camera import Camera, Light
+from toolkit.evaluation.measure import measure_render
+from toolkit.evaluation.references import load_profile
+from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.gl import create_context
+from toolkit.rendering.renderer import Renderer
+from toolkit.rendering.style import Style
+r = Renderer(create_context(), 1024, 768)
+gpu, profile = r.upload(get_mesh("bunny")), load_profile(None)
+image = r.render(gpu, Style(), Camera())
+measure_render(r, gpu, gpu, image, Style(), Camera(), Light(), profile=profile)
+runs = []
+for _ in range(3):
+    start = time.perf_counter()
+    measure_render(r, gpu, gpu, image, Style(), Camera(), Light(), profile=profile)
+    runs.append((time.perf_counter() - start) * 1e3)
+print("RESULT " + json.dumps({"metrics total": sorted(runs)[1]}))"""
+
+
+def environment(tree: Path) -> dict[str, str]:
+    """The toolkit of `tree` first on the path, bytecode cached (as an installed package has it)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPATH"] = str(tree)
+    return env
+
+
+def wall(cmd: list[str], tree: Path) -> float:
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, cwd=tree, env=environment(tree))
+    return time.perf_counter() - start
+
+
+def result(code: str, tree: Path) -> dict[str, float]:
+    proc = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=tree,
+                          env=environment(tree))
+    return json.loads(next(x for x in proc.stdout.splitlines() if x.startswith("RESULT ")).split(" ", 1)[1])
+
+
+def one_round(tree: Path, tmp: str) -> dict[str, float]:
+    """Every measurement of one version once (start-up as a ratio to a bare process run beside it)."""
+    render = [sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]
+    bare = wall([sys.executable, "-c", BARE], tree)
+    row = {"start-up faithful x bare": wall([*render, "--preset", "faithful"], tree) / bare,
+           "start-up ink x bare": wall([*render, "--preset", "ink"], tree) / bare}
+    frames = result(FRAMES, tree)
+    row.update({f"{k} ms": v for k, v in frames.items()})
+    for mesh in MESHES:
+        for style in ("full", "ink"):
+            row[f"{mesh} {style} x faithful"] = frames[f"{mesh} {style}"] / frames[f"{mesh} faithful"]
+    row.update({f"{k} ms": v for k, v in result(METRICS, tree).items()})
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("base")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "performance" / "same_vm")
+    args = parser.parse_args()
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                          check=True).stdout.strip()
+    with tempfile.TemporaryDirectory() as tmp:
+        base_tree = Path(tmp) / "base"
+        subprocess.run(["git", "worktree", "add", "--detach", str(base_tree), args.base], cwd=ROOT, check=True,
+                       capture_output=True)
+        try:
+            trees = {"base": base_tree, "head": ROOT}
+            for tree in trees.values():  # caches and bytecode first
+                one_round(tree, tmp)
+            rounds = {"base": [], "head": []}
+            for _ in range(args.rounds):
+                for name, tree in trees.items():
+                    rounds[name].append(one_round(tree, tmp))
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT, check=True)
+    keys = list(rounds["head"][0])
+    rows = [{"measure": k, "base": statistics.median(r[k] for r in rounds["base"]),
+             "head": statistics.median(r[k] for r in rounds["head"]),
+             "head / base (median of rounds)": statistics.median(h[k] / b[k] for h, b in zip(rounds["head"],
+                                                                                          rounds["base"]))}
+            for k in keys]
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = args.out / f"ab_{args.base[:7]}_{head}"
+    stem.with_suffix(".json").write_text(json.dumps({"base": args.base, "head": head, "rounds": rounds}, indent=1))
+    lines = [f"# {head} against {args.base[:7]}, {args.rounds} interleaved rounds "
+             f"(`.venv/bin/python scripts/ab_speed.py {args.base[:7]} --rounds {args.rounds}`)", "",
+             "| measure | base | head | head / base (median of rounds) |", "|---|---:|---:|---:|"]
+    lines += [f"| {r['measure']} | {r['base']:.2f} | {r['head']:.2f} | {r['head / base (median of rounds)']:.3f} |"
+              for r in rows]
+    stem.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print(stem.with_suffix(".md"))
+
+
+if __name__ == "__main__":
+    main()
