@@ -141,6 +141,7 @@ def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
     assert commands(build_parser("render")) == set(BUILT_IN) < everything
     assert commands(build_parser("run")) == everything == commands(build_parser("no-such-command"))
     assert command_name(["-v", "-q", "render", "-o", "x.png"]) == "render" and command_name(["--version"]) is None
+    assert command_name(["--help", "render"]) is None and command_name(["render", "--help"]) == "render"
     args = build_parser("render").parse_args(["render", "bunny", "-o", "x.png", "--width", "64"])
     assert (args.mesh, args.width, args.func.__name__) == ("bunny", 64, "cmd_render")
 

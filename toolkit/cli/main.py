@@ -59,8 +59,13 @@ BUILT_IN = ("meshes", "textures", "render", "bench")  # the commands build_parse
 
 def command_name(argv: list[str]) -> str | None:
     """The subcommand `argv` names: its first word that is no option (the global options take
-    no values)."""
-    return next((a for a in argv if not a.startswith("-")), None)
+    no values); None when the top-level help comes first, which lists every command."""
+    for arg in argv:
+        if arg in ("-h", "--help"):
+            return None
+        if not arg.startswith("-"):
+            return arg
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
