@@ -132,13 +132,13 @@ def test_building_the_parser_imports_no_stage():
 def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
     # Start-up: every render built the parsers of all 17 commands (argparse's gettext lookups
     # and the command modules' imports, 10-15 ms); a command main.py defines builds those alone.
-    from toolkit.cli.main import BUILT_IN, build_parser, command_name
+    from toolkit.cli.main import build_parser, command_name
 
     def commands(parser):
         return set(next(a for a in parser._actions if a.dest == "command").choices)
 
     everything = commands(build_parser(None))
-    assert commands(build_parser("render")) == set(BUILT_IN) < everything
+    assert commands(build_parser("render")) == {"meshes", "textures", "render", "bench"} < everything
     assert commands(build_parser("run")) == everything == commands(build_parser("no-such-command"))
     assert command_name(["-v", "-q", "render", "-o", "x.png"]) == "render" and command_name(["--version"]) is None
     assert command_name(["--help", "render"]) is None and command_name(["render", "--help"]) == "render"

@@ -46,7 +46,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     add_view_args(p)
     p.set_defaults(func=cmd_bench)
 
-    for name in () if command in BUILT_IN else COMMAND_MODULES:
+    for name in () if command in sub.choices else COMMAND_MODULES:
         importlib.import_module(f"toolkit.cli.{name}").register(sub)
     return parser
 
@@ -54,7 +54,6 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 # Modules that add their own subcommands: each has register(subparsers), called as the parser
 # is built (the viewer's window libraries load only when `sumie view` runs).
 COMMAND_MODULES = ("preprocess", "evaluate", "validate", "run", "tune", "animate", "view")
-BUILT_IN = ("meshes", "textures", "render", "bench")  # the commands build_parser adds itself
 
 
 def command_name(argv: list[str]) -> str | None:
