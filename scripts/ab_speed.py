@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -21,13 +20,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from performance import BARE, FULL, installed_env
+
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = ("bunny", "bamboo", "cartoon-airplane-855k")
-FULL = {"depth_prepass": True, "screen_edges": True, "bleed": 2.0, "granulation": 0.5}  # as performance.py
-BARE = """import moderngl, numpy
-ctx = moderngl.create_context(standalone=True, backend="egl")
-fbo = ctx.simple_framebuffer((1024, 768)); fbo.use(); ctx.clear(1, 1, 1, 1); fbo.read()"""
-# Run inside each version's tree: only APIs both versions have.
+# Run inside each version's tree (its toolkit on the path): only APIs both versions have.
 FRAMES = f"""import json
 from toolkit.camera import Camera, Light
 from toolkit.rendering.bench import bench_meshes
@@ -38,42 +35,21 @@ for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", 
     for row in bench_meshes({list(MESHES)!r}, style, Camera(), Light(), 1024, 768, frames=8, warmup=2):
         out[f"{{row['mesh']}} {{name}}"] = row["median_ms"]
 print("RESULT " + json.dumps(out))"""
-METRICS = """import json, time
-from toolkit.camera import Camera, Light
-from toolkit.evaluation.measure import measure_render
-from toolkit.evaluation.references import load_profile
-from toolkit.mesh.catalog import get_mesh
-from toolkit.rendering.gl import create_context
-from toolkit.rendering.renderer import Renderer
-from toolkit.rendering.style import Style
-r = Renderer(create_context(), 1024, 768)
-gpu, profile = r.upload(get_mesh("bunny")), load_profile(None)
-image = r.render(gpu, Style(), Camera())
-measure_render(r, gpu, gpu, image, Style(), Camera(), Light(), profile=profile)
-runs = []
-for _ in range(3):
-    start = time.perf_counter()
-    measure_render(r, gpu, gpu, image, Style(), Camera(), Light(), profile=profile)
-    runs.append((time.perf_counter() - start) * 1e3)
-print("RESULT " + json.dumps({"metrics total": sorted(runs)[1]}))"""
-
-
-def environment(tree: Path) -> dict[str, str]:
-    """The toolkit of `tree` first on the path, bytecode cached (as an installed package has it)."""
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    env["PYTHONPATH"] = str(tree)
-    return env
+METRICS = f"""import json, sys
+sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
+from performance import metric_timings
+print("RESULT " + json.dumps({{"metrics total": sum(metric_timings().values())}}))"""
 
 
 def wall(cmd: list[str], tree: Path) -> float:
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, cwd=tree, env=environment(tree))
+    subprocess.run(cmd, check=True, capture_output=True, cwd=tree, env=installed_env(tree))
     return time.perf_counter() - start
 
 
 def result(code: str, tree: Path) -> dict[str, float]:
     proc = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=tree,
-                          env=environment(tree))
+                          env=installed_env(tree))
     return json.loads(next(x for x in proc.stdout.splitlines() if x.startswith("RESULT ")).split(" ", 1)[1])
 
 

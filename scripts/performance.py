@@ -158,11 +158,19 @@ ctx = moderngl.create_context(standalone=True, backend="egl")
 fbo = ctx.simple_framebuffer((1024, 768)); fbo.use(); ctx.clear(1, 1, 1, 1); fbo.read()"""
 
 
+def installed_env(toolkit_tree: Path | None = None) -> dict[str, str]:
+    """The environment a process starts in as an installed package would: bytecode cached (pip
+    compiles it at install; a PYTHONDONTWRITEBYTECODE environment made every start recompile the
+    checkout, +35 ms); with `toolkit_tree`, that tree's toolkit first on the path."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    if toolkit_tree is not None:
+        env["PYTHONPATH"] = str(toolkit_tree)
+    return env
+
+
 def startup(repeats: int) -> dict[str, float]:
     """Wall seconds of `sumie render sphere-482` against a bare moderngl process (medians)."""
-    # As an installed package starts: with its bytecode cached (pip compiles it at install; a
-    # PYTHONDONTWRITEBYTECODE environment made every start recompile the checkout, +35 ms).
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env = installed_env()
 
     def wall(cmd: list[str]) -> float:
         start = time.perf_counter()
