@@ -194,6 +194,71 @@ def test_fast_lightness_and_seal_mask_match_scikit_image_within_stated_tolerance
         assert np.mean(ev.seal_mask(image) != ndimage.binary_dilation(red, iterations=2)) < 1e-3
 
 
+def test_seal_mask_tests_only_pixels_that_can_be_red_and_equals_hsv_of_the_whole_image():
+    # seal_mask converts to HSV only the pixels _maybe_red lets through: the mask must equal
+    # OpenCV's HSV test on every pixel, here on colours dense around each bound (hue 18 and
+    # 331.2 degrees, saturation 0.35, value 0.2), uint8 and float.
+    import cv2
+
+    rng = np.random.default_rng(11)
+    hsv = np.stack([rng.choice([0, 17.5, 18, 18.5, 180, 331, 331.2, 331.5, 359.9], (96, 128)),
+                    rng.choice([0.0, 0.34, 0.349, 0.35, 0.351, 0.36, 1.0], (96, 128)),
+                    rng.choice([0.0, 0.19, 0.2, 0.201, 0.21, 1.0], (96, 128))], axis=-1).astype(np.float32)
+    as_float = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+    images = [as_float, np.clip(np.rint(as_float * 255), 0, 255).astype(np.uint8),
+              rng.integers(0, 256, (96, 128, 3)).astype(np.uint8)]
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    for image in images:
+        rgb = image.astype(np.float32) / 255 if image.dtype == np.uint8 else image
+        h, s, v = np.moveaxis(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV), -1, 0)
+        red = ((h < 18) | (h > 331.2)) & (s > 0.35) & (v > 0.2)
+        expected = cv2.dilate(red.astype(np.uint8), cross, iterations=2).astype(bool)
+        assert red.any() and np.array_equal(ev.seal_mask(image), expected)
+    grey = np.repeat(images[1][..., :1], 3, axis=2)
+    assert not ev.seal_mask(grey).any()
+
+
+def test_lightness_of_grey_and_single_channel_images_equals_that_of_rgb():
+    # The uint8 table is applied per channel (cv2.LUT): (H, W) and (H, W, 1) give the same L*;
+    # (H, W, 3) of that grey and the float path within 1e-6 (float32 Y weights sum to 1 +- 1 ulp).
+    rng = np.random.default_rng(5)
+    grey = rng.integers(0, 256, (30, 40)).astype(np.uint8)
+    expected = ev.lightness(grey)
+    assert expected.shape == (30, 40) and np.array_equal(ev.lightness(grey[..., None]), expected)
+    assert np.abs(ev.lightness(np.repeat(grey[..., None], 3, axis=2)) - expected).max() < 1e-6
+    assert np.abs(ev.lightness(grey / 255.0) - expected).max() < 1e-6
+
+
+def test_stroke_neighbour_counts_and_faceting_gradient_equal_scipy():
+    # strokes' neighbour counts (cv2.filter2D on uint8) and faceting_index's Sobel gradient
+    # (cv2.Sobel) replaced SciPy's convolve and sobel: counts equal, faceting within 1e-12.
+    from scipy import ndimage
+
+    rng = np.random.default_rng(2)
+    pixels = rng.random((60, 70)) < 0.3
+    kernel = np.ones((3, 3), int)
+    kernel[1, 1] = 0
+    assert np.array_equal(ev._neighbours(pixels), ndimage.convolve(pixels.astype(int), kernel, mode="constant") * pixels)
+    image = rng.integers(0, 256, (60, 70, 3)).astype(np.uint8)
+    face_id = (np.arange(70)[None, :] // 7 + 10 * (np.arange(60)[:, None] // 6)).astype(np.int64)
+    face_id[:5] = -1
+    g = ev.grey(image)
+    grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
+    on = face_id >= 0
+    edge = np.zeros(on.shape, bool)
+    edge[1:] |= on[1:] & (face_id[:-1] >= 0) & (face_id[:-1] != face_id[1:])
+    edge[:, 1:] |= on[:, 1:] & (face_id[:, :-1] >= 0) & (face_id[:, :-1] != face_id[:, 1:])
+    expected = grad[edge].mean() / grad[on & ~edge].mean()
+    assert ev.faceting_index(image, face_id) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_frame_leaks_nothing_against_itself():
+    image = np.random.default_rng(4).integers(0, 256, (20, 30, 3)).astype(np.uint8)
+    mask = np.ones((20, 30), bool)
+    assert ev.back_face_leak(image, image, mask=mask) == 0.0
+    assert ev.back_face_leak(image, 255 - image, mask=mask) == 1.0  # every pixel differs by > 8 levels somewhere
+
+
 def test_metrics_computed_on_the_objects_box_equal_the_whole_frame():
     # edge accuracy, contour continuity, SSIM/PSNR and leak now work on the bounding box of
     # what they count (2x faster at the default view): padding the frame must change nothing.

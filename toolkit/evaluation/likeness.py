@@ -76,8 +76,14 @@ def edge_softness(density: np.ndarray, valid: np.ndarray) -> float:
     magnitude, on the 1-px ring around density >= SOLID where the contrast exceeds 0.2.
     About 1 for a hard edge, larger for ink that fades into the paper."""
     solid = density >= SOLID
-    ring = valid & (ndimage.binary_dilation(solid) ^ ndimage.binary_erosion(solid))
-    contrast = ndimage.maximum_filter(density, 5) - ndimage.minimum_filter(density, 5)
+    import cv2
+
+    ring = valid & (ev.grow(solid) ^ ev.shrink(solid))
+    # The 5 x 5 range by OpenCV's grey dilation and erosion: SciPy's maximum/minimum_filter
+    # with their 'reflect' border, the same values
+    square = np.ones((5, 5), np.uint8)
+    contrast = (cv2.dilate(density, square, borderType=cv2.BORDER_REFLECT)
+                - cv2.erode(density, square, borderType=cv2.BORDER_REFLECT))
     gradient = np.hypot(ndimage.sobel(density, 0), ndimage.sobel(density, 1)) / 8.0
     sel = ring & (contrast > 0.2)
     if not sel.any():

@@ -6,6 +6,8 @@ Conventions (scikit-image's): image first, tunables keyword-only, float images i
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 from scipy import ndimage
 from skimage import color, measure, metrics, morphology
@@ -24,18 +26,33 @@ def seal_mask(image: np.ndarray, *, min_saturation: float = 0.35) -> np.ndarray:
 
     Yellowed silk is orange and unsaturated (s < 0.35), so it is not masked. The mask is
     dilated by 2 px (4-connected) to cover anti-aliased seal borders. HSV from OpenCV in
-    float32: scikit-image's float64 rgb2hsv cost 140 ms a 1024x768 image for the same mask.
+    float32 (scikit-image's float64 rgb2hsv cost 140 ms a 1024x768 image for the same mask),
+    and only for pixels that can be red (`_maybe_red`): an ink render has none.
     """
     import cv2
 
     image = np.asarray(image)
     if image.ndim == 2:
         return np.zeros(image.shape, bool)
-    rgb = image.astype(np.float32) / 255.0 if image.dtype == np.uint8 else image.astype(np.float32)
-    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)  # h in degrees [0, 360), s and v in [0, 1]
-    red = ((hsv[..., 0] < 0.05 * 360) | (hsv[..., 0] > 0.92 * 360)) & (hsv[..., 1] > min_saturation) & (hsv[..., 2] > 0.2)
+    candidates = _maybe_red(image, min_saturation)
+    red = np.zeros(image.shape[:2], np.uint8)
+    if not candidates.any():
+        return red.astype(bool)
+    pixels = image[candidates][:, None]  # HSV is per pixel: the same values as on the whole image
+    rgb = pixels.astype(np.float32) / 255.0 if image.dtype == np.uint8 else pixels.astype(np.float32)
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[:, 0]  # h in degrees [0, 360), s and v in [0, 1]
+    red[candidates] = ((hsv[:, 0] < 0.05 * 360) | (hsv[:, 0] > 0.92 * 360)) & (hsv[:, 1] > min_saturation) & (hsv[:, 2] > 0.2)
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    return cv2.dilate(red.astype(np.uint8), cross, iterations=2).astype(bool)
+    return cv2.dilate(red, cross, iterations=2).astype(bool)
+
+
+def _maybe_red(image: np.ndarray, min_saturation: float) -> np.ndarray:
+    """(H, W) bool, a superset of seal_mask's red pixels before dilation: a hue within 60 degrees
+    of red makes red the largest channel, and saturation s and value v > 0.2 bound it from below
+    (margins of 1% absorb rounding); pixels failing this cannot pass the HSV test."""
+    r, g, b = (image[..., k].astype(np.float32) for k in range(3))
+    scale = 255.0 if image.dtype == np.uint8 else 1.0
+    return (r >= g) & (r >= b) & (r > 0.19 * scale) & (r - np.minimum(g, b) > (min_saturation - 0.01) * r)
 
 
 def lightness(image: np.ndarray) -> np.ndarray:
@@ -48,7 +65,7 @@ def lightness(image: np.ndarray) -> np.ndarray:
     if image.ndim == 2:
         image = image[..., None]
     if image.dtype == np.uint8:
-        linear = _SRGB_LINEAR[image]
+        linear = cv2.LUT(image, _SRGB_LINEAR).reshape(image.shape)  # the table per channel: 4x NumPy's indexing
     else:
         c = image.astype(np.float32)
         linear = np.where(c > 0.04045, ((c + 0.055) / 1.055) ** 2.4, c / 12.92).astype(np.float32)
@@ -188,10 +205,52 @@ def tone_intersection(h1: np.ndarray, h2: np.ndarray) -> float:
     return float(np.minimum(h1, h2).sum())
 
 
+_THINNED: dict[tuple, np.ndarray] = {}  # the last input of `thin` (its shape and a hash of its pixels) -> skeleton
+
+
+def thin(ink: np.ndarray) -> np.ndarray:
+    """scikit-image's skeletonize of a boolean image, read-only; the last input's result is
+    reused: strokes and drawn_lines thin the same ink of a render whenever every inked pixel
+    lies near the object (12 ms a 1024x768 frame). Keyed by the pixels' hash, so a changed
+    image is thinned anew."""
+    key = (ink.shape, hashlib.blake2b(np.packbits(ink)).digest())
+    if key not in _THINNED:
+        _THINNED.clear()
+        skeleton = morphology.skeletonize(ink)
+        skeleton.setflags(write=False)
+        _THINNED[key] = skeleton
+    return _THINNED[key]
+
+
+def grow(mask: np.ndarray, iterations: int = 1) -> np.ndarray:
+    """Binary dilation by the 4-connected cross, `iterations` times, nothing beyond the border:
+    SciPy's binary_dilation's defaults (the same pixels), by OpenCV at a third of its time."""
+    import cv2
+
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    return cv2.dilate(mask.astype(np.uint8), cross, iterations=iterations, borderType=cv2.BORDER_CONSTANT,
+                      borderValue=0).astype(bool)
+
+
+def shrink(mask: np.ndarray, iterations: int = 1) -> np.ndarray:
+    """Binary erosion by the 4-connected cross with off pixels beyond the border (SciPy's
+    binary_erosion's defaults: the same pixels), by OpenCV."""
+    import cv2
+
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    return cv2.erode(mask.astype(np.uint8), cross, iterations=iterations, borderType=cv2.BORDER_CONSTANT,
+                     borderValue=0).astype(bool)
+
+
 def _neighbours(skeleton: np.ndarray) -> np.ndarray:
-    kernel = np.ones((3, 3), int)
+    """Set 8-neighbours of each set pixel of a boolean image (0 off it), as uint8."""
+    import cv2
+
+    kernel = np.ones((3, 3), np.float32)
     kernel[1, 1] = 0
-    return ndimage.convolve(skeleton.astype(int), kernel, mode="constant") * skeleton
+    pixels = skeleton.astype(np.uint8)
+    counts = cv2.filter2D(pixels, -1, kernel, borderType=cv2.BORDER_CONSTANT)  # at most 8: exact in uint8
+    return counts * pixels
 
 
 def strokes(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | None = None) -> dict[str, float]:
@@ -205,12 +264,12 @@ def strokes(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | N
     if mask is not None:
         ink &= mask
     box = bounding_slices(ink, 1)  # thinning, labels and neighbour counts see nothing beyond
-    ink = ink[box]
-    skeleton = morphology.skeletonize(ink)
+    skeleton = thin(ink[box])
     labels = measure.label(skeleton, connectivity=2)
-    sizes = np.bincount(labels.ravel())[1:]
-    sizes = sizes[sizes >= 3]
-    keep = np.isin(labels, np.flatnonzero(np.bincount(labels.ravel()) >= 3)) & (labels > 0)
+    counts = np.bincount(labels.ravel())
+    kept = counts >= 3
+    kept[0] = False  # the background
+    sizes, keep = counts[kept], kept[labels]
     nb = _neighbours(keep)
     total = max(int(keep.sum()), 1)
     diag = float(np.hypot(*density.shape))
@@ -326,11 +385,11 @@ def drawn_lines(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray
     if mask is not None:
         near = np.zeros_like(ink)
         box = bounding_slices(mask, 4)  # dilating by 3 reaches no further
-        near[box] = ndimage.binary_dilation(mask[box], iterations=3)
+        near[box] = grow(mask[box], 3)
         ink &= near
     out = np.zeros_like(ink)
     box = bounding_slices(ink, 1)
-    out[box] = morphology.skeletonize(ink[box])
+    out[box] = thin(ink[box])
     return out
 
 
@@ -342,7 +401,7 @@ def shading_fidelity(image: np.ndarray, reference: np.ndarray, *, mask: np.ndarr
     """
     inner = np.zeros_like(mask)
     box = bounding_slices(mask, 1)  # eroding sees nothing past the mask's box
-    inner[box] = ndimage.binary_erosion(mask[box], iterations=3)
+    inner[box] = shrink(mask[box], 3)
     box = bounding_slices(inner, 4)  # SSIM's 7x7 window reaches 3 px past the counted pixels
     if np.array_equal(image[box], reference[box]):  # what the formulas give for equal windows, exactly
         return {"ssim": 1.0, "psnr_db": 100.0}  # (tested), without filtering the frame five times
@@ -365,8 +424,11 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     """
     on = (face_id >= 0) if region is None else (face_id >= 0) & region
     box = bounding_slices(on, 2)  # the Sobel gradient of a counted pixel reads 1 px around it
+    import cv2
+
     g, face_id, on = grey(image[box]), face_id[box], on[box]
-    grad = np.hypot(ndimage.sobel(g, 0), ndimage.sobel(g, 1))
+    # OpenCV's Sobel: SciPy's kernels and border ('reflect'), float64, within 1e-15, half the time
+    grad = np.hypot(*(cv2.Sobel(g, cv2.CV_64F, dx, 1 - dx, ksize=3, borderType=cv2.BORDER_REFLECT) for dx in (0, 1)))
     edge = np.zeros(on.shape, bool)
     # A pixel whose upper or left neighbour (in the frame) lies on another face.
     edge[1:] |= on[1:] & (face_id[:-1] >= 0) & (face_id[:-1] != face_id[1:])
@@ -380,7 +442,7 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
 def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarray, tolerance: float = 8 / 255) -> float:
     """Fraction of object pixels whose colour differs (any channel > tolerance) from a render
     that shades only the front-most surface: colour that came from a surface behind it."""
-    if not mask.any():
+    if not mask.any() or front_only is image:  # a frame differs from itself nowhere
         return 0.0
     box = bounding_slices(mask, 0)
     image, front_only, mask = image[box], front_only[box], mask[box]

@@ -34,10 +34,17 @@ class Footprint:
         Not the bounding sphere: at the default view the bunny's sphere covered 97% of the frame."""
         if self.points is None:
             return 0, 0, self.width, self.height
-        size = [self.width, self.height]
-        lo = np.clip(np.floor(self.points.min(axis=0)) - margin, 0, size).astype(int)
-        hi = np.clip(np.ceil(self.points.max(axis=0)) + margin, 0, size).astype(int)
-        return int(lo[0]), int(lo[1]), int(max(hi[0] - lo[0], 0)), int(max(hi[1] - lo[1], 0))
+        (x0, x1), (y0, y1) = self._extent
+        lo_x, hi_x = (min(max(v, 0), self.width) for v in (math.floor(x0) - margin, math.ceil(x1) + margin))
+        lo_y, hi_y = (min(max(v, 0), self.height) for v in (math.floor(y0) - margin, math.ceil(y1) + margin))
+        return lo_x, lo_y, max(hi_x - lo_x, 0), max(hi_y - lo_y, 0)
+
+    @cached_property
+    def _extent(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(min, max) of the points' x and of their y, per column: NumPy's min(axis=0) over an
+        (N, 2) array runs its inner loop N times (2 ms for the bunny's 28k points, 0.05 ms so)."""
+        xs, ys = self.points[:, 0], self.points[:, 1]
+        return (float(xs.min()), float(xs.max())), (float(ys.min()), float(ys.max()))
 
     @cached_property
     def hull(self) -> np.ndarray | None:
@@ -73,10 +80,12 @@ def footprint(camera: Camera, extremes: list[np.ndarray], width: int, height: in
     """The footprint of objects whose extreme points (world space: each mesh's hull vertices,
     `GpuMesh.extremes`) are `extremes`, seen by `camera`."""
     view_proj = camera.projection(width / height) @ camera.view()
-    clip = np.concatenate(extremes) @ view_proj[:, :3].T + view_proj[:, 3]
-    if np.any(clip[:, 3] <= camera.near):
+    # Coordinates as rows (4, N): each step a contiguous pass; (N, 4) rows cost 3x as much.
+    clip = view_proj[:, :3] @ np.concatenate(extremes).T + view_proj[:, 3:]
+    if np.any(clip[3] <= camera.near):
         return Footprint(None, width, height)
-    return Footprint((clip[:, :2] / clip[:, 3:4] + 1) / 2 * [width, height], width, height)
+    pixels = (clip[:2] / clip[3] + 1) / 2 * np.array([[width], [height]])
+    return Footprint(np.ascontiguousarray(pixels.T), width, height)
 
 
 def _hull_extent(hull: np.ndarray, y_lo: float, y_hi: float) -> tuple[float, float]:

@@ -427,13 +427,15 @@ class Renderer:
         return self._result
 
     def _readback(self, fbo: moderngl.Framebuffer, components: int, dtype: str, attachment: int = 0,
-                  rect: tuple[int, int, int, int] | None = None) -> np.ndarray:
+                  rect: tuple[int, int, int, int] | None = None, *, copy: bool = True) -> np.ndarray:
         """The one place pixels come back: (H, W, components), top row first; only the pixel
-        rectangle `rect` (x, y, w, h from the bottom left) when given."""
+        rectangle `rect` (x, y, w, h from the bottom left) when given. copy=False: a read-only
+        view of the bytes read (rows reversed), for a caller that copies what it keeps anyway."""
         x, y, w, h = rect or (0, 0, self.width, self.height)
         raw = fbo.read(viewport=(x, y, w, h), components=components, attachment=attachment, dtype=dtype, alignment=1)
         kind = {"f1": np.uint8, "f4": np.float32}[dtype]
-        return np.frombuffer(raw, kind).reshape(h, w, components)[::-1].copy()
+        pixels = np.frombuffer(raw, kind).reshape(h, w, components)[::-1]
+        return pixels.copy() if copy else pixels
 
     @current
     def read(self) -> np.ndarray:
@@ -463,12 +465,14 @@ class Renderer:
                       np.full((self.height, self.width), -1, np.int64))
         if w == 0 or h == 0:  # wholly off screen
             return out
-        normal, depth = (self._readback(self._gbuffer_fbo, 4, "f4", i, (x, y, w, h)) for i in (0, 1))
-        on = normal[..., 3] > 0.5
+        # What comes back is what is kept: xyz of the normals, depth and face id + 1 (0 off the
+        # object, where the clear left it), each copied once into the frame-sized arrays.
+        depth = self._readback(self._gbuffer_fbo, 2, "f4", 1, (x, y, w, h), copy=False)
+        on = depth[..., 1] > 0.5
         box = slice(self.height - y - h, self.height - y), slice(x, x + w)
-        out.normal[box] = normal[..., :3]
+        out.normal[box] = self._readback(self._gbuffer_fbo, 3, "f4", 0, (x, y, w, h), copy=False)
         out.depth[box] = np.where(on, depth[..., 0], np.inf)
-        out.face_id[box] = np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1)
+        out.face_id[box] = np.rint(depth[..., 1]).astype(np.int64) - 1
         return out
 
     @current
