@@ -18,6 +18,7 @@ IMAGES = {
     "grey": RNG.integers(0, 256, (20, 30), dtype=np.uint8),
     "one pixel": np.array([[[255, 0, 7]]], np.uint8),
     "flat": np.full((64, 48, 3), 200, np.uint8),
+    "two halves": RNG.integers(0, 256, (640, 600, 3), dtype=np.uint8),  # over PARALLEL_FROM: deflated on two threads
 }
 
 

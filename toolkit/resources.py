@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from importlib.resources import files
 from pathlib import Path
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -11,10 +10,9 @@ DATA_DIR = Path(__file__).resolve().parent / "data"
 def shader_dir() -> Path:
     """Where the GLSL files are: inside the installed package (toolkit/_glsl, from a wheel), else
     the checkout's shaders/ (an editable install or a source tree, where hot reload edits them)."""
-    installed = files("toolkit") / "_glsl"
-    if installed.is_dir():
-        return Path(str(installed))
-    return Path(__file__).resolve().parent.parent / "shaders"
+    package = Path(__file__).resolve().parent  # a wheel installs files (importlib.resources: 6 ms of start-up)
+    installed = package / "_glsl"
+    return installed if installed.is_dir() else package.parent / "shaders"
 
 
 SHADER_DIR = shader_dir()
