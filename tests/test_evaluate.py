@@ -252,6 +252,33 @@ def test_stroke_neighbour_counts_and_faceting_gradient_equal_scipy():
     assert ev.faceting_index(image, face_id) == pytest.approx(expected, rel=1e-12)
 
 
+def test_nearest_line_of_each_covered_contour_pixel_is_scipys_feature_transform():
+    # contour_continuity finds each covered contour pixel's line by trying offsets nearest
+    # first (ties: lowest column, then row) instead of a feature transform of the whole box:
+    # the same line as SciPy's distance_transform_edt(return_indices=True) on random dots and
+    # drawn lines, so the same continuity numbers.
+    import cv2
+    from scipy import ndimage
+    from skimage import measure
+
+    rng = np.random.default_rng(8)
+    for trial in range(60):
+        h, w = rng.integers(20, 120, 2)
+        if trial % 2:
+            lines = rng.random((h, w)) < rng.uniform(0.01, 0.2)
+        else:
+            canvas = np.zeros((h, w), np.uint8)
+            for _ in range(6):
+                a, b = rng.integers(0, [w, h], 2), rng.integers(0, [w, h], 2)
+                cv2.line(canvas, tuple(map(int, a)), tuple(map(int, b)), 1, 1)
+            lines = canvas.astype(bool)
+        labels = measure.label(lines, connectivity=2)
+        dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+        near = dist <= 2.0
+        assert np.array_equal(near, ev.within(lines, 2.0))
+        assert np.array_equal(ev._nearest_labels(labels, np.nonzero(near), 2.0), labels[iy, ix][near])
+
+
 def test_a_frame_leaks_nothing_against_itself():
     image = np.random.default_rng(4).integers(0, 256, (20, 30, 3)).astype(np.uint8)
     mask = np.ones((20, 30), bool)

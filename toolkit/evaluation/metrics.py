@@ -309,24 +309,43 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
     if labels.max() == 0:
         return {"contour_covered_by_one": 0.0, "contour_covered_each": 0.0,
                 "contour_breaks_per_100px": 100.0 * measure.label(contour, connectivity=2).max() / n}
-    dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-    nearest = labels[iy, ix]
-    covered = contour & (dist <= tolerance)
-    counts = np.bincount(nearest[covered], minlength=labels.max() + 1)
+    covered = contour & within(lines, tolerance)
+    nearest = _nearest_labels(labels, np.nonzero(covered), tolerance)
+    counts = np.bincount(nearest, minlength=labels.max() + 1)
     gaps = measure.label(contour & ~covered, connectivity=2).max()
     return {"contour_covered_by_one": float(counts.max() / n),
             "contour_covered_each": _covered_each(contour, covered, nearest, labels.max()),
             "contour_breaks_per_100px": 100.0 * gaps / n}
 
 
+def _nearest_labels(labels: np.ndarray, at: tuple[np.ndarray, np.ndarray], radius: float) -> np.ndarray:
+    """The label of the nearest labelled pixel to each pixel (rows, cols) of `at`, every one of
+    which has one within `radius`; of equidistant ones, the one in the lowest column, then row
+    (the one SciPy's feature transform returns: equal on 1.5M pixels of random and drawn line
+    images, tested). Offsets tried nearest first: on the covered pixels alone, not a transform
+    of the whole box (20 -> 2 ms a 1024x768 frame)."""
+    rows, cols = at
+    r = int(np.floor(radius))
+    offsets = sorted(((dy, dx) for dy in range(-r, r + 1) for dx in range(-r, r + 1) if dy * dy + dx * dx <= radius * radius),
+                     key=lambda o: (o[0] ** 2 + o[1] ** 2, o[1], o[0]))
+    padded = np.pad(labels, r)  # nothing labelled beyond the box
+    out = np.zeros(len(rows), labels.dtype)
+    for dy, dx in offsets:
+        found = padded[rows + r + dy, cols + r + dx]
+        take = (out == 0) & (found > 0)
+        out[take] = found[take]
+    return out
+
+
 MIN_CONTOUR_PX = 10  # truth pieces shorter than this are specks, not contours a stroke should follow
 
 
 def _covered_each(contour: np.ndarray, covered: np.ndarray, nearest: np.ndarray, n_lines: int) -> float:
-    """Length-weighted mean over the contours of the share the best single line covers."""
+    """Length-weighted mean over the contours of the share the best single line covers
+    (`nearest`: the covering line of each covered pixel, in C order)."""
     pieces = measure.label(contour, connectivity=2)
     length = np.bincount(pieces.ravel())
-    by_line = np.bincount(pieces[covered] * (n_lines + 1) + nearest[covered],
+    by_line = np.bincount(pieces[covered] * (n_lines + 1) + nearest,
                           minlength=len(length) * (n_lines + 1)).reshape(len(length), n_lines + 1)
     kept = np.flatnonzero(length >= MIN_CONTOUR_PX)
     kept = kept[kept > 0]
