@@ -279,6 +279,23 @@ def test_nearest_line_of_each_covered_contour_pixel_is_scipys_feature_transform(
         assert np.array_equal(ev._nearest_labels(labels, np.nonzero(near), 2.0), labels[iy, ix][near])
 
 
+def test_thinning_is_shared_within_one_block_for_equal_pixels_only(monkeypatch):
+    # measure_render thins the lines once when strokes and drawn_lines see the same ink; a
+    # different image, or a later block, is thinned anew (nothing outlives the block).
+    real, calls = ev.morphology.skeletonize, []
+    monkeypatch.setattr(ev.morphology, "skeletonize", lambda image: calls.append(image.shape) or real(image))
+    ink = np.zeros((40, 50), bool)
+    ink[10:14, 5:45] = True
+    other = ink.copy()
+    other[20:24, 5:45] = True
+    with ev.shared_thinning():
+        first, again, moved = ev.thin(ink), ev.thin(ink.copy()), ev.thin(other)
+    assert len(calls) == 2 and again is first and not first.flags.writeable
+    assert first.sum() < moved.sum() and np.array_equal(first, real(ink))
+    ev.thin(ink)
+    assert len(calls) == 3
+
+
 def test_a_frame_leaks_nothing_against_itself():
     image = np.random.default_rng(4).integers(0, 256, (20, 30, 3)).astype(np.uint8)
     mask = np.ones((20, 30), bool)

@@ -19,6 +19,7 @@ from toolkit.rendering.style import Style
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 
 
+@ev.shared_thinning()  # one thinning of the lines when strokes and edges would thin the same ink
 def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                    metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
                    tolerance_px: float = 2.0, line_threshold: float = 0.5,

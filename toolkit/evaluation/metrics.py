@@ -7,6 +7,9 @@ Conventions (scikit-image's): image first, tunables keyword-only, float images i
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import numpy as np
 from scipy import ndimage
@@ -205,21 +208,31 @@ def tone_intersection(h1: np.ndarray, h2: np.ndarray) -> float:
     return float(np.minimum(h1, h2).sum())
 
 
-_THINNED: dict[tuple, np.ndarray] = {}  # the last input of `thin` (its shape and a hash of its pixels) -> skeleton
+_THINNED: ContextVar[dict | None] = ContextVar("thinned", default=None)  # `shared_thinning`'s results
+
+
+@contextmanager
+def shared_thinning() -> Iterator[None]:
+    """Within the block, `thin` thins each distinct input once: strokes and drawn_lines thin the
+    same ink of a render whenever every inked pixel lies near the object (12 ms a 1024x768
+    frame). Keyed by the pixels' hash; nothing is kept after the block (measure_render's)."""
+    token = _THINNED.set({})
+    try:
+        yield
+    finally:
+        _THINNED.reset(token)
 
 
 def thin(ink: np.ndarray) -> np.ndarray:
-    """scikit-image's skeletonize of a boolean image, read-only; the last input's result is
-    reused: strokes and drawn_lines thin the same ink of a render whenever every inked pixel
-    lies near the object (12 ms a 1024x768 frame). Keyed by the pixels' hash, so a changed
-    image is thinned anew."""
+    """scikit-image's skeletonize of a boolean image (read-only inside `shared_thinning`)."""
+    memo = _THINNED.get()
+    if memo is None:
+        return morphology.skeletonize(ink)
     key = (ink.shape, hashlib.blake2b(np.packbits(ink)).digest())
-    if key not in _THINNED:
-        _THINNED.clear()
-        skeleton = morphology.skeletonize(ink)
-        skeleton.setflags(write=False)
-        _THINNED[key] = skeleton
-    return _THINNED[key]
+    if key not in memo:
+        memo[key] = morphology.skeletonize(ink)
+        memo[key].setflags(write=False)
+    return memo[key]
 
 
 def grow(mask: np.ndarray, iterations: int = 1) -> np.ndarray:
