@@ -74,7 +74,10 @@ def lightness(image: np.ndarray) -> np.ndarray:
         linear = np.where(c > 0.04045, ((c + 0.055) / 1.055) ** 2.4, c / 12.92).astype(np.float32)
     y = np.ascontiguousarray(linear[..., 0] if linear.shape[-1] == 1 else linear @ _Y_FROM_RGB)
     # OpenCV's float32 pow: within 1 ulp of np.cbrt and 8x faster (lightness of 1024x768: 17.5 -> 8.4 ms)
-    return np.where(y > 0.008856, cv2.pow(y, 1.0 / 3.0), 7.787 * y + 16.0 / 116.0).astype(np.float32) * 1.16 - 0.16
+    out = np.where(y > 0.008856, cv2.pow(y, 1.0 / 3.0), 7.787 * y + 16.0 / 116.0)  # float32, as each branch
+    out *= 1.16
+    out -= 0.16
+    return out
 
 
 _codes = np.arange(256) / 255.0
@@ -110,10 +113,10 @@ def paper_tone(lightness: np.ndarray, valid: np.ndarray, *, band: float = 0.1) -
     light = valid & (lightness >= 0.35)
     for region in (light & edge, light):
         if region.sum() >= 0.01 * max(int(valid.sum()), 1):
-            counts, edges = np.histogram(lightness[region], bins=65, range=(0.35, 1.0))
+            values = lightness[region]
+            counts, edges = np.histogram(values, bins=65, range=(0.35, 1.0))
             counts = ndimage.uniform_filter1d(counts.astype(float), 3, mode="nearest")
             k = int(np.argmax(counts))
-            values = lightness[region]
             near = values[(values >= edges[max(k - 1, 0)]) & (values <= edges[min(k + 2, len(edges) - 1)])]
             return float(np.median(near))  # the mode, refined below the bin width
     return PAPER_DEFAULT
