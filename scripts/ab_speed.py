@@ -37,8 +37,8 @@ for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", 
 print("RESULT " + json.dumps(out))"""
 METRICS = f"""import json, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
-from performance import metric_timings
-print("RESULT " + json.dumps({{"metrics total": sum(metric_timings().values())}}))"""
+from performance import metric_timings, metric_total
+print("RESULT " + json.dumps({{"metrics total": metric_total(metric_timings())}}))"""
 
 
 def wall(cmd: list[str], tree: Path) -> float:

@@ -134,9 +134,19 @@ def metric_timings(rendered: str = "bunny", truth: str = "bunny", repeats: int =
     runs = []
     for _ in range(repeats):
         timings: dict[str, float] = {}
+        start = time.perf_counter()
         measure_render(renderer, gpu, truth_gpu, image, Style(), Camera(), Light(), profile=profile, timings=timings)
+        timings[WALL] = time.perf_counter() - start
         runs.append(timings)
     return {k: statistics.median(r[k] for r in runs) * 1e3 for k in runs[0]}
+
+
+WALL = "wall (the tone step runs beside the others)"  # metric_timings' key of one call's wall time
+
+
+def metric_total(steps: dict[str, float]) -> float:
+    """One call's wall ms where recorded (the steps overlap), else the sum of the steps (older runs)."""
+    return steps[WALL] if WALL in steps else sum(steps.values())
 
 
 def preprocess_reports(mesh: str = "cartoon-airplane-855k") -> dict[str, float]:
@@ -244,10 +254,10 @@ def tables(data: dict, args: argparse.Namespace) -> str:
     old_metrics = old.get("metrics_ms", {})
     other = data.get("metrics_preprocessed_ms", {})
     metrics = [{"step": k, "ms": v, "preprocessed_ms": other.get(k), "previous_ms": old_metrics.get(k)}
-               for k, v in data["metrics_ms"].items()]
-    metrics.append({"step": "total", "ms": sum(data["metrics_ms"].values()),
-                    "preprocessed_ms": sum(other.values()) if other else None,
-                    "previous_ms": sum(old_metrics.values()) if old_metrics else None})
+               for k, v in data["metrics_ms"].items() if k != WALL]
+    metrics.append({"step": "total (wall)", "ms": metric_total(data["metrics_ms"]),
+                    "preprocessed_ms": metric_total(other) if other else None,
+                    "previous_ms": metric_total(old_metrics) if old_metrics else None})
     p = data["preprocess"]
     s = data["startup"]
     return "\n".join([

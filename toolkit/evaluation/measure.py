@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
 import numpy as np
@@ -32,10 +33,35 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     light)` itself (not a scene's frame), so a reference render that would draw the same frame
     again is not drawn: the truth mesh's when it is `gpu`, the front-only one when nothing can
     show through (`Style.shows_through`). `timings`, when given, receives each step's seconds (the
-    metric timing table of the performance experiment)."""
+    metric timing table of the performance experiment; the tone step overlaps the others)."""
+    clock = _Clock(timings)
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        # The tone group reads the image alone: it runs beside the GL renders and the line
+        # metrics, which stay on this thread (the context's); its columns come first, as before.
+        tone = pool.submit(_tone, image, profile, clock) if "tone" in metrics else None
+        row = _geometry_groups(renderer, gpu, truth_gpu, image, style, camera, light, metrics=metrics,
+                               tolerance_px=tolerance_px, line_threshold=line_threshold, clock=clock,
+                               image_is_render=image_is_render)
+        return {k: float(v) for k, v in {**(tone.result() if tone else {}), **row}.items()}
+
+
+def _tone(image: np.ndarray, profile: dict | None, clock: _Clock) -> dict[str, float]:
+    """The tone group: ink statistics of the image against the reference profile."""
     from toolkit.evaluation.references import describe_tone, load_profile, score
 
-    clock = _Clock(timings)
+    with clock("tone: features, histogram, likeness"):
+        tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render
+        profile = profile or load_profile(None)
+        row = score(tone, profile)
+        if profile.get("targets"):  # paintings a style is tuned towards (evaluation.targets)
+            row.update(likeness_to(tone["features"], profile["targets"], profile))
+    return row
+
+
+def _geometry_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
+                     metrics: tuple[str, ...], tolerance_px: float, line_threshold: float, clock: _Clock,
+                     image_is_render: bool) -> dict[str, float]:
+    """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak."""
     row: dict[str, float] = {}
     with clock("truth buffers (GL + readback)"):
         truth = renderer.gbuffer(truth_gpu, camera)
@@ -53,13 +79,6 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
             lines_only = renderer.render(gpu, style.updated(interior=False), camera, light)
         with clock("ink density of the lines"):
             density, _ = ev.ink_density(lines_only)
-    if "tone" in metrics:
-        with clock("tone: features, histogram, likeness"):
-            tone, _, _ = describe_tone(image)  # strokes are measured on the edges-only render below
-            profile = profile or load_profile(None)
-            row.update(score(tone, profile))
-            if profile.get("targets"):  # paintings a style is tuned towards (evaluation.targets)
-                row.update(likeness_to(tone["features"], profile["targets"], profile))
     if "strokes" in metrics:
         with clock("strokes: skeleton, counts"):
             row.update(ev.strokes(density, threshold=line_threshold))
@@ -85,7 +104,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
             front = image if same else renderer.render(gpu, style, camera, light, front_only=True)
         with clock("leak: difference"):
             row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
-    return {k: float(v) for k, v in row.items()}
+    return row
 
 
 class _Clock:
