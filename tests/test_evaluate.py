@@ -296,6 +296,25 @@ def test_thinning_is_shared_within_one_block_for_equal_pixels_only(monkeypatch):
     assert len(calls) == 3
 
 
+def test_opencv_morphology_equals_scipys_defaults_up_to_the_border():
+    # grow/shrink (OpenCV) replaced SciPy's binary_dilation/erosion and edge_softness's 5 x 5
+    # range SciPy's maximum/minimum_filter: the same pixels, also where the mask touches the
+    # border (SciPy treats outside pixels as off; its grey filters reflect).
+    import cv2
+    from scipy import ndimage
+
+    rng = np.random.default_rng(9)
+    mask = rng.random((45, 55)) < 0.4
+    mask[0, :] = mask[:, -1] = True
+    for iterations in (1, 3):
+        assert np.array_equal(ev.grow(mask, iterations), ndimage.binary_dilation(mask, iterations=iterations))
+        assert np.array_equal(ev.shrink(mask, iterations), ndimage.binary_erosion(mask, iterations=iterations))
+    density = rng.random((45, 55)).astype(np.float32)
+    square = np.ones((5, 5), np.uint8)
+    assert np.array_equal(cv2.dilate(density, square, borderType=cv2.BORDER_REFLECT), ndimage.maximum_filter(density, 5))
+    assert np.array_equal(cv2.erode(density, square, borderType=cv2.BORDER_REFLECT), ndimage.minimum_filter(density, 5))
+
+
 def test_a_frame_leaks_nothing_against_itself():
     image = np.random.default_rng(4).integers(0, 256, (20, 30, 3)).astype(np.uint8)
     mask = np.ones((20, 30), bool)

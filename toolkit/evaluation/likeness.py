@@ -75,9 +75,9 @@ def edge_softness(density: np.ndarray, valid: np.ndarray) -> float:
     """Median width in px of ink boundaries: local contrast (5 x 5 range) over gradient
     magnitude, on the 1-px ring around density >= SOLID where the contrast exceeds 0.2.
     About 1 for a hard edge, larger for ink that fades into the paper."""
-    solid = density >= SOLID
     import cv2
 
+    solid = density >= SOLID
     ring = valid & (ev.grow(solid) ^ ev.shrink(solid))
     # The 5 x 5 range by OpenCV's grey dilation and erosion: SciPy's maximum/minimum_filter
     # with their 'reflect' border, the same values

@@ -239,23 +239,23 @@ def thin(ink: np.ndarray) -> np.ndarray:
 
 
 def grow(mask: np.ndarray, iterations: int = 1) -> np.ndarray:
-    """Binary dilation by the 4-connected cross, `iterations` times, nothing beyond the border:
-    SciPy's binary_dilation's defaults (the same pixels), by OpenCV at a third of its time."""
-    import cv2
-
-    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    return cv2.dilate(mask.astype(np.uint8), cross, iterations=iterations, borderType=cv2.BORDER_CONSTANT,
-                      borderValue=0).astype(bool)
+    """Binary dilation by the 4-connected cross, `iterations` times, nothing set beyond the
+    border: SciPy's binary_dilation with its defaults (the same pixels), by OpenCV."""
+    return _cross_morphology("dilate", mask, iterations)
 
 
 def shrink(mask: np.ndarray, iterations: int = 1) -> np.ndarray:
-    """Binary erosion by the 4-connected cross with off pixels beyond the border (SciPy's
-    binary_erosion's defaults: the same pixels), by OpenCV."""
+    """Binary erosion by the 4-connected cross, off pixels beyond the border: SciPy's
+    binary_erosion with its defaults (the same pixels), by OpenCV."""
+    return _cross_morphology("erode", mask, iterations)
+
+
+def _cross_morphology(operation: str, mask: np.ndarray, iterations: int) -> np.ndarray:
     import cv2
 
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    return cv2.erode(mask.astype(np.uint8), cross, iterations=iterations, borderType=cv2.BORDER_CONSTANT,
-                     borderValue=0).astype(bool)
+    return getattr(cv2, operation)(mask.astype(np.uint8), cross, iterations=iterations,
+                                   borderType=cv2.BORDER_CONSTANT, borderValue=0).astype(bool)
 
 
 def _neighbours(skeleton: np.ndarray) -> np.ndarray:
