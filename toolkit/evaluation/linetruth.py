@@ -15,6 +15,7 @@ vertex normals, so a mesh whose vertices are shared across sharp edges keeps its
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -62,6 +63,12 @@ class EdgeTable:
     adjacent: np.ndarray
     normals: np.ndarray
     centroids: np.ndarray
+
+    @cached_property  # per mesh, not per view: 2.5M edges on the 855k airplane
+    def manifold_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The two faces of each manifold edge and whether they are oriented inconsistently."""
+        manifold = self.count == 2
+        return self.faces[manifold, 0], self.faces[manifold, 1], self.flipped[manifold]
 
 
 _EDGE_TABLES: dict[str, EdgeTable] = {}  # by mesh content: the runner scores one truth mesh many times
@@ -288,9 +295,8 @@ def agreement(renderer, mesh: Mesh, camera: Camera, *, crease_angle: float = 60.
 
 def _fold_faces(table: EdgeTable, facing: np.ndarray) -> np.ndarray:
     """(M,) bool: faces with a contour edge (a neighbour turned the other way)."""
-    manifold = table.count == 2
-    f0, f1 = table.faces[manifold, 0], table.faces[manifold, 1]
-    turn = (facing[f0] != facing[f1]) ^ table.flipped[manifold]
+    f0, f1, flipped = table.manifold_pairs
+    turn = (facing[f0] != facing[f1]) ^ flipped
     out = np.zeros(len(facing), bool)
     out[f0[turn]] = out[f1[turn]] = True
     return out
