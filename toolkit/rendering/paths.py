@@ -84,7 +84,7 @@ def _smooth(points: np.ndarray, line: np.ndarray, passes: int = 2) -> np.ndarray
         # Every point's average with its array neighbours, as slices (5x faster than gathering
         # the inner points' neighbours), kept for the inner points: the same values.
         average = (points[:-2] + 2 * points[1:-1] + points[2:]) / 4
-        smoothed[1:-1][inner] = average[inner]
+        np.copyto(smoothed[1:-1], average, where=inner[:, None])
         points = smoothed
     return points
 
