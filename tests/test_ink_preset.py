@@ -88,6 +88,26 @@ def _circle(radius: float, spacing: float):
     return Polylines(p, p, ones, 4.0 * ones, ones, np.zeros(n, int))
 
 
+def test_polyline_smoothing_and_lengths_equal_their_definitions_exactly():
+    # _smooth averages each inner point with its neighbours by slices, _length takes vector
+    # lengths by explicit products: the values of the per-point gather and np.linalg.norm,
+    # bit for bit (stroke vertices did not move).
+    from toolkit.rendering.paths import _length, _smooth, _starts
+
+    rng = np.random.default_rng(12)
+    line = np.repeat(np.arange(40), rng.integers(1, 9, 40))
+    points = rng.normal(size=(len(line), 2)) * 300
+    first = _starts(line)
+    inner = np.flatnonzero(~(first | np.roll(first, -1)))
+    expected = points
+    for _ in range(2):
+        step = expected.copy()
+        step[inner] = (expected[inner - 1] + 2 * expected[inner] + expected[inner + 1]) / 4
+        expected = step
+    assert np.array_equal(_smooth(points, line), expected)
+    assert np.array_equal(_length(points), np.linalg.norm(points, axis=1))
+
+
 def test_dense_strokes_are_tessellated_every_half_pixel_on_the_same_outline():
     # The 855k airplane's contour points lie 0.05 px apart: 87k stroke triangles (path.frag 42 ms
     # a frame) for the pixels that 9k cover. Points under MIN_STEP_PX along a stroke are skipped.
