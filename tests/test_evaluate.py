@@ -274,9 +274,10 @@ def test_nearest_line_of_each_covered_contour_pixel_is_scipys_feature_transform(
             lines = canvas.astype(bool)
         labels = measure.label(lines, connectivity=2)
         dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-        near = dist <= 2.0
-        assert np.array_equal(near, ev.within(lines, 2.0))
-        assert np.array_equal(ev._nearest_labels(labels, np.nonzero(near), 2.0), labels[iy, ix][near])
+        tolerance = (1.5, 2.0, 3.0)[trial % 3]
+        near = dist <= tolerance
+        assert np.array_equal(near, ev.within(lines, tolerance))
+        assert np.array_equal(ev._nearest_labels(labels, np.nonzero(near), tolerance), labels[iy, ix][near])
 
 
 def test_thinning_is_shared_within_one_block_for_equal_pixels_only(monkeypatch):
