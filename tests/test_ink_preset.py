@@ -89,10 +89,11 @@ def _circle(radius: float, spacing: float):
 
 
 def test_polyline_smoothing_and_lengths_equal_their_definitions_exactly():
-    # _smooth averages each inner point with its neighbours by slices, _length takes vector
+    # _smooth averages each inner point with its neighbours by slices, vector_lengths takes vector
     # lengths by explicit products: the values of the per-point gather and np.linalg.norm,
     # bit for bit (stroke vertices did not move).
-    from toolkit.rendering.paths import _length, _smooth, _starts
+    from toolkit.mesh.core import vector_lengths
+    from toolkit.rendering.paths import _smooth, _starts
 
     rng = np.random.default_rng(12)
     line = np.repeat(np.arange(40), rng.integers(1, 9, 40))
@@ -105,7 +106,9 @@ def test_polyline_smoothing_and_lengths_equal_their_definitions_exactly():
         step[inner] = (expected[inner - 1] + 2 * expected[inner] + expected[inner + 1]) / 4
         expected = step
     assert np.array_equal(_smooth(points, line), expected)
-    assert np.array_equal(_length(points), np.linalg.norm(points, axis=1))
+    assert np.array_equal(vector_lengths(points), np.linalg.norm(points, axis=1))
+    normals = rng.normal(size=(50, 4, 3))  # curved_edges' (K, 4, 3) normals, the line truth's (M, 3)
+    assert np.array_equal(vector_lengths(normals), np.linalg.norm(normals, axis=2))
 
 
 def test_dense_strokes_are_tessellated_every_half_pixel_on_the_same_outline():

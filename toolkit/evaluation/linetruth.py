@@ -21,7 +21,7 @@ import numpy as np
 
 from toolkit.camera import Camera
 from toolkit.evaluation.metrics import bounding_slices
-from toolkit.mesh.core import Mesh, face_normals
+from toolkit.mesh.core import Mesh, face_normals, vector_lengths
 from toolkit.mesh.edges import mesh_edges
 
 DEPTH_JUMP = 0.02  # relative depth step beyond the surface's own slope: an occlusion
@@ -226,8 +226,7 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     towards = np.einsum("ij,ij->i", normals, to_eye)
     facing = towards > 0
     folds = _fold_faces(table, facing)
-    x, y, z = to_eye.T  # |to_eye| as norm computes it (the same values), not row by row: 3x faster
-    cos_view = np.abs(towards) / np.maximum(np.sqrt(x * x + y * y + z * z), 1e-30)
+    cos_view = np.abs(towards) / np.maximum(vector_lengths(to_eye), 1e-30)
     # Per face, then gathered per pixel: a face spans many pixels (the same values, 8 ms less).
     nz_face = np.clip(cos_view, 0.1, 1.0)
     sin_face = np.sqrt(1.0 - nz_face * nz_face)

@@ -38,15 +38,14 @@ def seal_mask(image: np.ndarray, *, min_saturation: float = 0.35) -> np.ndarray:
     if image.ndim == 2:
         return np.zeros(image.shape, bool)
     candidates = _maybe_red(image, min_saturation)
-    red = np.zeros(image.shape[:2], np.uint8)
+    red = np.zeros(image.shape[:2], bool)
     if not candidates.any():
-        return red.astype(bool)
+        return red
     pixels = image[candidates][:, None]  # HSV is per pixel: the same values as on the whole image
     rgb = pixels.astype(np.float32) / 255.0 if image.dtype == np.uint8 else pixels.astype(np.float32)
     hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[:, 0]  # h in degrees [0, 360), s and v in [0, 1]
     red[candidates] = ((hsv[:, 0] < 0.05 * 360) | (hsv[:, 0] > 0.92 * 360)) & (hsv[:, 1] > min_saturation) & (hsv[:, 2] > 0.2)
-    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-    return cv2.dilate(red, cross, iterations=2).astype(bool)
+    return grow(red, 2)
 
 
 def _maybe_red(image: np.ndarray, min_saturation: float) -> np.ndarray:

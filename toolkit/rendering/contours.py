@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from toolkit.mesh.core import Mesh, face_normals
+from toolkit.mesh.core import Mesh, face_normals, vector_lengths
 from toolkit.mesh.edges import Edges, mesh_edges
 
 
@@ -117,8 +117,7 @@ def curved_edges(graph: EdgeGraph, a: np.ndarray, b: np.ndarray, *,
     points = ((1 - t) ** 3 * p0[:, None] + 3 * (1 - t) ** 2 * t * b1[:, None] + 3 * (1 - t) * t ** 2 * b2[:, None]
               + t ** 3 * p1[:, None])
     normals = (1 - t) * n0[:, None] + t * n1[:, None]
-    x, y, z = normals[..., 0], normals[..., 1], normals[..., 2]  # norm's products and sums, per axis: 3x faster
-    return points, normals / np.maximum(np.sqrt(x * x + y * y + z * z), 1e-12)[..., None]
+    return points, normals / np.maximum(vector_lengths(normals), 1e-12)[..., None]
 
 
 def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.ndarray:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolkit.mesh.core import vector_lengths
 from toolkit.rendering.contours import CURVE_SAMPLES, EdgeGraph, chains, curved_edges, line_edges
 from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
@@ -96,16 +97,10 @@ def _profile(t: np.ndarray, taper: float) -> np.ndarray:
     return 1 - taper + taper * shape
 
 
-def _length(v: np.ndarray) -> np.ndarray:
-    """Lengths of (N, 2) vectors: np.linalg.norm(v, axis=1)'s values (the same two products and
-    one sum) at a third of its time, whose reduction over a 2-long axis runs row by row."""
-    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])
-
-
 def _arc_length(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Arc length of each point from its polyline's start, and each polyline's total (per point)."""
     first = _starts(line)
-    step = np.r_[0.0, _length(np.diff(points, axis=0))]
+    step = np.r_[0.0, vector_lengths(np.diff(points, axis=0))]
     step[first] = 0.0
     total = np.cumsum(step)
     s = total - total[np.flatnonzero(first)][np.cumsum(first) - 1]
@@ -233,7 +228,7 @@ def _thin_strokes(thin: ThinParts, to_eye: np.ndarray, to_clip: np.ndarray, size
     line = np.repeat(np.arange(len(thin.spines)), thin.spines.shape[1])
     near, far = depth_range
     fade = np.clip((depth - near) / max(far - near, 1e-9), 0, 1)
-    lines = Polylines(centre, centre, depth, np.maximum(_length(a - b), scale),
+    lines = Polylines(centre, centre, depth, np.maximum(vector_lengths(a - b), scale),
                       1 - np.clip(2.0 * style.atmosphere * fade, 0, 0.8), line)
     index = np.flatnonzero(np.bincount(line, w <= 0)[line] == 0)
     return lines.take(index, np.unique(line[index], return_inverse=True)[1].reshape(-1))
@@ -267,7 +262,7 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray
     ahead = np.where(last, np.arange(len(p)), np.arange(len(p)) + 1)
     behind = np.where(first, np.arange(len(p)), np.arange(len(p)) - 1)
     tangent = p[ahead] - p[behind]
-    tangent /= np.maximum(_length(tangent), 1e-9)[:, None]
+    tangent /= np.maximum(vector_lengths(tangent), 1e-9)[:, None]
     normal = np.c_[-tangent[:, 1], tangent[:, 0]]
     w = lines.width * _profile(t, taper)
     half = (0.5 * w + 0.75)[:, None]  # + the antialiasing ramp of path.frag
