@@ -39,9 +39,9 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
         # The tone group reads the image alone: it runs beside the GL renders and the line
         # metrics, which stay on this thread (the context's); its columns come first, as before.
         tone = pool.submit(_tone, image, profile, clock) if "tone" in metrics else None
-        row = _geometry_groups(renderer, gpu, truth_gpu, image, style, camera, light, metrics=metrics,
-                               tolerance_px=tolerance_px, line_threshold=line_threshold, clock=clock,
-                               image_is_render=image_is_render)
+        row = _gl_groups(renderer, gpu, truth_gpu, image, style, camera, light, metrics=metrics,
+                         tolerance_px=tolerance_px, line_threshold=line_threshold, clock=clock,
+                         image_is_render=image_is_render)
         return {k: float(v) for k, v in {**(tone.result() if tone else {}), **row}.items()}
 
 
@@ -58,9 +58,9 @@ def _tone(image: np.ndarray, profile: dict | None, clock: _Clock) -> dict[str, f
     return row
 
 
-def _geometry_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
-                     metrics: tuple[str, ...], tolerance_px: float, line_threshold: float, clock: _Clock,
-                     image_is_render: bool) -> dict[str, float]:
+def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
+               metrics: tuple[str, ...], tolerance_px: float, line_threshold: float, clock: _Clock,
+               image_is_render: bool) -> dict[str, float]:
     """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak."""
     row: dict[str, float] = {}
     with clock("truth buffers (GL + readback)"):
