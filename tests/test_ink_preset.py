@@ -111,6 +111,25 @@ def test_polyline_smoothing_and_lengths_equal_their_definitions_exactly():
     assert np.array_equal(vector_lengths(normals), np.linalg.norm(normals, axis=2))
 
 
+def test_row_gathers_and_rowwise_ops_equal_numpy_indexing_and_broadcasting_exactly():
+    # The stroke geometry gathers (N, 2)/(N, 3) rows by np.take and scales rows component by
+    # component (NumPy's fancy indexing and broadcasting over short rows loop row by row): the
+    # same values, bit for bit, negative indices, empty and 2-D selections and 3-D arrays included.
+    from toolkit.mesh.core import rows, rowwise
+
+    rng = np.random.default_rng(5)
+    for shape in ((300, 2), (300, 3), (4, 300, 3)):
+        v = rng.normal(size=shape) * 10.0 ** rng.integers(-3, 4, size=shape)
+        s = rng.normal(size=shape[:-1])
+        assert np.array_equal(rowwise(np.divide, v, s), v / s[..., None])
+        assert np.array_equal(rowwise(np.multiply, v, s), v * s[..., None])
+        index = rng.integers(-shape[0], shape[0], 500)
+        assert np.array_equal(rows(v, index), v[index])
+        assert rows(v, np.zeros(0, int)).shape == v[np.zeros(0, int)].shape
+        pairs = rng.integers(0, shape[0], (50, 2))  # (K, 2) ids of (P, 3) rows: segments' ends
+        assert np.array_equal(rows(v, pairs), v[pairs])
+
+
 def test_dense_strokes_are_tessellated_every_half_pixel_on_the_same_outline():
     # The 855k airplane's contour points lie 0.05 px apart: 87k stroke triangles (path.frag 42 ms
     # a frame) for the pixels that 9k cover. Points under MIN_STEP_PX along a stroke are skipped.
@@ -276,16 +295,16 @@ def test_smooth_contour_edges_follow_the_round_surface_not_the_polygon():
     graph = edge_graph(get_mesh("sphere-482"))
     radius = np.linalg.norm(graph.positions, axis=1).mean()  # vertices lie on the sphere
     a, b = graph.ends[:, 0], graph.ends[:, 1]
-    curve, _ = curved_edges(graph, a, b, crease_angle=60.0)
-    t = (np.arange(CURVE_SAMPLES) / CURVE_SAMPLES)[None, :, None]
-    chord = (1 - t) * graph.positions[a][:, None] + t * graph.positions[b][:, None]
-    curve_error = np.abs(np.linalg.norm(curve[:, 1:], axis=2) - radius).mean()
-    chord_error = np.abs(np.linalg.norm(chord[:, 1:], axis=2) - radius).mean()
+    curve, _ = curved_edges(graph, a, b, crease_angle=60.0)  # (sample, edge, 3)
+    t = (np.arange(CURVE_SAMPLES) / CURVE_SAMPLES)[:, None, None]
+    chord = (1 - t) * graph.positions[a][None] + t * graph.positions[b][None]
+    curve_error = np.abs(np.linalg.norm(curve[1:], axis=2) - radius).mean()
+    chord_error = np.abs(np.linalg.norm(chord[1:], axis=2) - radius).mean()
     assert curve_error < 0.25 * chord_error
     box = edge_graph(get_mesh("cartoon-airplane"))  # creases stay straight
     sharp = np.flatnonzero(box.dihedral_cos < np.cos(np.radians(60.0)))[:50]
     bent, _ = curved_edges(box, box.ends[sharp, 0], box.ends[sharp, 1], crease_angle=60.0)
-    straight = (1 - t) * box.positions[box.ends[sharp, 0]][:, None] + t * box.positions[box.ends[sharp, 1]][:, None]
+    straight = (1 - t) * box.positions[box.ends[sharp, 0]][None] + t * box.positions[box.ends[sharp, 1]][None]
     assert np.abs(bent - straight).max() < 1e-9
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from toolkit.camera import Camera
 from toolkit.evaluation.metrics import bounding_slices
-from toolkit.mesh.core import Mesh, face_normals, vector_lengths
+from toolkit.mesh.core import Mesh, face_normals, rows, vector_lengths
 from toolkit.mesh.edges import mesh_edges
 
 DEPTH_JUMP = 0.02  # relative depth step beyond the surface's own slope: an occlusion
@@ -202,7 +202,7 @@ def feature_edges(mesh: Mesh, eye: np.ndarray, *, crease_angle: float) -> tuple[
     contour = manifold & ((facing[f0] != facing[f1]) ^ table.flipped)
     border = ~manifold
     keep = crease | contour | border
-    segments = np.concatenate([table.positions[table.ends[keep]].astype(np.float32), table.intersections])
+    segments = np.concatenate([rows(table.positions, table.ends[keep]).astype(np.float32), table.intersections])
     is_crease = np.concatenate([(crease & ~contour)[keep], np.ones(len(table.intersections), bool)])
     return segments, is_crease
 
@@ -264,7 +264,7 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
             turned[maybe] = ~_adjacent(table.adjacent, fp[maybe], fq[maybe], len(facing))
             _mark(contour[p_at], at[turned])
             if shift == 1:
-                bent = np.einsum("ij,ij->i", n_view[fp], n_view[fq]) < cos_limit
+                bent = np.einsum("ij,ij->i", rows(n_view, fp), rows(n_view, fq)) < cos_limit
                 _mark(crease[p_at], at[bent | (table.component[fp] != table.component[fq])])
     # Where the box was cut by the growing margin rather than the frame, its edge pixels are
     # off the object: the frame-border rule (`inside`) only ever applies at the real frame.

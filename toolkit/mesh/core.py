@@ -92,6 +92,23 @@ def vector_lengths(v: np.ndarray) -> np.ndarray:
     return np.sqrt(total)
 
 
+def rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """a[index] for integer `index` along the first axis: the same rows, by np.take, which copies
+    them whole; NumPy's fancy indexing of (N, 2) or (N, 3) arrays copies element by element
+    (4-10x slower on per-frame arrays)."""
+    return np.take(a, index, axis=0)
+
+
+def rowwise(op: np.ufunc, v: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """op(v, s[..., None]): each vector of `v` (last axis) with its scalar of `s`, one component
+    at a time (the same values: broadcasting a scalar over 2- or 3-long rows loops row by row,
+    3x slower)."""
+    out = np.empty(v.shape, np.result_type(v, s))
+    for k in range(v.shape[-1]):
+        op(v[..., k], s, out=out[..., k])
+    return out
+
+
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit face normals (M, 3), float64; zero-area faces give a zero vector."""
     tri = vertices[faces].astype(np.float64)

@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from toolkit.mesh.core import Mesh, face_normals, vector_lengths
+from toolkit.mesh.core import Mesh, face_normals, rows, rowwise, vector_lengths
 from toolkit.mesh.edges import Edges, mesh_edges
 
 
@@ -105,19 +105,24 @@ def curved_edges(graph: EdgeGraph, a: np.ndarray, b: np.ndarray, *,
     CURVE_SAMPLES per edge from a (b excluded), and each point's normal: smooth edges (dihedral
     below `crease_angle`) become PN-triangle cubic edge curves (Vlachos et al. 2001: tangents at
     both ends perpendicular to their normals), so a 482-vertex sphere's strokes follow its round
-    silhouette, not its polygon; creases and boundaries stay straight. (K, CURVE_SAMPLES, 3) each."""
-    p0, p1 = graph.positions[a], graph.positions[b]
-    n0, n1 = graph.normals[a], graph.normals[b]
+    silhouette, not its polygon; creases and boundaries stay straight. (CURVE_SAMPLES, K, 3)
+    each, sample by sample: each sample's (K, 3) points in one pass over whole arrays (an array
+    of samples per edge, (K, CURVE_SAMPLES, 3), broadcast 3-long rows: 5x the time)."""
+    p0, p1 = rows(graph.positions, a), rows(graph.positions, b)
+    n0, n1 = rows(graph.normals, a), rows(graph.normals, b)
     edges = graph.edge_of(a, b)
-    smooth = ((graph.faces[edges, 1] >= 0) & (graph.dihedral_cos[edges] > np.cos(np.radians(crease_angle))))[:, None]
-    w01 = np.einsum("ij,ij->i", p1 - p0, n0)[:, None] * smooth
-    w10 = np.einsum("ij,ij->i", p0 - p1, n1)[:, None] * smooth
-    b1, b2 = (2 * p0 + p1 - w01 * n0) / 3, (2 * p1 + p0 - w10 * n1) / 3
-    t = (np.arange(CURVE_SAMPLES) / CURVE_SAMPLES)[None, :, None]
-    points = ((1 - t) ** 3 * p0[:, None] + 3 * (1 - t) ** 2 * t * b1[:, None] + 3 * (1 - t) * t ** 2 * b2[:, None]
-              + t ** 3 * p1[:, None])
-    normals = (1 - t) * n0[:, None] + t * n1[:, None]
-    return points, normals / np.maximum(vector_lengths(normals), 1e-12)[..., None]
+    smooth = (graph.faces[edges, 1] >= 0) & (graph.dihedral_cos[edges] > np.cos(np.radians(crease_angle)))
+    w01 = np.einsum("ij,ij->i", p1 - p0, n0) * smooth
+    w10 = np.einsum("ij,ij->i", p0 - p1, n1) * smooth
+    b1 = (2 * p0 + p1 - rowwise(np.multiply, n0, w01)) / 3
+    b2 = (2 * p1 + p0 - rowwise(np.multiply, n1, w10)) / 3
+    points = np.empty((CURVE_SAMPLES, len(a), 3))
+    normals = np.empty((CURVE_SAMPLES, len(a), 3))
+    for k in range(CURVE_SAMPLES):  # Bernstein weights of t = k / CURVE_SAMPLES: exact dyadic numbers
+        t = k / CURVE_SAMPLES
+        points[k] = (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * b1 + 3 * (1 - t) * t ** 2 * b2 + t ** 3 * p1
+        normals[k] = (1 - t) * n0 + t * n1
+    return points, rowwise(np.divide, normals, np.maximum(vector_lengths(normals), 1e-12))
 
 
 def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.ndarray:

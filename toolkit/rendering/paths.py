@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolkit.mesh.core import vector_lengths
+from toolkit.mesh.core import rows, rowwise, vector_lengths
 from toolkit.rendering.contours import CURVE_SAMPLES, EdgeGraph, chains, curved_edges, line_edges
 from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
@@ -63,7 +63,7 @@ class Polylines:
 
     def take(self, index: np.ndarray, line: np.ndarray) -> Polylines:
         """The points at `index`, renumbered into polylines `line`."""
-        return Polylines(self.points[index], self.on_mesh[index], self.depth[index], self.width[index],
+        return Polylines(rows(self.points, index), rows(self.on_mesh, index), self.depth[index], self.width[index],
                          self.ink[index], line)
 
 
@@ -162,13 +162,20 @@ def _contour_strokes(graph: EdgeGraph, linked: tuple[np.ndarray, np.ndarray], to
     pair = np.flatnonzero(chain[1:] == chain[:-1])  # edges within chains
     curve, normal = curved_edges(graph, ids[pair], ids[pair + 1], crease_angle=style.crease_angle)
     ends = np.flatnonzero(np.r_[chain[1:] != chain[:-1], True])  # each chain's last vertex
-    order = np.argsort(np.r_[np.repeat(pair, CURVE_SAMPLES) + np.tile(np.arange(CURVE_SAMPLES), len(pair))
-                             / CURVE_SAMPLES, ends], kind="stable")
-    points = np.concatenate([curve.reshape(-1, 3), graph.positions[ids[ends]]])[order]
-    normals = np.concatenate([normal.reshape(-1, 3), graph.normals[ids[ends]]])[order]
-    owner = np.r_[np.repeat(ids[pair], CURVE_SAMPLES), ids[ends]][order]   # the chain vertex at or before
-    at_vertex = np.r_[np.tile(np.arange(CURVE_SAMPLES) == 0, len(pair)), np.ones(len(ends), bool)][order]
-    line = np.r_[np.repeat(chain[pair], CURVE_SAMPLES), chain[ends]][order]
+    # Chain vertex j becomes its edge's CURVE_SAMPLES points (j starts an edge) or itself (j
+    # ends its chain), in chain order: where each lands, then one gather of every point.
+    count = np.ones(len(ids), np.int64)
+    count[pair] = CURVE_SAMPLES
+    start = np.cumsum(count) - count
+    source = np.empty(int(start[-1] + count[-1]), np.int64)  # index into the samples, then the ends
+    source[(start[pair] + np.arange(CURVE_SAMPLES)[:, None]).reshape(-1)] = np.arange(curve.shape[0] * len(pair))
+    source[start[ends]] = curve.shape[0] * len(pair) + np.arange(len(ends))
+    points = rows(np.concatenate([curve.reshape(-1, 3), rows(graph.positions, ids[ends])]), source)
+    normals = rows(np.concatenate([normal.reshape(-1, 3), rows(graph.normals, ids[ends])]), source)
+    owner = np.repeat(ids, count)   # the chain vertex at or before
+    at_vertex = np.zeros(len(source), bool)
+    at_vertex[start] = True
+    line = np.repeat(chain, count)
     pixels, depth, w = _project(points, to_eye, to_clip, size)
     keep = np.bincount(line, w <= 0, minlength=n_chains)[line] == 0   # chains reaching behind the camera go
     near, far = depth_range
@@ -261,17 +268,22 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray
     last[-1] = True
     ahead = np.where(last, np.arange(len(p)), np.arange(len(p)) + 1)
     behind = np.where(first, np.arange(len(p)), np.arange(len(p)) - 1)
-    tangent = p[ahead] - p[behind]
-    tangent /= np.maximum(vector_lengths(tangent), 1e-9)[:, None]
-    normal = np.c_[-tangent[:, 1], tangent[:, 0]]
+    tangent = rows(p, ahead) - rows(p, behind)
+    tangent = rowwise(np.divide, tangent, np.maximum(vector_lengths(tangent), 1e-9))
     w = lines.width * _profile(t, taper)
-    half = (0.5 * w + 0.75)[:, None]  # + the antialiasing ramp of path.frag
+    half = 0.5 * w + 0.75  # + the antialiasing ramp of path.frag
+    # Across the stroke: the tangent turned a quarter (-ty, tx), half a width each side.
+    across = (-tangent[:, 1] * half, tangent[:, 0] * half)
     u = s / (48.0 * scale)
-    common = np.c_[lines.on_mesh, lines.depth, np.zeros(len(p)), u, t, w, lines.ink]
     vertices = np.empty((len(p), 2, VERTEX_FLOATS), np.float32)  # point k: left 2k, right 2k + 1
-    vertices[:, 0, :2], vertices[:, 1, :2] = p + normal * half, p - normal * half
-    vertices[:, :, 2:] = common[:, None, :]
-    vertices[:, 0, 5], vertices[:, 1, 5] = 1.0, -1.0
+    left, right = vertices[:, 0], vertices[:, 1]
+    for axis in (0, 1):  # column by column: each a pass over whole arrays ((N, 2) rows loop row by row)
+        left[:, axis], right[:, axis] = p[:, axis] + across[axis], p[:, axis] - across[axis]
+    shared = ((2, lines.on_mesh[:, 0]), (3, lines.on_mesh[:, 1]), (4, lines.depth), (6, u), (7, t), (8, w), (9, lines.ink))
+    for side, sign in ((left, 1.0), (right, -1.0)):
+        side[:, 5] = sign
+        for column, value in shared:
+            side[:, column] = value
     i = 2 * np.flatnonzero(~last)  # a segment from each point but a stroke's last
     quads = np.stack([i, i + 1, i + 2, i + 1, i + 3, i + 2], axis=1)  # left k, right k, left k+1, ...
     return vertices.reshape(-1, VERTEX_FLOATS), quads.reshape(-1).astype(np.int32)
