@@ -197,7 +197,7 @@ def feature_edges(mesh: Mesh, eye: np.ndarray, *, crease_angle: float) -> tuple[
     manifold = table.count == 2
     f0, f1 = table.faces[:, 0], np.maximum(table.faces[:, 1], 0)
     sign = np.where(table.flipped, -1.0, 1.0)
-    cos = np.einsum("ij,ij->i", normals[f0], normals[f1]) * sign
+    cos = np.einsum("ij,ij->i", rows(normals, f0), rows(normals, f1)) * sign
     crease = manifold & (cos < np.cos(np.radians(crease_angle)))
     contour = manifold & ((facing[f0] != facing[f1]) ^ table.flipped)
     border = ~manifold
