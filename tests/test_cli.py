@@ -146,14 +146,14 @@ def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
     assert (args.mesh, args.width, args.func.__name__) == ("bunny", 64, "cmd_render")
 
 
-@pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2 toolkit.cli.run"),
-                                                    ("ink", "skimage scipy toolkit.cli.run")])
+@pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2 toolkit.cli.run logging"),
+                                                    ("ink", "skimage scipy toolkit.cli.run logging")])
 def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, preset, unwanted):
     # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
     # for one blur) at every start, 0.58 s against 0.36 s from the texture cache. The ink preset
     # imported SciPy for the screen hull and the thin-part search of a closed mesh: 0.77 s -> 0.51.
     # The PNG writer imported OpenCV (50 ms of a 0.54 s faithful start); the ink preset's screen
-    # hull still takes it.
+    # hull still takes it. Setting up the loggers imported logging (7 ms) for commands that log nothing.
     import subprocess
     import sys
 
@@ -164,3 +164,19 @@ def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tm
         proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "x.png")], capture_output=True, text=True,
                               check=True)
     assert proc.stdout.strip().splitlines()[-1] == "MODULES:"
+
+
+@pytest.mark.parametrize(("flags", "shown"), [([], False), (["-v"], True), (["-v", "-q"], False)])
+def test_verbosity_reaches_the_preprocessing_log_made_after_it_was_set(tmp_path, flags, shown):
+    # The loggers are configured when the first is made (toolkit.log), so a command that logs
+    # nothing does not import logging; -v must still show each step as a "sumie: " line.
+    import subprocess
+    import sys
+
+    code = ("import sys; from toolkit.cli.main import main; "
+            "sys.exit(main(sys.argv[1:]))")
+    out = tmp_path / "cow.ply"
+    proc = subprocess.run([sys.executable, "-c", code, *flags, "preprocess", "cow", str(out), "--step",
+                           "decimate:ratio=0.5", "--no-cache"], capture_output=True, text=True, check=True)
+    steps = [line for line in proc.stderr.splitlines() if line.startswith("sumie: decimate: ")]
+    assert len(steps) == (1 if shown else 0), proc.stderr

@@ -151,14 +151,8 @@ def check_size(width: int, height: int) -> None:
 
 def configure_logging(verbose: int, quiet: bool) -> None:
     """The toolkit's loggers ("sumie.*") to stderr: warnings by default, -v info, -vv debug, -q errors."""
-    import logging
+    from toolkit import log
 
-    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
-    logger = logging.getLogger("sumie")
-    logger.setLevel(level)
-    if not logger.handlers:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("sumie: %(message)s"))
-        logger.addHandler(handler)
+    log.configure(verbose, quiet)
     if quiet:
         warnings.simplefilter("ignore")

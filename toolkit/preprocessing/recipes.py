@@ -5,7 +5,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import logging
 import math
 import time
 from dataclasses import asdict, replace
@@ -16,12 +15,13 @@ import numpy as np
 from toolkit.cache import cache_dir, source_hash
 from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
+from toolkit.log import logger
 from toolkit.mesh.core import Mesh
 from toolkit.mesh.store import load_npz, save_npz
 from toolkit.preprocessing import quality
 from toolkit.preprocessing.operations import OPS, PARAMS, Step, StepReport
 
-log = logging.getLogger("sumie.preprocess")
+log = logger("preprocess")
 
 RECIPES: dict[str, list[Step]] = {
     # The dissertation's low-poly failures (sphere-482, cartoon-airplane): repair, then a
