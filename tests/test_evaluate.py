@@ -316,6 +316,23 @@ def test_opencv_morphology_equals_scipys_defaults_up_to_the_border():
     assert np.array_equal(cv2.erode(density, square, borderType=cv2.BORDER_REFLECT), ndimage.minimum_filter(density, 5))
 
 
+def test_uniform_lbp_gives_scikit_images_codes(references_dir):
+    # The likeness texture features' LBP runs as whole-array steps instead of skimage's
+    # per-pixel loop (24 of 68 ms of a frame's tone features): the same codes on noise, flat,
+    # two-level, one-row and one-column images and on paintings, borders included.
+    from skimage import feature
+
+    from toolkit.evaluation.likeness import uniform_lbp
+
+    rng = np.random.default_rng(21)
+    images = [rng.integers(0, 256, (37, 53)), rng.integers(0, 3, (40, 41)) * 100, np.full((9, 12), 7),
+              rng.integers(0, 256, (1, 9)), rng.integers(0, 256, (9, 1)), rng.integers(250, 256, (30, 20))]
+    images = [i.astype(np.uint8) for i in images]
+    images += [(ev.grey(read_image(p)) * 255).astype(np.uint8) for p in sorted(references_dir.glob("*.jpg"))[:3]]
+    for image in images:
+        assert np.array_equal(uniform_lbp(image), feature.local_binary_pattern(image, 8, 1, method="uniform"))
+
+
 def test_a_frame_leaks_nothing_against_itself():
     image = np.random.default_rng(4).integers(0, 256, (20, 30, 3)).astype(np.uint8)
     mask = np.ones((20, 30), bool)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
-from skimage import feature, morphology
+from skimage import morphology
 
 from toolkit.evaluation import metrics as ev
 
@@ -96,10 +96,43 @@ def _texture(grey: np.ndarray, inked: np.ndarray) -> dict[str, float]:
         return {"lbp_nonuniform": 0.0, "lbp_entropy": 0.0}
     box = ev.bounding_slices(inked, 2)  # LBP (R = 1) reads 1 px around the pixels it counts
     grey, inked = grey[box], inked[box]
-    codes = feature.local_binary_pattern((grey * 255).astype(np.uint8), 8, 1, method="uniform")
-    hist = np.bincount(codes[inked].astype(int), minlength=10)[:10] / inked.sum()
+    codes = uniform_lbp((grey * 255).astype(np.uint8))
+    hist = np.bincount(codes[inked], minlength=10)[:10] / inked.sum()
     nz = hist[hist > 0]
     return {"lbp_nonuniform": float(hist[9]), "lbp_entropy": float(-(nz * np.log2(nz)).sum())}
+
+
+def uniform_lbp(image: np.ndarray) -> np.ndarray:
+    """Uniform LBP codes (P = 8, R = 1; 0-8 ones in a pattern with at most two changes, else 9)
+    of a uint8 image: skimage.feature.local_binary_pattern(image, 8, 1, "uniform")'s codes, equal
+    (tested), as whole-array steps; skimage's per-pixel loop took 24 of the 68 ms of a frame's
+    tone features. Its sampling is kept exactly: the points at 2 pi i / 8 rounded to 5 decimals,
+    bilinear with zeros outside (the diagonals' weights follow each row's and column's own
+    rounding), a point at or above the centre a one, changes counted without wrapping around."""
+    h, w = image.shape
+    centre = image.astype(np.float64)
+    padded = np.zeros((h + 2, w + 2))
+    padded[1:-1, 1:-1] = centre
+
+    def moved(dy: int, dx: int) -> np.ndarray:  # out[r, c] = image[r + dy, c + dx], 0 outside
+        return padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+
+    angles = 2 * np.pi * np.arange(8) / 8
+    rp, cp = np.round(-np.sin(angles), 5), np.round(np.cos(angles), 5)
+    bits = []
+    for dy, dx in zip(rp, cp):
+        if dy == round(dy) and dx == round(dx):
+            sample = moved(int(dy), int(dx))
+        else:
+            r, c = np.arange(h) + dy, np.arange(w) + dx
+            oy, ox = int(np.floor(dy)), int(np.floor(dx))
+            dr, dc = (r - np.floor(r))[:, None], (c - np.floor(c))[None, :]
+            top = (1 - dc) * moved(oy, ox) + dc * moved(oy, ox + 1)
+            bottom = (1 - dc) * moved(oy + 1, ox) + dc * moved(oy + 1, ox + 1)
+            sample = (1 - dr) * top + dr * bottom
+        bits.append((sample - centre >= 0).view(np.uint8))
+    changes = sum(bits[i] ^ bits[i + 1] for i in range(7))
+    return np.where(changes <= 2, sum(bits), np.uint8(9)).astype(np.intp)
 
 
 def _composition(density: np.ndarray, valid: np.ndarray, *, grid: int = 4) -> dict[str, float]:
