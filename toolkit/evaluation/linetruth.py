@@ -316,5 +316,5 @@ def _pair_slices(ndim: int, axis: int, shift: int) -> tuple[tuple[slice, ...], t
 
 def _mark(view: np.ndarray, flat: np.ndarray) -> None:
     """Set the pixels of `view` (a 2-D slice of a larger array) at C-order flat indices `flat`."""
-    rows, cols = np.divmod(flat, view.shape[1])
-    view[rows, cols] = True
+    row, col = np.divmod(flat, view.shape[1])
+    view[row, col] = True
