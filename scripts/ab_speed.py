@@ -3,10 +3,12 @@
 
 Per round and version: start-up (`sumie render sphere-482`, faithful and ink, against a bare
 moderngl process), frame ms (`bench_meshes`, 1024x768) of faithful, full and ink on the bunny,
-bamboo and the 855k airplane, and the metric total of one 1024x768 bunny render. Reported: each
-version's medians and the median of the rounds' head/base ratios.
+bamboo and the 855k airplane, the metric total of one 1024x768 bunny render, and the CPU parts
+(process CPU ms of the ink preset's stroke geometry and of a frame's tone features). Reported:
+each version's medians and the median of the rounds' head/base ratios.
 
 Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out results/performance/same_vm]
+       [--parts-only]  (the CPU parts alone: the ink preset's stroke geometry, a frame's tone features)
 """
 
 from __future__ import annotations
@@ -35,6 +37,33 @@ for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", 
     for row in bench_meshes({list(MESHES)!r}, style, Camera(), Light(), 1024, 768, frames=8, warmup=2):
         out[f"{{row['mesh']}} {{name}}"] = row["median_ms"]
 print("RESULT " + json.dumps(out))"""
+# The CPU parts alone, in process CPU seconds (median of 9 calls): the ink preset's stroke
+# geometry per mesh and a bunny frame's tone features, whose changes a frame's or the metric
+# call's wall time (GL and the VM's noise) can hide.
+PARTS = f"""import json, statistics, time
+import numpy as np
+from toolkit.camera import Camera, Light
+from toolkit.evaluation.references import describe_tone
+from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.gl import create_context
+from toolkit.rendering.presets import preset_style
+from toolkit.rendering.renderer import Renderer, SceneObject
+from toolkit.rendering.style import Style
+def cpu_ms(f):
+    f()
+    times = []
+    for _ in range(9):
+        start = time.process_time(); f(); times.append(time.process_time() - start)
+    return statistics.median(times) * 1e3
+renderer, ink, out = Renderer(create_context(), 1024, 768), preset_style("ink"), {{}}
+for name in {list(MESHES)!r}:
+    obj = SceneObject(renderer.upload(get_mesh(name)), ink, np.eye(4))
+    out[f"{{name}} ink strokes CPU"] = cpu_ms(lambda: renderer._stroke_vertices([obj], Camera(), Light(), ink))
+bunny = renderer.upload(get_mesh("bunny"))
+for label, style in (("faithful", Style()), ("ink", ink)):
+    image = renderer.render(bunny, style, Camera())
+    out[f"bunny {{label}} tone features CPU"] = cpu_ms(lambda: describe_tone(image))
+print("RESULT " + json.dumps(out))"""
 METRICS = f"""import json, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
 from performance import metric_timings, metric_total
@@ -53,8 +82,12 @@ def result(code: str, tree: Path) -> dict[str, float]:
     return json.loads(next(x for x in proc.stdout.splitlines() if x.startswith("RESULT ")).split(" ", 1)[1])
 
 
-def one_round(tree: Path, tmp: str) -> dict[str, float]:
-    """Every measurement of one version once (start-up as a ratio to a bare process run beside it)."""
+def one_round(tree: Path, tmp: str, parts_only: bool = False) -> dict[str, float]:
+    """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
+    `parts_only`: the CPU parts alone."""
+    parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
+    if parts_only:
+        return parts
     render = [sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]
     bare = wall([sys.executable, "-c", BARE], tree)
     row = {"start-up faithful x bare": wall([*render, "--preset", "faithful"], tree) / bare,
@@ -65,7 +98,7 @@ def one_round(tree: Path, tmp: str) -> dict[str, float]:
         for style in ("full", "ink"):
             row[f"{mesh} {style} x faithful"] = frames[f"{mesh} {style}"] / frames[f"{mesh} faithful"]
     row.update({f"{k} ms": v for k, v in result(METRICS, tree).items()})
-    return row
+    return {**row, **parts}
 
 
 def main() -> None:
@@ -73,6 +106,7 @@ def main() -> None:
     parser.add_argument("base")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "performance" / "same_vm")
+    parser.add_argument("--parts-only", action="store_true", help="only the CPU parts (stroke geometry, tone features)")
     args = parser.parse_args()
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()
@@ -83,11 +117,11 @@ def main() -> None:
         try:
             trees = {"base": base_tree, "head": ROOT}
             for tree in trees.values():  # caches and bytecode first
-                one_round(tree, tmp)
+                one_round(tree, tmp, args.parts_only)
             rounds = {"base": [], "head": []}
             for _ in range(args.rounds):
                 for name, tree in trees.items():
-                    rounds[name].append(one_round(tree, tmp))
+                    rounds[name].append(one_round(tree, tmp, args.parts_only))
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT, check=True)
     keys = list(rounds["head"][0])
@@ -97,10 +131,11 @@ def main() -> None:
                                                                                           rounds["base"]))}
             for k in keys]
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / f"ab_{args.base[:7]}_{head}"
+    stem = args.out / f"ab_{args.base[:7]}_{head}{'_parts' if args.parts_only else ''}"
     stem.with_suffix(".json").write_text(json.dumps({"base": args.base, "head": head, "rounds": rounds}, indent=1))
     lines = [f"# {head} against {args.base[:7]}, {args.rounds} interleaved rounds "
-             f"(`.venv/bin/python scripts/ab_speed.py {args.base[:7]} --rounds {args.rounds}`)", "",
+             f"(`.venv/bin/python scripts/ab_speed.py {args.base[:7]} --rounds {args.rounds}"
+             f"{' --parts-only' if args.parts_only else ''}`)", "",
              "| measure | base | head | head / base (median of rounds) |", "|---|---:|---:|---:|"]
     lines += [f"| {r['measure']} | {r['base']:.2f} | {r['head']:.2f} | {r['head / base (median of rounds)']:.3f} |"
               for r in rows]
