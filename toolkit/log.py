@@ -18,7 +18,7 @@ def configure(verbose: int, quiet: bool) -> None:
     global _verbosity
     _verbosity = (verbose, quiet)
     if "logging" in sys.modules:
-        _apply()
+        _apply(verbose, quiet)
 
 
 def logger(name: str) -> logging.Logger:
@@ -26,14 +26,13 @@ def logger(name: str) -> logging.Logger:
     import logging
 
     if _verbosity is not None:
-        _apply()
+        _apply(*_verbosity)
     return logging.getLogger(f"sumie.{name}")
 
 
-def _apply() -> None:
+def _apply(verbose: int, quiet: bool) -> None:
     import logging
 
-    verbose, quiet = _verbosity
     root = logging.getLogger("sumie")
     root.setLevel(logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)])
     if not root.handlers:
