@@ -56,6 +56,33 @@ def test_chains_link_edges_into_paths_and_loops():
     assert ids.tolist() == [1, 2, 3, 9, 5, 3] and chain.tolist() == [0, 0, 1, 1, 1, 1]
 
 
+def test_chains_of_every_length_come_out_whole_in_walking_order():
+    # The pointer jumping stops once a doubling brings no half-edge to its path's end, and the
+    # loops' lowest-edge search once nothing lowers: paths and loops of lengths around powers of
+    # two, edges shuffled and turned at random, must still come out as whole walks.
+    rng = np.random.default_rng(17)
+    path_lengths, loop_lengths = [1, 2, 3, 4, 5, 8, 9, 16, 17, 33, 100, 257], [3, 4, 5, 8, 9, 31, 64, 65, 130]
+    walks, ends, start = [], [], 0
+    for length, closed in [(n, False) for n in path_lengths] + [(n, True) for n in loop_lengths]:
+        ids = rng.permutation(np.arange(start, start + length + (0 if closed else 1)))
+        start += len(ids)
+        walk = np.r_[ids, ids[:1]] if closed else ids
+        walks.append((walk.tolist(), closed))
+        ends += [[a, b] if rng.random() < 0.5 else [b, a] for a, b in zip(walk[:-1], walk[1:])]
+    ends = np.array(ends)[rng.permutation(len(ends))]
+    found = _chain_list(ends)
+    assert len(found) == len(walks) and sum(len(c) - 1 for c in found) == len(ends)
+    assert [c[0] == c[-1] for c in found] == [False] * len(path_lengths) + [True] * len(loop_lengths)
+    for chain in found:
+        walk, closed = next(w for w in walks if chain[1] in w[0])
+        if closed:  # the same cycle, from some point, one way or the other
+            cycle = walk[:-1]
+            k = cycle.index(chain[0])
+            assert chain[:-1].tolist() in (cycle[k:] + cycle[:k], (cycle[k::-1] + cycle[:k:-1]))
+        else:
+            assert chain.tolist() in (walk, walk[::-1])
+
+
 def test_contour_edges_of_a_sphere_form_one_closed_silhouette():
     graph = edge_graph(get_mesh("sphere-482"))
     edges = line_edges(graph, np.array([0.0, 0.0, 5.0]), crease_angle=60.0)

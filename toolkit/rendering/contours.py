@@ -191,13 +191,23 @@ def _open_chains(starts: np.ndarray, rank: np.ndarray, last: np.ndarray, dist: n
 
 
 def _jump_to_ends(succ: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Pointer jumping: each half-edge's last half-edge and distance to it (on a loop, where
-    `steps` doublings left it: succ of that is still >= 0)."""
+    """Pointer jumping: each half-edge's last half-edge and distance to it (on a loop, some
+    half-edge of the loop: succ of that is still >= 0), at most `steps` doublings.
+
+    It stops once a doubling brings no half-edge to its end: path distances run 0, 1, 2 ... up
+    its path, so after j doublings one at a distance beyond 2^j means one at 2^j + 1, which the
+    next doubling would bring there; every path's values are then final."""
     half = np.arange(len(succ))
     last = np.where(succ >= 0, succ, half)
     dist = (succ >= 0).astype(np.int64)
+    at_end = -1
     for _ in range(steps):
-        dist = dist + dist[last]
+        ahead = dist[last]  # 0 only where `last` is an end
+        now = int(np.count_nonzero(ahead == 0))
+        if now == at_end:
+            break
+        at_end = now
+        dist = dist + ahead
         last = last[last]
     return last, dist
 
@@ -211,9 +221,15 @@ def _loops(members: np.ndarray, succ: np.ndarray, flat: np.ndarray, steps: int) 
     low_edge[members], low_half[members] = members // 2, members
     jump = succ.copy()
     for _ in range(steps):                           # each directed loop's lowest edge and half-edge
-        low_edge[members] = np.minimum(low_edge[members], low_edge[jump[members]])
-        low_half[members] = np.minimum(low_half[members], low_half[jump[members]])
-        jump[members] = jump[jump[members]]
+        ahead = jump[members]
+        edge_now, half_now = low_edge[members], low_half[members]
+        edge_next, half_next = np.minimum(edge_now, low_edge[ahead]), np.minimum(half_now, low_half[ahead])
+        # Nothing lowered: each value is at most the one a jump ahead, so constant around every
+        # cycle of the jump, and of its square: a fixed point, as the remaining steps would reach.
+        if np.array_equal(edge_next, edge_now) and np.array_equal(half_next, half_now):
+            break
+        low_edge[members], low_half[members] = edge_next, half_next
+        jump[members] = jump[ahead]
     edge = low_edge[members]
     start = 2 * edge + (flat[2 * edge + 1] < flat[2 * edge])  # leaving the smaller end
     keep = low_half[members] == low_half[start]
