@@ -38,8 +38,8 @@ for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", 
         out[f"{{row['mesh']}} {{name}}"] = row["median_ms"]
 print("RESULT " + json.dumps(out))"""
 # The CPU parts alone, in process CPU seconds (median of 9 calls): the ink preset's stroke
-# geometry per mesh and a bunny frame's tone features, whose changes a frame's or the metric
-# call's wall time (GL and the VM's noise) can hide.
+# geometry per mesh (and its edge graph's one build) and a bunny frame's tone features, whose
+# changes a frame's or the metric call's wall time (GL and the VM's noise) can hide.
 PARTS = f"""import json, statistics, time
 import numpy as np
 from toolkit.camera import Camera, Light
@@ -58,6 +58,9 @@ def cpu_ms(f):
 renderer, ink, out = Renderer(create_context(), 1024, 768), preset_style("ink"), {{}}
 for name in {list(MESHES)!r}:
     obj = SceneObject(renderer.upload(get_mesh(name)), ink, np.eye(4))
+    start = time.process_time()
+    obj.gpu.edge_graph  # built once per mesh, at its first ink frame
+    out[f"{{name}} edge graph build CPU"] = (time.process_time() - start) * 1e3
     out[f"{{name}} ink strokes CPU"] = cpu_ms(lambda: renderer._stroke_vertices([obj], Camera(), Light(), ink))
 bunny = renderer.upload(get_mesh("bunny"))
 for label, style in (("faithful", Style()), ("ink", ink)):

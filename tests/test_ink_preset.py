@@ -157,6 +157,32 @@ def test_row_gathers_and_rowwise_ops_equal_numpy_indexing_and_broadcasting_exact
         assert np.array_equal(rows(v, pairs), v[pairs])
 
 
+def test_edge_graph_normals_and_centroids_equal_their_definitions_exactly():
+    # Built by np.take, component-wise scaling and bincount (2x faster on the 855k airplane):
+    # np.add.at's area-weighted sums, np.linalg.norm's normalisation and the corner mean, bit for bit.
+    from toolkit.mesh.core import face_normals
+
+    for name in ("sphere-482", "cartoon-airplane", "bone"):
+        mesh = get_mesh(name)
+        graph = edge_graph(mesh)
+        positions, corners = graph.positions, graph.corners
+        tri = positions[corners]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        normals = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+        assert np.array_equal(graph.face_normals, normals)
+        areas = np.linalg.norm(n, axis=1)
+        summed = np.zeros_like(positions)
+        for k in range(3):
+            np.add.at(summed, corners[:, k], normals * areas[:, None])
+        summed /= np.maximum(np.linalg.norm(summed, axis=1, keepdims=True), 1e-12)
+        assert np.array_equal(graph.normals, summed)
+        assert np.array_equal(graph.centroids, tri.mean(axis=1))
+        vertex_tri = mesh.vertices[mesh.faces].astype(np.float64)
+        n = np.cross(vertex_tri[:, 1] - vertex_tri[:, 0], vertex_tri[:, 2] - vertex_tri[:, 0])
+        assert np.array_equal(face_normals(mesh.vertices, mesh.faces),
+                              n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30))
+
+
 def test_dense_strokes_are_tessellated_every_half_pixel_on_the_same_outline():
     # The 855k airplane's contour points lie 0.05 px apart: 87k stroke triangles (path.frag 42 ms
     # a frame) for the pixels that 9k cover. Points under MIN_STEP_PX along a stroke are skipped.

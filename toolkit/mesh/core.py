@@ -111,9 +111,9 @@ def rowwise(op: np.ufunc, v: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit face normals (M, 3), float64; zero-area faces give a zero vector."""
-    tri = vertices[faces].astype(np.float64)
+    tri = rows(vertices, faces).astype(np.float64)
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    return rowwise(np.divide, n, np.maximum(vector_lengths(n), 1e-30))
 
 
 def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -83,17 +83,18 @@ def edge_graph(mesh: Mesh) -> EdgeGraph:
     two = edges.count == 2
     faces = np.stack([edges.faces[:, 0], np.where(two, edges.faces[:, 1], -1)], axis=1)
     normals = face_normals(positions, corners)
-    areas = np.linalg.norm(np.cross(positions[corners[:, 1]] - positions[corners[:, 0]],
-                                    positions[corners[:, 2]] - positions[corners[:, 0]]), axis=1)
-    at_positions = np.zeros_like(positions)
-    for k in range(3):
-        np.add.at(at_positions, corners[:, k], normals * areas[:, None])
-    at_positions /= np.maximum(np.linalg.norm(at_positions, axis=1, keepdims=True), 1e-12)
+    # Built once per mesh, but 1.7M faces on the 855k airplane: rows gathered by np.take, scaled
+    # by component, sums by bincount in np.add.at's order (corner 0 of every face, then 1, 2).
+    p0, p1, p2 = (rows(positions, corners[:, k]) for k in range(3))
+    weighted = rowwise(np.multiply, normals, vector_lengths(np.cross(p1 - p0, p2 - p0)))
+    at = corners.T.reshape(-1)
+    at_positions = np.stack([np.bincount(at, np.tile(weighted[:, c], 3), minlength=len(positions))
+                             for c in range(3)], axis=1)
+    at_positions = rowwise(np.divide, at_positions, np.maximum(vector_lengths(at_positions), 1e-12))
     f0, f1 = faces[:, 0], np.maximum(faces[:, 1], 0)
-    cos = np.where(two, np.einsum("ij,ij->i", normals[f0], normals[f1]), 1.0)
+    cos = np.where(two, np.einsum("ij,ij->i", rows(normals, f0), rows(normals, f1)), 1.0)
     flipped = edges.flipped & two
-    return EdgeGraph(edges, at_positions, faces, normals, positions[corners].mean(axis=1),
-                     np.where(flipped, -cos, cos))
+    return EdgeGraph(edges, at_positions, faces, normals, (p0 + p1 + p2) / 3, np.where(flipped, -cos, cos))
 
 
 CURVE_SAMPLES = 4  # points per smooth contour edge (the edge's ends included once)
