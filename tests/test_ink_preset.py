@@ -134,7 +134,7 @@ def test_polyline_smoothing_and_lengths_equal_their_definitions_exactly():
         expected = step
     assert np.array_equal(_smooth(points, line), expected)
     assert np.array_equal(vector_lengths(points), np.linalg.norm(points, axis=1))
-    normals = rng.normal(size=(50, 4, 3))  # curved_edges' (K, 4, 3) normals, the line truth's (M, 3)
+    normals = rng.normal(size=(4, 50, 3))  # curved_edges' (4, K, 3) normals, the line truth's (M, 3)
     assert np.array_equal(vector_lengths(normals), np.linalg.norm(normals, axis=2))
 
 

@@ -109,11 +109,15 @@ def rowwise(op: np.ufunc, v: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out
 
 
+def unit_vectors(v: np.ndarray, floor: float = 1e-30) -> np.ndarray:
+    """Vectors (last axis) divided by their lengths, at least `floor` (a zero vector stays zero)."""
+    return rowwise(np.divide, v, np.maximum(vector_lengths(v), floor))
+
+
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit face normals (M, 3), float64; zero-area faces give a zero vector."""
     tri = rows(vertices, faces).astype(np.float64)
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    return rowwise(np.divide, n, np.maximum(vector_lengths(n), 1e-30))
+    return unit_vectors(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
 
 
 def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from toolkit.mesh.core import Mesh, face_normals, rows, rowwise, vector_lengths
+from toolkit.mesh.core import Mesh, rows, rowwise, unit_vectors, vector_lengths
 from toolkit.mesh.edges import Edges, mesh_edges
 
 
@@ -82,15 +82,16 @@ def edge_graph(mesh: Mesh) -> EdgeGraph:
     positions, corners = edges.positions, edges.corners
     two = edges.count == 2
     faces = np.stack([edges.faces[:, 0], np.where(two, edges.faces[:, 1], -1)], axis=1)
-    normals = face_normals(positions, corners)
-    # Built once per mesh, but 1.7M faces on the 855k airplane: rows gathered by np.take, scaled
-    # by component, sums by bincount in np.add.at's order (corner 0 of every face, then 1, 2).
+    # Built once per mesh, but 1.7M faces on the 855k airplane: rows gathered once by np.take,
+    # one cross product for the face normals (face_normals' values) and the area weights, sums
+    # by bincount in np.add.at's order (corner 0 of every face, then 1, 2).
     p0, p1, p2 = (rows(positions, corners[:, k]) for k in range(3))
-    weighted = rowwise(np.multiply, normals, vector_lengths(np.cross(p1 - p0, p2 - p0)))
+    cross = np.cross(p1 - p0, p2 - p0)
+    normals = unit_vectors(cross)
+    weighted = rowwise(np.multiply, normals, vector_lengths(cross))
     at = corners.T.reshape(-1)
-    at_positions = np.stack([np.bincount(at, np.tile(weighted[:, c], 3), minlength=len(positions))
-                             for c in range(3)], axis=1)
-    at_positions = rowwise(np.divide, at_positions, np.maximum(vector_lengths(at_positions), 1e-12))
+    at_positions = unit_vectors(np.stack([np.bincount(at, np.tile(weighted[:, c], 3), minlength=len(positions))
+                                          for c in range(3)], axis=1), 1e-12)
     f0, f1 = faces[:, 0], np.maximum(faces[:, 1], 0)
     cos = np.where(two, np.einsum("ij,ij->i", rows(normals, f0), rows(normals, f1)), 1.0)
     flipped = edges.flipped & two
@@ -123,7 +124,7 @@ def curved_edges(graph: EdgeGraph, a: np.ndarray, b: np.ndarray, *,
         t = k / CURVE_SAMPLES
         points[k] = (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * b1 + 3 * (1 - t) * t ** 2 * b2 + t ** 3 * p1
         normals[k] = (1 - t) * n0 + t * n1
-    return points, rowwise(np.divide, normals, np.maximum(vector_lengths(normals), 1e-12))
+    return points, unit_vectors(normals, 1e-12)
 
 
 def line_edges(graph: EdgeGraph, eye: np.ndarray, *, crease_angle: float) -> np.ndarray:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolkit.mesh.core import rows, rowwise, vector_lengths
+from toolkit.mesh.core import rows, unit_vectors, vector_lengths
 from toolkit.rendering.contours import CURVE_SAMPLES, EdgeGraph, chains, curved_edges, line_edges
 from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
@@ -167,9 +167,10 @@ def _contour_strokes(graph: EdgeGraph, linked: tuple[np.ndarray, np.ndarray], to
     count = np.ones(len(ids), np.int64)
     count[pair] = CURVE_SAMPLES
     start = np.cumsum(count) - count
+    samples = CURVE_SAMPLES * len(pair)
     source = np.empty(int(start[-1] + count[-1]), np.int64)  # index into the samples, then the ends
-    source[(start[pair] + np.arange(CURVE_SAMPLES)[:, None]).reshape(-1)] = np.arange(curve.shape[0] * len(pair))
-    source[start[ends]] = curve.shape[0] * len(pair) + np.arange(len(ends))
+    source[(start[pair] + np.arange(CURVE_SAMPLES)[:, None]).reshape(-1)] = np.arange(samples)
+    source[start[ends]] = samples + np.arange(len(ends))
     points = rows(np.concatenate([curve.reshape(-1, 3), rows(graph.positions, ids[ends])]), source)
     normals = rows(np.concatenate([normal.reshape(-1, 3), rows(graph.normals, ids[ends])]), source)
     owner = np.repeat(ids, count)   # the chain vertex at or before
@@ -269,7 +270,7 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray
     ahead = np.where(last, np.arange(len(p)), np.arange(len(p)) + 1)
     behind = np.where(first, np.arange(len(p)), np.arange(len(p)) - 1)
     tangent = rows(p, ahead) - rows(p, behind)
-    tangent = rowwise(np.divide, tangent, np.maximum(vector_lengths(tangent), 1e-9))
+    tangent = unit_vectors(tangent, 1e-9)
     w = lines.width * _profile(t, taper)
     half = 0.5 * w + 0.75  # + the antialiasing ramp of path.frag
     # Across the stroke: the tangent turned a quarter (-ty, tx), half a width each side.
@@ -279,7 +280,8 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray
     left, right = vertices[:, 0], vertices[:, 1]
     for axis in (0, 1):  # column by column: each a pass over whole arrays ((N, 2) rows loop row by row)
         left[:, axis], right[:, axis] = p[:, axis] + across[axis], p[:, axis] - across[axis]
-    shared = ((2, lines.on_mesh[:, 0]), (3, lines.on_mesh[:, 1]), (4, lines.depth), (6, u), (7, t), (8, w), (9, lines.ink))
+    shared = ((2, lines.on_mesh[:, 0]), (3, lines.on_mesh[:, 1]), (4, lines.depth), (6, u), (7, t), (8, w),
+              (9, lines.ink))
     for side, sign in ((left, 1.0), (right, -1.0)):
         side[:, 5] = sign
         for column, value in shared:
