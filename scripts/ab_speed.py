@@ -9,6 +9,7 @@ each version's medians and the median of the rounds' head/base ratios.
 
 Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out results/performance/same_vm]
        [--parts-only]  (the CPU parts alone: the ink preset's stroke geometry, a frame's tone features)
+       [--startup-only]  (start-up alone: each process STARTS times a round, their medians' ratios)
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from performance import BARE, FULL, installed_env
 
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = ("bunny", "bamboo", "cartoon-airplane-855k")
+STARTS = 3  # processes of each kind per round with --startup-only
 # Run inside each version's tree (its toolkit on the path): only APIs both versions have.
 FRAMES = f"""import json
 from toolkit.camera import Camera, Light
@@ -85,16 +87,29 @@ def result(code: str, tree: Path) -> dict[str, float]:
     return json.loads(next(x for x in proc.stdout.splitlines() if x.startswith("RESULT ")).split(" ", 1)[1])
 
 
-def one_round(tree: Path, tmp: str, parts_only: bool = False) -> dict[str, float]:
-    """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
-    `parts_only`: the CPU parts alone."""
-    parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
-    if parts_only:
-        return parts
+def startup(tree: Path, tmp: str, starts: int) -> dict[str, float]:
+    """`sumie render sphere-482` (faithful, ink) as a ratio to a bare moderngl process; each of the
+    three processes run `starts` times, interleaved, their medians compared."""
     render = [sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]
-    bare = wall([sys.executable, "-c", BARE], tree)
-    row = {"start-up faithful x bare": wall([*render, "--preset", "faithful"], tree) / bare,
-           "start-up ink x bare": wall([*render, "--preset", "ink"], tree) / bare}
+    commands = {"bare": [sys.executable, "-c", BARE], "faithful": [*render, "--preset", "faithful"],
+                "ink": [*render, "--preset", "ink"]}
+    times: dict[str, list[float]] = {name: [] for name in commands}
+    for _ in range(starts):
+        for name, cmd in commands.items():
+            times[name].append(wall(cmd, tree))
+    bare = statistics.median(times["bare"])
+    return {f"start-up {name} x bare": statistics.median(times[name]) / bare for name in ("faithful", "ink")}
+
+
+def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]:
+    """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
+    `only`: "parts" (the CPU parts) or "startup" (start-up, STARTS times) alone."""
+    if only == "startup":
+        return startup(tree, tmp, STARTS)
+    parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
+    if only == "parts":
+        return parts
+    row = startup(tree, tmp, 1)
     frames = result(FRAMES, tree)
     row.update({f"{k} ms": v for k, v in frames.items()})
     for mesh in MESHES:
@@ -109,7 +124,11 @@ def main() -> None:
     parser.add_argument("base")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "performance" / "same_vm")
-    parser.add_argument("--parts-only", action="store_true", help="only the CPU parts (stroke geometry, tone features)")
+    only = parser.add_mutually_exclusive_group()
+    only.add_argument("--parts-only", action="store_const", const="parts", dest="only",
+                      help="only the CPU parts (stroke geometry, tone features)")
+    only.add_argument("--startup-only", action="store_const", const="startup", dest="only",
+                      help=f"only start-up, each process {STARTS} times a round")
     args = parser.parse_args()
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()
@@ -120,11 +139,11 @@ def main() -> None:
         try:
             trees = {"base": base_tree, "head": ROOT}
             for tree in trees.values():  # caches and bytecode first
-                one_round(tree, tmp, args.parts_only)
+                one_round(tree, tmp, args.only)
             rounds = {"base": [], "head": []}
             for _ in range(args.rounds):
                 for name, tree in trees.items():
-                    rounds[name].append(one_round(tree, tmp, args.parts_only))
+                    rounds[name].append(one_round(tree, tmp, args.only))
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT, check=True)
     keys = list(rounds["head"][0])
@@ -134,11 +153,11 @@ def main() -> None:
                                                                                           rounds["base"]))}
             for k in keys]
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / f"ab_{args.base[:7]}_{head}{'_parts' if args.parts_only else ''}"
+    stem = args.out / f"ab_{args.base[:7]}_{head}{'_' + args.only if args.only else ''}"
     stem.with_suffix(".json").write_text(json.dumps({"base": args.base, "head": head, "rounds": rounds}, indent=1))
     lines = [f"# {head} against {args.base[:7]}, {args.rounds} interleaved rounds "
              f"(`.venv/bin/python scripts/ab_speed.py {args.base[:7]} --rounds {args.rounds}"
-             f"{' --parts-only' if args.parts_only else ''}`)", "",
+             f"{' --' + args.only + '-only' if args.only else ''}`)", "",
              "| measure | base | head | head / base (median of rounds) |", "|---|---:|---:|---:|"]
     lines += [f"| {r['measure']} | {r['base']:.2f} | {r['head']:.2f} | {r['head / base (median of rounds)']:.3f} |"
               for r in rows]

@@ -147,13 +147,13 @@ def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
 
 
 @pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2 toolkit.cli.run logging"),
-                                                    ("ink", "skimage scipy toolkit.cli.run logging")])
+                                                    ("ink", "skimage scipy cv2 toolkit.cli.run logging")])
 def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, preset, unwanted):
     # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
     # for one blur) at every start, 0.58 s against 0.36 s from the texture cache. The ink preset
     # imported SciPy for the screen hull and the thin-part search of a closed mesh: 0.77 s -> 0.51.
-    # The PNG writer imported OpenCV (50 ms of a 0.54 s faithful start); the ink preset's screen
-    # hull still takes it. Setting up the loggers imported logging (7 ms) for commands that log nothing.
+    # The PNG writer imported OpenCV (50 ms of a 0.54 s faithful start), and so did the ink
+    # preset's screen hull. Setting up the loggers imported logging (7 ms) for commands that log nothing.
     import subprocess
     import sys
 

@@ -333,3 +333,65 @@ def test_a_prepass_that_cannot_change_the_frame_is_skipped(gl, small_renderer, m
     small_renderer.render(gpu, blended, Camera())
     assert len(calls) == 1  # where blending shows the back, it still runs
     gpu.release()
+
+
+def _on_boundary(points: np.ndarray, polygon: np.ndarray, tolerance: float) -> np.ndarray:
+    """Whether each point lies within `tolerance` pixels of the closed polygon's edges."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    ab = b - a
+    t = np.clip(((points[:, None] - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0, 1)
+    return (np.linalg.norm(points[:, None] - (a + t[..., None] * ab), axis=-1) <= tolerance).any(axis=1)
+
+
+def _point_sets():
+    """Point sets a footprint can bring: noise, a disc's rim (every point a vertex), a grid
+    (collinear points on every side), repeats, a line, tiny sets, and projected meshes."""
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.region import footprint
+
+    rng = np.random.default_rng(7)
+    angle = rng.uniform(0, 2 * np.pi, 500)
+    grid = np.stack(np.meshgrid(np.arange(-3.0, 40), np.arange(5.0, 30)), -1).reshape(-1, 2)
+    yield "noise", rng.normal(300, 80, (20_000, 2))
+    yield "rim", np.c_[np.cos(angle), np.sin(angle)] * 200 + 256
+    yield "grid", grid
+    yield "repeats", np.repeat(rng.uniform(0, 50, (30, 2)), 4, axis=0)
+    yield "line", np.c_[np.arange(20.0), 2 * np.arange(20.0) + 1]
+    yield "two", np.array([[1.0, 2.0], [5.0, 3.0]])
+    for name in ("bunny", "cow", "cartoon-airplane", "sphere-482"):
+        vertices = get_mesh(name).vertices.astype(np.float64)
+        for yaw, pitch in ((30.0, 15.0), (0.0, 0.0), (90.0, 0.0), (240.0, 15.0), (0.0, 90.0)):
+            yield f"{name} {yaw} {pitch}", footprint(Camera(yaw=yaw, pitch=pitch), [vertices], 1024, 768).points
+
+
+def test_screen_hull_is_opencvs_polygon():
+    """The footprint's hull, by hand since OpenCV's import cost 50 ms of every ink start (a
+    Footprint's bands follow from it): the same vertices as cv2.convexHull (an independent
+    implementation, Sklansky's scan), counter-clockwise, every point inside; where a vertex is
+    one hull's alone it lies on the other's edge, within 1e-6 pixels (three points on a line
+    within rounding)."""
+    import cv2
+
+    from toolkit.rendering.region import convex_hull
+
+    for name, points in _point_sets():
+        mine = convex_hull(points)
+        theirs = cv2.convexHull(points.astype(np.float32)).reshape(-1, 2).astype(np.float64)
+        if len(theirs) < 3:  # cv2 returns the extreme points of a line or pair
+            assert len(mine) < 3, name
+            continue
+        assert len(mine) == len(set(map(tuple, mine))) >= 3, name
+        area = 0.5 * np.sum(mine[:, 0] * np.roll(mine[:, 1], -1) - np.roll(mine[:, 0], -1) * mine[:, 1])
+        assert area > 0, name  # counter-clockwise with y up, as cv2's
+        ours, others = set(map(tuple, mine)), set(map(tuple, theirs))
+        assert len(ours ^ others) <= 2, name
+        if ours - others:
+            assert _on_boundary(np.array(sorted(ours - others)), theirs, 1e-6).all(), name
+        if others - ours:
+            assert _on_boundary(np.array(sorted(others - ours)), mine, 1e-6).all(), name
+        # Every point inside: left of (or on) each counter-clockwise edge, within rounding.
+        a, b = mine, np.roll(mine, -1, axis=0)
+        p = points.astype(np.float32).astype(np.float64)
+        side = (b - a)[:, 0] * (p[:, None, 1] - a[:, 1]) - (b - a)[:, 1] * (p[:, None, 0] - a[:, 0])
+        assert side.min() >= -1e-6 * np.abs(p).max() ** 2, name

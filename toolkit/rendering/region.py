@@ -18,6 +18,9 @@ from toolkit.camera import Camera
 
 Rect = tuple[int, int, int, int]  # x, y, w, h in pixels, GL's bottom-left origin
 BANDS = 16
+FINE_DIRECTIONS = 64  # the second filter's polygon: few points of a mesh's silhouette lie outside it
+_ANGLES = np.arange(FINE_DIRECTIONS) * (2 * math.pi / FINE_DIRECTIONS)
+_COS, _SIN = np.cos(_ANGLES)[:, None], np.sin(_ANGLES)[:, None]
 
 
 @dataclass(frozen=True)
@@ -51,9 +54,7 @@ class Footprint:
         """The points' convex hull (K, 2) in order; None without points or with fewer than 3."""
         if self.points is None:
             return None
-        import cv2  # here, not at import: a frame without post passes never asks (cv2 takes 50 ms)
-
-        hull = cv2.convexHull(self.points.astype(np.float32)).reshape(-1, 2).astype(np.float64)
+        hull = convex_hull(self.points)
         return hull if len(hull) >= 3 else None
 
     def bands(self, margin: int, count: int = BANDS) -> list[Rect]:
@@ -100,3 +101,57 @@ def _hull_extent(hull: np.ndarray, y_lo: float, y_hi: float) -> tuple[float, flo
         xs.append(a[crosses, 0] + t * (b[crosses, 0] - a[crosses, 0]))
     xs = np.concatenate(xs)
     return (float(xs.min()), float(xs.max())) if len(xs) else (math.inf, -math.inf)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Vertices (K, 2) of the convex hull of (N, 2) points, counter-clockwise (y up), without
+    collinear ones; K < 3 for fewer than three points off one line. The points are rounded to
+    float32 first, as OpenCV's hull (the one this replaces) takes them, so both give the same
+    polygon (tested: the same vertices but where three lie on a line within rounding, and the
+    same scissor bands on 16,200 footprints).
+
+    By hand: OpenCV's or SciPy's hull costs its import (50 / 560 ms) at every ink render's
+    start. Points strictly inside a polygon of extreme points cannot be vertices (Akl and
+    Toussaint 1978): whole-array filters by an octagon, then a 64-gon, leave about a hundred of
+    the bunny's 28k for Andrew's monotone chain (1979), 1.9 ms against OpenCV's 2.6."""
+    x = points[:, 0].astype(np.float32).astype(np.float64)
+    y = points[:, 1].astype(np.float32).astype(np.float64)
+    if len(x) > 8:
+        plus, minus = x + y, x - y
+        corners = [x.argmax(), plus.argmax(), y.argmax(), minus.argmin(),
+                   x.argmin(), plus.argmin(), y.argmin(), minus.argmax()]
+        x, y = _outside(x, y, x[corners], y[corners])
+    if len(x) > FINE_DIRECTIONS:
+        corners = (_COS * x + _SIN * y).argmax(axis=1)
+        x, y = _outside(x, y, x[corners], y[corners])
+    order = np.lexsort((y, x))
+    ordered = list(zip(x[order].tolist(), y[order].tolist()))
+    lower, upper = _chain(ordered), _chain(ordered[::-1])
+    return np.array(lower[:-1] + upper[:-1], np.float64).reshape(-1, 2)
+
+
+def _outside(x: np.ndarray, y: np.ndarray, px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The points (x, y) not strictly inside the convex polygon (px, py), whose vertices run
+    counter-clockwise (repeats allowed). A point on an edge is kept; one within rounding of it
+    may go either way, which moves the hull by less than that rounding."""
+    distinct = (px != np.roll(px, -1)) | (py != np.roll(py, -1))
+    ax, ay = px[distinct], py[distinct]
+    if len(ax) < 3:
+        return x, y
+    dx, dy = np.roll(ax, -1) - ax, np.roll(ay, -1) - ay
+    inside = np.ones(len(x), bool)
+    for k in range(len(ax)):
+        inside &= dx[k] * (y - ay[k]) > dy[k] * (x - ax[k])
+    return x[~inside], y[~inside]
+
+
+def _chain(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """One half of Andrew's monotone chain: the hull's vertices from the first of the sorted
+    points to the last, turning left only (a right turn or a straight line drops the middle)."""
+    out: list[tuple[float, float]] = []
+    for x, y in points:
+        while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (y - out[-2][1])
+                                 <= (out[-1][1] - out[-2][1]) * (x - out[-2][0])):
+            out.pop()
+        out.append((x, y))
+    return out
