@@ -93,6 +93,25 @@ def test_the_egl_device_variable_picks_the_device_and_a_missing_one_is_one_error
         create_context()
 
 
+def test_a_context_names_its_gl_libraries_and_glcontexts_variables_still_override_them(monkeypatch):
+    # glcontext looked libGL and libEGL up by ctypes.util.find_library, which ran `ldconfig -p`
+    # twice in every process (6 ms of a 0.45 s start): the sonames are given instead.
+    import ctypes.util
+
+    from toolkit.rendering.gl import create_context
+
+    def no_lookup(name):
+        raise AssertionError(f"find_library({name!r}) called")
+
+    monkeypatch.setattr(ctypes.util, "find_library", no_lookup)
+    ctx = create_context()
+    assert ctx.version_code >= 330
+    ctx.release()
+    monkeypatch.setenv("GLCONTEXT_LINUX_LIBEGL", "libno-such-egl.so.9")
+    with pytest.raises(ToolkitError, match="cannot create a headless EGL context"):
+        create_context()
+
+
 @pytest.mark.parametrize("args, message", [
     (["--engine", "local", "--address", "tcp://127.0.0.1:9"], "--address and --egl-devices need --engine dask"),
     (["--engine", "dask", "--egl-devices", "0,0"], "expected distinct indices"),

@@ -10,6 +10,10 @@ import numpy as np
 from toolkit.errors import ToolkitError
 
 EGL_DEVICE_ENV = "SUMIE_EGL_DEVICE"  # which EGL device (GPU) this process renders on
+# The sonames the dynamic loader resolves (Mesa's and glvnd's alike). glcontext looks them up by
+# ctypes.util.find_library unless given, which runs `ldconfig -p` twice: 6 ms of every start.
+# Its $GLCONTEXT_LINUX_LIBGL / $GLCONTEXT_LINUX_LIBEGL still override them.
+LIBGL, LIBEGL = "libGL.so.1", "libEGL.so.1"
 
 
 def egl_device() -> int | None:
@@ -26,7 +30,7 @@ def create_context(device: int | None = None) -> moderngl.Context:
     """A standalone GL 3.3+ context through EGL on `device` (an EGL device index; default
     $SUMIE_EGL_DEVICE, else the first); a ToolkitError if the driver or device is missing."""
     device = egl_device() if device is None else device
-    options = {} if device is None else {"device_index": device}
+    options = {"libgl": LIBGL, "libegl": LIBEGL} | ({} if device is None else {"device_index": device})
     try:
         ctx = moderngl.create_context(standalone=True, backend="egl", require=330, **options)
     except Exception as exc:  # moderngl/glcontext raise plain Exceptions for missing EGL
