@@ -39,3 +39,16 @@ def test_cached_textures_equal_freshly_built_ones(tmp_path, monkeypatch):
         again = textures.built("paper", seed)
         assert np.array_equal(first, again) and np.array_equal(first, textures.catalogue(seed)["paper"]())
     assert not np.array_equal(textures.built("paper", 0), textures.built("paper", 3))
+
+
+def test_paper_mean_is_the_mean_over_pixels_exactly(gl):
+    # ink.frag's paper_mean uniform, now summed channel by channel: the same value as the mean
+    # over the (N, 3) pixel rows it replaced, bit for bit, for two seeds and an override.
+    from toolkit.rendering.texture_set import TextureSet
+
+    override = np.random.default_rng(3).integers(0, 256, (64, 32, 3), dtype=np.uint8)
+    for textures_, image in ((TextureSet(gl, None, 0), textures.built("paper", 0)),
+                             (TextureSet(gl, None, 5), textures.built("paper", 5)),
+                             (TextureSet(gl, {"paper": override}, 0), override)):
+        expected = tuple(float(c) for c in image.reshape(-1, 3).mean(axis=0) / 255)
+        assert textures_.paper_mean == expected

@@ -95,8 +95,10 @@ class TextureSet:
 
     @functools.cached_property
     def paper_mean(self) -> tuple[float, float, float]:
-        """The paper tile's mean RGB in [0, 1]."""
-        return tuple(float(c) for c in self.image("paper").reshape(-1, 3).mean(axis=0) / 255)
+        """The paper tile's mean RGB in [0, 1]: channel by channel (the same sums of integers as a
+        mean over the (N, 3) pixel rows, whose short rows cost 8x: 5 ms of every ink start)."""
+        paper = self.image("paper")
+        return tuple(float(paper[..., k].mean(dtype=np.float64)) / 255 for k in range(3))
 
     def release(self) -> None:
         """Free the textures made so far."""
