@@ -33,16 +33,15 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     light)` itself (not a scene's frame), so a reference render that would draw the same frame
     again is not drawn: the truth mesh's when it is `gpu`, the front-only one when nothing can
     show through (`Style.shows_through`). `timings`, when given, receives each step's seconds (the
-    metric timing table of the performance experiment; the tone step and the line truth run on
-    worker threads, beside the others)."""
+    metric timing table of the performance experiment; the tone step overlaps the others)."""
     clock = _Clock(timings)
-    with ThreadPoolExecutor(max_workers=2) as pool:
+    with ThreadPoolExecutor(max_workers=1) as pool:
         # The tone group reads the image alone: it runs beside the GL renders and the line
         # metrics, which stay on this thread (the context's); its columns come first, as before.
         tone = pool.submit(_tone, image, profile, clock) if "tone" in metrics else None
         row = _gl_groups(renderer, gpu, truth_gpu, image, style, camera, light, metrics=metrics,
                          tolerance_px=tolerance_px, line_threshold=line_threshold, clock=clock,
-                         image_is_render=image_is_render, pool=pool)
+                         image_is_render=image_is_render)
         return {k: float(v) for k, v in {**(tone.result() if tone else {}), **row}.items()}
 
 
@@ -61,13 +60,11 @@ def _tone(image: np.ndarray, profile: dict | None, clock: _Clock) -> dict[str, f
 
 def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                metrics: tuple[str, ...], tolerance_px: float, line_threshold: float, clock: _Clock,
-               image_is_render: bool, pool: ThreadPoolExecutor) -> dict[str, float]:
+               image_is_render: bool) -> dict[str, float]:
     """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak."""
     row: dict[str, float] = {}
     with clock("truth buffers (GL + readback)"):
         truth = renderer.gbuffer(truth_gpu, camera)
-    if "edges" in metrics:  # the line truth reads the truth buffers alone: on a worker, beside the renders below
-        truth_lines = pool.submit(_line_truth, truth, truth_gpu.mesh, camera, style, renderer.height, clock)
     cached = [truth] if gpu is truth_gpu else []
 
     def own_buffers():  # the rendered mesh's own buffers, drawn once and only when needed
@@ -86,9 +83,10 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
         with clock("strokes: skeleton, counts"):
             row.update(ev.strokes(density, threshold=line_threshold))
     if "edges" in metrics:
-        with clock("edges: drawn lines"):
+        with clock("edges: line truth"):
             lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
-        gt = truth_lines.result()
+            gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
+                             pixel_angle=camera.pixel_angle(renderer.height))
         with clock("edges: accuracy, continuity"):
             row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
             row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
@@ -107,13 +105,6 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
         with clock("leak: difference"):
             row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
     return row
-
-
-def _line_truth(truth, mesh, camera: Camera, style: Style, height: int, clock: _Clock):
-    """The image-space line truth of the truth buffers (`linetruth.image_lines`)."""
-    with clock("edges: line truth"):
-        return image_lines(truth.face_id, truth.depth, mesh, camera, crease_angle=style.crease_angle,
-                           pixel_angle=camera.pixel_angle(height))
 
 
 class _Clock:
