@@ -78,13 +78,20 @@ def test_a_cluster_worker_lost_mid_cell_is_retried_and_reported(tmp_path):
     assert len(retried) == 1 and "rescheduled on another worker" in retried[0], err
 
 
+def _a_context_opens() -> None:
+    """A GL 3.3+ context is made (and released) under the current environment."""
+    from toolkit.rendering.gl import create_context
+
+    ctx = create_context()
+    assert ctx.version_code >= 330
+    ctx.release()
+
+
 def test_the_egl_device_variable_picks_the_device_and_a_missing_one_is_one_error(monkeypatch):
     from toolkit.rendering.gl import create_context
 
     monkeypatch.setenv("SUMIE_EGL_DEVICE", "0")
-    ctx = create_context()
-    assert ctx.version_code >= 330
-    ctx.release()
+    _a_context_opens()
     monkeypatch.setenv("SUMIE_EGL_DEVICE", "99")
     with pytest.raises(ToolkitError, match="EGL device 99"):
         create_context()
@@ -104,9 +111,7 @@ def test_a_context_names_its_gl_libraries_and_glcontexts_variables_still_overrid
         raise AssertionError(f"find_library({name!r}) called")
 
     monkeypatch.setattr(ctypes.util, "find_library", no_lookup)
-    ctx = create_context()
-    assert ctx.version_code >= 330
-    ctx.release()
+    _a_context_opens()
     monkeypatch.setenv("GLCONTEXT_LINUX_LIBEGL", "libno-such-egl.so.9")
     with pytest.raises(ToolkitError, match="cannot create a headless EGL context"):
         create_context()
