@@ -210,6 +210,30 @@ def test_line_targets_hold_no_texels_of_an_earlier_frame(gl):
     assert np.array_equal(after, alone)
 
 
+def test_post_targets_made_at_first_use_give_the_frames_of_a_fresh_renderer(gl):
+    """The intermediate targets are made when a style first needs them (the ink preset uses
+    neither screen edges nor the composed copy): an ink frame, then lines alone (both targets
+    made mid-life), then ink again equal each frame drawn by a fresh renderer, and release
+    frees what was made."""
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.presets import preset_style
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    ink, lines = preset_style("ink"), Style(depth_prepass=True, screen_edges=True)
+    mesh = get_mesh("bunny10k")
+    with Renderer(gl, 320, 240) as used:
+        gpu = used.upload(mesh)
+        frames = [used.render(gpu, style, Camera(yaw=yaw)) for style, yaw in ((ink, 30.0), (lines, 200.0), (ink, 30.0))]
+        gpu.release()
+    for frame, (style, yaw) in zip(frames, ((ink, 30.0), (lines, 200.0), (ink, 30.0))):
+        with Renderer(gl, 320, 240) as fresh:
+            gpu = fresh.upload(mesh)
+            assert np.array_equal(frame, fresh.render(gpu, style, Camera(yaw=yaw)))
+            gpu.release()
+
+
 def test_bands_hold_every_pixel_near_the_object_and_fewer_than_its_rectangle(gl, small_renderer):
     """Every object pixel grown by the margin lies in a band; the bands cover less than the
     rectangle where the silhouette is not a box (the passes cost per pixel covered)."""

@@ -25,36 +25,62 @@ PATH_DEPTH_TOLERANCE = 0.01  # a stroke's centreline this much (relative) behind
 PATH_ATTRIBUTES = ("in_pos", "in_centre", "in_depth", "in_across", "in_u", "in_t", "in_width", "in_ink")
 
 
+TARGETS = ("edge_fbo", "h_fbo", "ink_fbo", "out_fbo", "path_fbo")
+
+
 class PostPasses:
-    """The four full-screen passes and their intermediate textures, for one framebuffer size."""
+    """The four full-screen passes and their intermediate textures, for one framebuffer size.
+
+    Each intermediate target is made at its first use: a style uses some of them (the ink
+    preset neither screen edges nor the composed copy), and on llvmpipe making a 1024x768
+    target costs 1-3 ms of a process's first frame (its memory is cleared)."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, width: int, height: int,
                  textures: TextureSet) -> None:
         self.ctx, self.programs, self.size, self.textures = ctx, programs, (width, height), textures
-
-        def target(components: int, dtype: str) -> moderngl.Framebuffer:
-            tex = ctx.texture(self.size, components, dtype=dtype)
-            tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-            tex.repeat_x = tex.repeat_y = False  # taps past the border clamp, never wrap
-            return ctx.framebuffer(color_attachments=[tex])
-
-        self.edge_fbo, self.h_fbo = target(1, "f1"), target(2, "f2")
-        self.ink_fbo, self.out_fbo = target(1, "f2"), target(4, "f1")
-        self.path_fbo = target(1, "f2")
         self._path_vbo: moderngl.Buffer | None = None
         self._path_ibo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.timed = lambda name: contextlib.nullcontext()  # the renderer's pass timer, when it has one
 
+    @functools.cached_property
+    def edge_fbo(self) -> moderngl.Framebuffer:
+        return self._target(1, "f1")
+
+    @functools.cached_property
+    def h_fbo(self) -> moderngl.Framebuffer:
+        return self._target(2, "f2")
+
+    @functools.cached_property
+    def ink_fbo(self) -> moderngl.Framebuffer:
+        return self._target(1, "f2")
+
+    @functools.cached_property
+    def out_fbo(self) -> moderngl.Framebuffer:
+        return self._target(4, "f1")
+
+    @functools.cached_property
+    def path_fbo(self) -> moderngl.Framebuffer:
+        return self._target(1, "f2")
+
+    def _target(self, components: int, dtype: str) -> moderngl.Framebuffer:
+        """A framebuffer of one bilinear, border-clamped texture of the pass size."""
+        tex = self.ctx.texture(self.size, components, dtype=dtype)
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        tex.repeat_x = tex.repeat_y = False  # taps past the border clamp, never wrap
+        return self.ctx.framebuffer(color_attachments=[tex])
+
     def release(self) -> None:
-        """Free the intermediate targets and vertex arrays (programs belong to the cache)."""
+        """Free the intermediate targets made and the vertex arrays (programs belong to the cache)."""
         for buffer in (self._path_vbo, self._path_ibo):
             if buffer is not None:
                 buffer.release()
-        for fbo in (self.edge_fbo, self.h_fbo, self.ink_fbo, self.out_fbo, self.path_fbo):
-            for tex in fbo.color_attachments:
-                tex.release()
-            fbo.release()
+        for name in TARGETS:
+            fbo = self.__dict__.pop(name, None)  # made (cached_property keeps it in __dict__)
+            if fbo is not None:
+                for tex in fbo.color_attachments:
+                    tex.release()
+                fbo.release()
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()
@@ -186,7 +212,8 @@ class PostPasses:
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
             "depth_range": depth_range, "paper_tint": style.paper_tint, "paper_age": style.paper_age},
-            {"stains": stains, "dist_h": self.h_fbo.color_attachments[0], "path_ink": self.path_fbo.color_attachments[0],
+            {"stains": stains, "dist_h": lambda: self.h_fbo.color_attachments[0],
+             "path_ink": lambda: self.path_fbo.color_attachments[0],
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper},
             {"SCREEN_EDGES": style.screen_edges, "STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None,
