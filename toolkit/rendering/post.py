@@ -25,7 +25,10 @@ PATH_DEPTH_TOLERANCE = 0.01  # a stroke's centreline this much (relative) behind
 PATH_ATTRIBUTES = ("in_pos", "in_centre", "in_depth", "in_across", "in_u", "in_t", "in_width", "in_ink")
 
 
-TARGETS = ("edge_fbo", "h_fbo", "ink_fbo", "out_fbo", "path_fbo")
+# The intermediate targets by name: (components, dtype). edge: screen-edge mask; h: dist_h's
+# horizontal distances; ink: the ink layer; out: lines composed over a copy of the colour image;
+# path: the contour strokes' ink.
+TARGETS = {"edge": (1, "f1"), "h": (2, "f2"), "ink": (1, "f2"), "out": (4, "f1"), "path": (1, "f2")}
 
 
 class PostPasses:
@@ -38,49 +41,33 @@ class PostPasses:
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, width: int, height: int,
                  textures: TextureSet) -> None:
         self.ctx, self.programs, self.size, self.textures = ctx, programs, (width, height), textures
+        self._targets: dict[str, moderngl.Framebuffer] = {}
         self._path_vbo: moderngl.Buffer | None = None
         self._path_ibo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.timed = lambda name: contextlib.nullcontext()  # the renderer's pass timer, when it has one
 
-    @functools.cached_property
-    def edge_fbo(self) -> moderngl.Framebuffer:
-        return self._target(1, "f1")
-
-    @functools.cached_property
-    def h_fbo(self) -> moderngl.Framebuffer:
-        return self._target(2, "f2")
-
-    @functools.cached_property
-    def ink_fbo(self) -> moderngl.Framebuffer:
-        return self._target(1, "f2")
-
-    @functools.cached_property
-    def out_fbo(self) -> moderngl.Framebuffer:
-        return self._target(4, "f1")
-
-    @functools.cached_property
-    def path_fbo(self) -> moderngl.Framebuffer:
-        return self._target(1, "f2")
-
-    def _target(self, components: int, dtype: str) -> moderngl.Framebuffer:
-        """A framebuffer of one bilinear, border-clamped texture of the pass size."""
-        tex = self.ctx.texture(self.size, components, dtype=dtype)
-        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        tex.repeat_x = tex.repeat_y = False  # taps past the border clamp, never wrap
-        return self.ctx.framebuffer(color_attachments=[tex])
+    def target(self, name: str) -> moderngl.Framebuffer:
+        """The intermediate target `name` (TARGETS), made at its first use: a framebuffer of one
+        bilinear, border-clamped texture of the pass size."""
+        if name not in self._targets:
+            components, dtype = TARGETS[name]
+            tex = self.ctx.texture(self.size, components, dtype=dtype)
+            tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            tex.repeat_x = tex.repeat_y = False  # taps past the border clamp, never wrap
+            self._targets[name] = self.ctx.framebuffer(color_attachments=[tex])
+        return self._targets[name]
 
     def release(self) -> None:
         """Free the intermediate targets made and the vertex arrays (programs belong to the cache)."""
         for buffer in (self._path_vbo, self._path_ibo):
             if buffer is not None:
                 buffer.release()
-        for name in TARGETS:
-            fbo = self.__dict__.pop(name, None)  # made (cached_property keeps it in __dict__)
-            if fbo is not None:
-                for tex in fbo.color_attachments:
-                    tex.release()
-                fbo.release()
+        for fbo in self._targets.values():
+            for tex in fbo.color_attachments:
+                tex.release()
+            fbo.release()
+        self._targets.clear()
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()
@@ -110,11 +97,12 @@ class PostPasses:
 
     def _paths(self, triangles: tuple[np.ndarray, np.ndarray], style: Style, g_depth: moderngl.Texture,
                brush: moderngl.Texture) -> None:
-        """Contour strokes (paths.py's indexed triangles) into path_fbo, MAX-blended: overlaps
+        """Contour strokes (paths.py's indexed triangles) into the path target, MAX-blended: overlaps
         do not darken twice. Cleared every frame, so no stroke of an earlier frame remains."""
-        self.path_fbo.scissor = None
-        self.path_fbo.use()
-        self.path_fbo.clear(0.0, 0.0, 0.0, 0.0)
+        fbo = self.target("path")
+        fbo.scissor = None
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
         vertices, indices = triangles
         if not len(indices):
             return
@@ -174,7 +162,7 @@ class PostPasses:
         compose = not style.ink_effects
         if compose:
             with self.timed("copy colour"):
-                self.ctx.copy_framebuffer(self.out_fbo, colour_fbo)
+                self.ctx.copy_framebuffer(self.target("out"), colour_fbo)
         view = camera.view()
         inv_view_proj = mat4_bytes(camera.ray_matrix(w / h))
         centres = [-(view @ m @ [0, 0, 0, 1.0])[2] for m in models]
@@ -188,38 +176,39 @@ class PostPasses:
             # The line passes cover the bands grown by the search radius (strokes.frag reads that
             # far), on targets cleared to what they hold far from any line (no edge; none within
             # the radius, dist_h's 1e4), so no stale texel from an earlier frame is read.
-            for fbo, value in ((self.edge_fbo, 0.0), (self.h_fbo, 1e4)):
+            for fbo, value in ((self.target("edge"), 0.0), (self.target("h"), 1e4)):
                 fbo.scissor = None
                 fbo.use()
                 fbo.clear(value, 0.0, 0.0, 0.0)
             wide = seen.bands(margin + radius + 1)
-            self._pass("edges.frag", self.edge_fbo, wide,
+            self._pass("edges.frag", self.target("edge"), wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
                         "pixel_angle": camera.pixel_angle(h)},
                        {"g_normal": g_normal, "g_depth": g_depth})
-            self._pass("dist_h.frag", self.h_fbo, wide, {"radius": radius},
-                       {"edge_mask": self.edge_fbo.color_attachments[0]})
+            self._pass("dist_h.frag", self.target("h"), wide, {"radius": radius},
+                       {"edge_mask": self.target("edge").color_attachments[0]})
         if paths is not None:
             self._paths(paths, style, g_depth, brush)
         paper, stains = functools.partial(self.textures.cube, "paper"), functools.partial(self.textures.cube, "stains")
         paper_flat = functools.partial(self.textures.flat, "paper")
         if not compose:  # ink.frag reads up to the bleed radius past the rectangle: no stale texels there
-            self.ink_fbo.scissor = None
-            self.ink_fbo.use()
-            self.ink_fbo.clear(0.0, 0.0, 0.0, 0.0)
-        self._pass("strokes.frag", self.out_fbo if compose else self.ink_fbo, bands, {
+            ink = self.target("ink")
+            ink.scissor = None
+            ink.use()
+            ink.clear(0.0, 0.0, 0.0, 0.0)
+        self._pass("strokes.frag", self.target("out") if compose else self.target("ink"), bands, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
             "depth_range": depth_range, "paper_tint": style.paper_tint, "paper_age": style.paper_age},
-            {"stains": stains, "dist_h": lambda: self.h_fbo.color_attachments[0],
-             "path_ink": lambda: self.path_fbo.color_attachments[0],
+            {"stains": stains, "dist_h": lambda: self.target("h").color_attachments[0],
+             "path_ink": lambda: self.target("path").color_attachments[0],
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper},
             {"SCREEN_EDGES": style.screen_edges, "STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None,
              "COMPOSE": compose, "STAINS": style.paper_age > 0})
         if compose:
-            return self._unscissored(self.out_fbo)
+            return self._unscissored(self.target("out"))
         self._pass("ink.frag", colour_fbo, bands, {
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
@@ -227,7 +216,7 @@ class PostPasses:
             "atmosphere": style.atmosphere, "depth_range": depth_range, "paper_stats": self.textures.paper_stats,
             "paper_tint": style.paper_tint, "ink_max": style.ink_max, "paper_age": style.paper_age,
             "paper_mean": self.textures.paper_mean},
-            {"stains": stains, "ink_tex": self.ink_fbo.color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
+            {"stains": stains, "ink_tex": self.target("ink").color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": paper_flat, "paper": paper},
             {"PAPER_SCREEN": style.paper_space == "screen", "PAPER_SURFACE": paper_on_surface,
              "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0, "STAINS": style.paper_age > 0})
