@@ -146,18 +146,22 @@ def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
     assert (args.mesh, args.width, args.func.__name__) == ("bunny", 64, "cmd_render")
 
 
-@pytest.mark.parametrize(("preset", "unwanted"), [("faithful", "skimage scipy cv2 toolkit.cli.run logging"),
-                                                    ("ink", "skimage scipy cv2 toolkit.cli.run logging")])
-def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, preset, unwanted):
+@pytest.mark.parametrize(("mesh", "preset", "unwanted"), [
+    ("sphere-482", "faithful", "skimage scipy cv2 toolkit.cli.run logging"),
+    ("sphere-482", "ink", "skimage scipy cv2 toolkit.cli.run logging"),
+    ("sphere-58082", "ink", "skimage scipy cv2 toolkit.cli.run logging")])
+def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, mesh, preset, unwanted):
     # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
     # for one blur) at every start, 0.58 s against 0.36 s from the texture cache. The ink preset
     # imported SciPy for the screen hull and the thin-part search of a closed mesh: 0.77 s -> 0.51.
     # The PNG writer imported OpenCV (50 ms of a 0.54 s faithful start), and so did the ink
     # preset's screen hull. Setting up the loggers imported logging (7 ms) for commands that log nothing.
+    # A mesh above HULL_FROM vertices computed its 3D hull by SciPy at every ink start (0.7 s
+    # on the 855k airplane); it is cached now.
     import subprocess
     import sys
 
-    code = ("import sys; from toolkit.cli.main import main; main(['render', 'sphere-482', '-o', sys.argv[1], "
+    code = (f"import sys; from toolkit.cli.main import main; main(['render', '{mesh}', '-o', sys.argv[1], "
             f"'--width', '64', '--height', '48', '--preset', '{preset}']); "
             f"print('MODULES:' + ' '.join(m for m in {unwanted.split()!r} if m in sys.modules))")
     for _ in range(2):  # the first run fills the caches

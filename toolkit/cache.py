@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from functools import cache
 from pathlib import Path
+
+import numpy as np
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -45,3 +48,31 @@ def file_hash(*paths: Path) -> str:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+def array_hash(*arrays: np.ndarray | None) -> str:
+    """Short SHA-256 of arrays' bytes and shapes (None skipped): a cache key part for data."""
+    h = hashlib.sha256()
+    for arr in arrays:
+        if arr is not None:
+            h.update(np.ascontiguousarray(arr).tobytes())
+            h.update(str(arr.shape).encode())
+    return h.hexdigest()[:16]
+
+
+def cached_array(kind: str, key: str, build: Callable[[], np.ndarray]) -> np.ndarray:
+    """`build()`'s array, kept in the cache as `kind/key.npy`: read when there, else built and
+    written atomically; one that cannot be read (not ours: writes are atomic) is built again.
+    `key` must name everything that made the array (its inputs' and code's hashes)."""
+    from toolkit.files import atomic_path
+
+    path = cache_dir() / kind / f"{key}.npy"
+    if path.is_file():
+        try:
+            return np.load(path)
+        except (OSError, ValueError):
+            pass
+    array = build()
+    with atomic_path(path) as tmp:
+        np.save(tmp, array)
+    return array

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
+from toolkit.cache import array_hash
 from toolkit.errors import ToolkitError
 
 MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (SUMIE_MAX_FACES raises it)
@@ -60,12 +60,7 @@ class Mesh:
 
     def content_hash(self) -> str:
         """SHA-256 of the geometry, UVs and texture: the cache key for preprocessing."""
-        h = hashlib.sha256()
-        for arr in (self.vertices, self.faces, self.uvs, self.texture):
-            if arr is not None:
-                h.update(np.ascontiguousarray(arr).tobytes())
-                h.update(str(arr.shape).encode())
-        return h.hexdigest()[:16]
+        return array_hash(self.vertices, self.faces, self.uvs, self.texture)
 
 
 def unique_positions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -151,13 +151,6 @@ def load_texture(path: str | Path) -> np.ndarray:
 def built(name: str, seed: int = 0) -> np.ndarray:
     """A catalogue texture, built once per name, seed and code version and kept as .npy in the
     cache (building the renderer's set took about a quarter of a second at every start)."""
-    from toolkit.cache import cache_dir, source_hash
-    from toolkit.files import atomic_path
+    from toolkit.cache import cached_array, source_hash
 
-    path = cache_dir() / "textures" / f"{name}-{seed}-{source_hash('mesh/textures')}.npy"
-    if path.is_file():
-        return np.load(path)
-    image = catalogue(seed)[name]()
-    with atomic_path(path) as tmp:
-        np.save(tmp, image)
-    return image
+    return cached_array("textures", f"{name}-{seed}-{source_hash('mesh/textures')}", lambda: catalogue(seed)[name]())

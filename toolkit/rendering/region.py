@@ -103,6 +103,19 @@ def _hull_extent(hull: np.ndarray, y_lo: float, y_hi: float) -> tuple[float, flo
     return (float(xs.min()), float(xs.max())) if len(xs) else (math.inf, -math.inf)
 
 
+def hull_points(vertices: np.ndarray) -> np.ndarray:
+    """(K, 3) points whose projection bounds that of `vertices` (N, 3) from any eye: their convex
+    hull's vertices (a perspective division is quasi-linear, so its extremes over a mesh lie on
+    them; SciPy's Qhull), or their bounding box's corners where the hull is degenerate (flat)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return vertices[ConvexHull(vertices).vertices]
+    except (QhullError, ValueError):
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        return np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Vertices (K, 2) of the convex hull of (N, 2) points, counter-clockwise (y up), without
     collinear ones; K < 3 for fewer than three points off one line. The points are rounded to

@@ -16,12 +16,13 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
+from toolkit.cache import array_hash, cached_array, source_hash
 from toolkit.camera import Camera, Light
 from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import PostPasses
-from toolkit.rendering.region import footprint
+from toolkit.rendering.region import footprint, hull_points
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_texture
@@ -49,21 +50,16 @@ class GpuMesh:
 
     @functools.cached_property
     def extremes(self) -> np.ndarray:
-        """(K, 4) homogeneous model-space points whose projection bounds the mesh's on screen:
-        its convex hull's vertices (a perspective division is quasi-linear, so its extremes over
-        the mesh lie on them), or its bounding box's corners where the hull is degenerate (flat).
-        A mesh of up to HULL_FROM vertices gives all of them: projecting those each frame costs
-        less than importing SciPy for the hull (a fifth of a second of start-up)."""
+        """(K, 4) homogeneous model-space points whose projection bounds the mesh's on screen
+        (`region.hull_points`). A mesh of up to HULL_FROM vertices gives all of them: projecting
+        those each frame costs less than importing SciPy for the hull (a fifth of a second of
+        start-up); a larger one's hull is kept in the cache, keyed by its vertices and the code
+        (the 855k airplane's took 0.7 s of every ink start)."""
         vertices = self.mesh.vertices.astype(np.float64)
         if len(vertices) <= HULL_FROM:
             return np.c_[vertices, np.ones(len(vertices))]
-        from scipy.spatial import ConvexHull, QhullError
-
-        try:
-            points = vertices[ConvexHull(vertices).vertices]
-        except (QhullError, ValueError):
-            lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-            points = np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
+        key = f"{array_hash(self.mesh.vertices)}-{source_hash('rendering/region')}"
+        points = cached_array("hulls", key, lambda: hull_points(vertices))
         return np.c_[points, np.ones(len(points))]
 
     @functools.cached_property

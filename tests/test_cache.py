@@ -1,0 +1,56 @@
+"""Cached arrays: built once, read after, built again when unreadable; a large mesh's screen hull
+comes from the cache and equals a fresh one."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit.cache import array_hash, cached_array
+
+
+def test_cached_array_is_built_once_per_key_and_again_when_unreadable(tmp_path, monkeypatch):
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
+    calls = []
+
+    def build() -> np.ndarray:
+        calls.append(1)
+        return np.arange(6.0).reshape(2, 3)
+
+    first, again = cached_array("things", "k1", build), cached_array("things", "k1", build)
+    assert len(calls) == 1 and np.array_equal(first, again)
+    (tmp_path / "things" / "k1.npy").write_bytes(b"not an array")  # e.g. a file someone else wrote
+    assert np.array_equal(cached_array("things", "k1", build), first) and len(calls) == 2
+    assert np.array_equal(np.load(tmp_path / "things" / "k1.npy"), first)  # written again
+    cached_array("things", "k2", build)
+    assert len(calls) == 3 and sorted(p.name for p in (tmp_path / "things").iterdir()) == ["k1.npy", "k2.npy"]
+
+
+def test_array_hash_tells_values_shapes_and_order_apart():
+    a = np.arange(6, dtype=np.float32)
+    assert array_hash(a.reshape(2, 3)) == array_hash(a.reshape(2, 3).copy())
+    assert len({array_hash(a.reshape(2, 3)), array_hash(a.reshape(3, 2)), array_hash(a[::-1]),
+                array_hash(a), array_hash(a + 1)}) == 5
+    assert array_hash(a, None) == array_hash(a)  # None (a mesh without UVs or texture) is skipped
+
+
+def test_a_large_meshs_screen_hull_is_cached_and_equals_qhulls(gl, tmp_path, monkeypatch):
+    # Above HULL_FROM vertices a mesh's screen extremes are its 3D hull's vertices; SciPy's
+    # import and Qhull cost 0.7 s of every ink start of the 855k airplane, so the hull is kept.
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.region import hull_points
+    from toolkit.rendering.renderer import HULL_FROM, Renderer
+
+    mesh = get_mesh("sphere-58082")  # from the session's catalogue cache
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
+    assert mesh.vertex_count > HULL_FROM
+    with Renderer(gl, 64, 48) as renderer:
+        fresh = renderer.upload(mesh)
+        built = fresh.extremes
+        assert len(list((tmp_path / "hulls").glob("*.npy"))) == 1
+        cached = renderer.upload(mesh)  # a new GpuMesh: its extremes read from the cache
+        assert np.array_equal(cached.extremes, built)
+        fresh.release()
+        cached.release()
+    expected = hull_points(mesh.vertices.astype(np.float64))
+    assert np.array_equal(built[:, :3], expected) and np.all(built[:, 3] == 1)
+    assert 3 < len(expected) < mesh.vertex_count
