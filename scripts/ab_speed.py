@@ -1,11 +1,12 @@
 """Two code versions timed side by side: this checkout against a base commit, round by round
 (base, head, base, head, ...) in fresh processes, so the VM's drift moves both alike.
 
-Per round and version: start-up (`sumie render sphere-482`, faithful and ink, against a bare
-moderngl process), frame ms (`bench_meshes`, 1024x768) of faithful, full and ink on the bunny,
-bamboo and the 855k airplane, the metric total of one 1024x768 bunny render, and the CPU parts
-(process CPU ms of the ink preset's stroke geometry and of a frame's tone features). Reported:
-each version's medians and the median of the rounds' head/base ratios.
+Per round and version: start-up (`sumie render sphere-482`, faithful and ink, and the ink
+preset on two large meshes, against a bare moderngl process), frame ms (`bench_meshes`,
+1024x768) of faithful, full and ink on the bunny, bamboo and the 855k airplane, the metric total
+of one 1024x768 bunny render, and the CPU parts (process CPU ms of the ink preset's stroke
+geometry and of a frame's tone features). Reported: each version's medians and the median of
+the rounds' head/base ratios.
 
 Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out results/performance/same_vm]
        [--parts-only]  (the CPU parts alone: the ink preset's stroke geometry, a frame's tone features)
@@ -28,6 +29,7 @@ from performance import BARE, FULL, installed_env
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = ("bunny", "bamboo", "cartoon-airplane-855k")
 STARTS = 3  # processes of each kind per round with --startup-only
+LARGE = ("sphere-58082", "cartoon-airplane-855k")  # above HULL_FROM vertices: start-up with their 3D hull
 # Run inside each version's tree (its toolkit on the path): only APIs both versions have.
 FRAMES = f"""import json
 from toolkit.camera import Camera, Light
@@ -88,17 +90,20 @@ def result(code: str, tree: Path) -> dict[str, float]:
 
 
 def startup(tree: Path, tmp: str, starts: int) -> dict[str, float]:
-    """`sumie render sphere-482` (faithful, ink) as a ratio to a bare moderngl process; each of the
-    three processes run `starts` times, interleaved, their medians compared."""
-    render = [sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]
-    commands = {"bare": [sys.executable, "-c", BARE], "faithful": [*render, "--preset", "faithful"],
-                "ink": [*render, "--preset", "ink"]}
+    """`sumie render sphere-482` (faithful, ink) and the ink preset's render of the two large
+    meshes (LARGE: their 3D hulls) as ratios to a bare moderngl process; each process run
+    `starts` times, interleaved, their medians compared."""
+    def render(mesh: str, preset: str) -> list[str]:
+        return [sys.executable, "-m", "toolkit", "render", mesh, "-o", f"{tmp}/x.png", "--preset", preset]
+
+    commands = {"bare": [sys.executable, "-c", BARE], "faithful": render("sphere-482", "faithful"),
+                "ink": render("sphere-482", "ink"), **{f"ink {mesh}": render(mesh, "ink") for mesh in LARGE}}
     times: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(starts):
         for name, cmd in commands.items():
             times[name].append(wall(cmd, tree))
     bare = statistics.median(times["bare"])
-    return {f"start-up {name} x bare": statistics.median(times[name]) / bare for name in ("faithful", "ink")}
+    return {f"start-up {name} x bare": statistics.median(times[name]) / bare for name in commands if name != "bare"}
 
 
 def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]:
