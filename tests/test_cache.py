@@ -25,6 +25,13 @@ def test_cached_array_is_built_once_per_key_and_again_when_unreadable(tmp_path, 
     assert len(calls) == 3 and sorted(p.name for p in (tmp_path / "things").iterdir()) == ["k1.npy", "k2.npy"]
 
 
+def test_a_cache_that_cannot_be_written_still_gives_the_array(tmp_path, monkeypatch):
+    # A render must not fail for its cache: under a file, the cache folder cannot be made.
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path / "file" / "cache"))
+    assert np.array_equal(cached_array("things", "k", lambda: np.ones(3)), np.ones(3))
+
+
 def test_array_hash_tells_values_shapes_and_order_apart():
     a = np.arange(6, dtype=np.float32)
     assert array_hash(a.reshape(2, 3)) == array_hash(a.reshape(2, 3).copy())

@@ -62,8 +62,10 @@ def array_hash(*arrays: np.ndarray | None) -> str:
 
 def cached_array(kind: str, key: str, build: Callable[[], np.ndarray]) -> np.ndarray:
     """`build()`'s array, kept in the cache as `kind/key.npy`: read when there, else built and
-    written atomically; one that cannot be read (not ours: writes are atomic) is built again.
-    `key` must name everything that made the array (its inputs' and code's hashes)."""
+    written atomically; one that cannot be read (not ours: writes are atomic) is built again,
+    and a cache that cannot be written only slows the next start. `key` must name everything
+    that made the array (its inputs' and code's hashes)."""
+    from toolkit.errors import ToolkitError
     from toolkit.files import atomic_path
 
     path = cache_dir() / kind / f"{key}.npy"
@@ -73,6 +75,9 @@ def cached_array(kind: str, key: str, build: Callable[[], np.ndarray]) -> np.nda
         except (OSError, ValueError):
             pass
     array = build()
-    with atomic_path(path) as tmp:
-        np.save(tmp, array)
+    try:
+        with atomic_path(path) as tmp:
+            np.save(tmp, array)
+    except ToolkitError:
+        pass
     return array
