@@ -32,6 +32,19 @@ def test_a_cache_that_cannot_be_written_still_gives_the_array(tmp_path, monkeypa
     assert np.array_equal(cached_array("things", "k", lambda: np.ones(3)), np.ones(3))
 
 
+def test_no_cache_that_cannot_be_written_fails_a_mesh_or_a_preprocessing_run(tmp_path, monkeypatch):
+    # The same rule for every cache: the catalogue's meshes and preprocessed cells as well.
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.preprocessing.recipes import parse_step, run_steps
+
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path / "file" / "cache"))
+    mesh = get_mesh("bunny-2503")  # a cached catalogue entry
+    assert mesh.vertex_count > 0
+    out, reports = run_steps(get_mesh("cow"), [parse_step("decimate:ratio=0.5")])
+    assert 0 < out.face_count < get_mesh("cow").face_count and len(reports) == 1
+
+
 def test_array_hash_tells_values_shapes_and_order_apart():
     a = np.arange(6, dtype=np.float32)
     assert array_hash(a.reshape(2, 3)) == array_hash(a.reshape(2, 3).copy())

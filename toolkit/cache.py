@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
@@ -60,12 +61,23 @@ def array_hash(*arrays: np.ndarray | None) -> str:
     return h.hexdigest()[:16]
 
 
+@contextmanager
+def cache_write() -> Iterator[None]:
+    """A block writing one cache entry (atomically, with toolkit.files): a cache that cannot be
+    written only slows the next run, it never fails this one. Every cache write goes through it."""
+    from toolkit.errors import ToolkitError
+
+    try:
+        yield
+    except ToolkitError:  # atomic_path's one-line "cannot write": nothing half-written is left
+        pass
+
+
 def cached_array(kind: str, key: str, build: Callable[[], np.ndarray]) -> np.ndarray:
     """`build()`'s array, kept in the cache as `kind/key.npy`: read when there, else built and
-    written atomically; one that cannot be read (not ours: writes are atomic) is built again,
-    and a cache that cannot be written only slows the next start. `key` must name everything
-    that made the array (its inputs' and code's hashes)."""
-    from toolkit.errors import ToolkitError
+    written atomically (`cache_write`); one that cannot be read (not ours: writes are atomic)
+    is built again. `key` must name everything that made the array (its inputs' and code's
+    hashes)."""
     from toolkit.files import atomic_path
 
     path = cache_dir() / kind / f"{key}.npy"
@@ -75,9 +87,6 @@ def cached_array(kind: str, key: str, build: Callable[[], np.ndarray]) -> np.nda
         except (OSError, ValueError):
             pass
     array = build()
-    try:
-        with atomic_path(path) as tmp:
-            np.save(tmp, array)
-    except ToolkitError:
-        pass
+    with cache_write(), atomic_path(path) as tmp:
+        np.save(tmp, array)
     return array

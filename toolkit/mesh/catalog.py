@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.cache import cache_dir, file_hash, source_hash
+from toolkit.cache import cache_dir, cache_write, file_hash, source_hash
 from toolkit.errors import ToolkitError
 from toolkit.mesh import procedural, textures
 from toolkit.mesh.core import Mesh, make_mesh, normalise
@@ -134,5 +134,6 @@ def get_mesh(name_or_path: str) -> Mesh:
     if path.is_file():
         return load_npz(path, entry.name)[0]
     mesh = entry.build()
-    save_npz(path, mesh)
+    with cache_write():
+        save_npz(path, mesh)
     return mesh

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.cache import cache_dir, source_hash
+from toolkit.cache import cache_dir, cache_write, source_hash
 from toolkit.camera import px_per_unit
 from toolkit.errors import ToolkitError
 from toolkit.log import logger
@@ -202,5 +202,6 @@ def run_steps(mesh: Mesh, steps: list[Step], *, use_cache: bool = True) -> tuple
         log.info("%s: %d -> %d faces in %.3fs %s", step.op, current.face_count, result.face_count, seconds, note)
         current = result
     if use_cache:
-        save_npz(path, current, with_texture=False, reports=json.dumps([asdict(r) for r in reports]))
+        with cache_write():
+            save_npz(path, current, with_texture=False, reports=json.dumps([asdict(r) for r in reports]))
     return current, reports

@@ -55,12 +55,11 @@ class GpuMesh:
         those each frame costs less than importing SciPy for the hull (a fifth of a second of
         start-up); a larger one's hull is kept in the cache, keyed by its vertices and the code
         (the 855k airplane's took 0.7 s of every ink start)."""
-        vertices = self.mesh.vertices.astype(np.float64)
-        if len(vertices) <= HULL_FROM:
-            return np.c_[vertices, np.ones(len(vertices))]
-        key = f"{array_hash(self.mesh.vertices)}-{source_hash('rendering/region')}"
-        points = cached_array("hulls", key, lambda: hull_points(vertices))
-        return np.c_[points, np.ones(len(points))]
+        vertices = self.mesh.vertices
+        if len(vertices) > HULL_FROM:
+            key = f"{array_hash(vertices)}-{source_hash('rendering/region')}"
+            vertices = cached_array("hulls", key, lambda: hull_points(self.mesh.vertices.astype(np.float64)))
+        return np.c_[vertices.astype(np.float64), np.ones(len(vertices))]
 
     @functools.cached_property
     def edge_graph(self):
