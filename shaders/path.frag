@@ -1,4 +1,5 @@
 #version 330
+#extension GL_ARB_texture_gather : require
 // One brush stroke's ink: hidden where the surface in front of its centreline is nearer (the
 // G-buffer's depth over a 3x3 window), a soft edge, and dry-brush streaks along the stroke at
 // its sides and through its tail, as the brush runs dry. Written with MAX blending.
@@ -18,18 +19,18 @@ out vec4 out_ink;
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
+// Depths with off-object texels (0: cleared, no object drawn) as far beyond every surface.
+vec4 nearest_last(vec4 d) { return mix(vec4(1e9), d, greaterThan(d, vec4(0.0))); }
+
 void main() {
-    ivec2 size = textureSize(g_depth, 0);
-    ivec2 c = ivec2(floor(v_centre));
-    float farthest = 0.0;
-    for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-            ivec2 q = clamp(c + ivec2(dx, dy), ivec2(0), size - 1);
-            float d = texelFetch(g_depth, q, 0).x;      // 0 where no object was drawn (cleared)
-            d = d > 0.0 ? d : 1e9;
-            farthest = max(farthest, d);
-        }
-    }
+    // The 3x3 window around the centreline's pixel c as four 2x2 gathers whose union it is (each
+    // at a texel corner, so the footprint is exact; max is idempotent): 4 fetches, not 9. The
+    // G-buffer clamps to its edge, as the window's clamped coordinates did.
+    vec2 c = floor(v_centre) / vec2(textureSize(g_depth, 0));
+    vec2 texel = 1.0 / vec2(textureSize(g_depth, 0));
+    vec4 window = max(max(nearest_last(textureGather(g_depth, c)), nearest_last(textureGather(g_depth, c + vec2(texel.x, 0.0)))),
+                      max(nearest_last(textureGather(g_depth, c + vec2(0.0, texel.y))), nearest_last(textureGather(g_depth, c + texel))));
+    float farthest = max(max(window.x, window.y), max(window.z, window.w));
     if (v_depth > farthest * (1.0 + depth_tolerance) + 1e-4) discard;
     float half_px = 0.5 * v_width;
     float d = abs(v_across) * (half_px + 0.75);            // pixels from the centreline

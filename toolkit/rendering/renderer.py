@@ -255,9 +255,11 @@ class Renderer:
         """The scene G-buffer: normals and depth textures sharing the colour pass's depth buffer."""
         if self._scene_gbuffer is None:
             size = (self.width, self.height)
+            textures = [self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")]
+            for tex in textures:  # path.frag's gathers past the border clamp to it, never wrap
+                tex.repeat_x = tex.repeat_y = False
             self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
-                color_attachments=[self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")],
-                depth_attachment=self.depth)
+                color_attachments=textures, depth_attachment=self.depth)
         return self._scene_gbuffer
 
     def _scene_gbuffer_pass(self, objects: list[SceneObject], camera: Camera) -> None:
