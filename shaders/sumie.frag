@@ -59,7 +59,8 @@ uniform sampler2D brush_texture;
 uniform sampler2D mesh_texture;   // 1x1 white when the mesh has none (listing 8 samples it regardless)
 uniform sampler2D tone_texture;
 uniform float tone_size;          // texels along u
-uniform sampler2D paper_stains;   // PAPER_OBJECT: the paper tile 2x2 (rgb) and its stains (a), laid on the surface
+uniform sampler2D paper_texture;  // PAPER_OBJECT: the paper tile and its stains, laid on the surface
+uniform sampler2D stains_texture;
 
 layout(location = 0) out vec4 frag_color;
 // The screen-space passes' G-buffer, written here when they run (multiple render targets; an
@@ -141,10 +142,10 @@ vec2 surface_paper() {
     w /= (w.x + w.y + w.z);
     vec3 p = v_model_pos * 1.5;
     vec3 lum = vec3(0.2126, 0.7152, 0.0722);
-    // The stains repeat every 2 paper tiles: one fetch of their joint tile at p / 2 reads both.
-    vec4 x = texture(paper_stains, p.yz * 0.5), y = texture(paper_stains, p.zx * 0.5), z = texture(paper_stains, p.xy * 0.5);
-    float paper = w.x * dot(x.rgb, lum) + w.y * dot(y.rgb, lum) + w.z * dot(z.rgb, lum);
-    float stain = w.x * x.a + w.y * y.a + w.z * z.a;
+    float paper = w.x * dot(texture(paper_texture, p.yz).rgb, lum) + w.y * dot(texture(paper_texture, p.zx).rgb, lum)
+                + w.z * dot(texture(paper_texture, p.xy).rgb, lum);
+    float stain = w.x * texture(stains_texture, p.yz * 0.5).r + w.y * texture(stains_texture, p.zx * 0.5).r
+                + w.z * texture(stains_texture, p.xy * 0.5).r;
     return vec2(paper, 1.0 - stain);
 }
 #endif

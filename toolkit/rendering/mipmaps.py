@@ -19,8 +19,7 @@ import numpy as np
 
 from toolkit.rendering.gl import LIBGL
 
-GL_TEXTURE_2D, GL_UNSIGNED_BYTE, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x1401, 0x0CF5
-GL_FORMATS = {3: (0x8051, 0x1907), 4: (0x8058, 0x1908)}  # channels: (GL_RGB8, GL_RGB), (GL_RGBA8, GL_RGBA)
+GL_TEXTURE_2D, GL_RGB8, GL_RGB, GL_UNSIGNED_BYTE, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x8051, 0x1907, 0x1401, 0x0CF5
 
 
 def halve(level: np.ndarray) -> np.ndarray:
@@ -76,27 +75,25 @@ def _gl_entry_points() -> tuple | None:
 
 
 def _upload_levels(texture: moderngl.Texture, levels: list[np.ndarray]) -> bool:
-    """Define mip levels 1.. of an RGB8 or RGBA8 texture; False where raw GL is not reachable or refused."""
+    """Define mip levels 1.. of an RGB8 texture; False where raw GL is not reachable or refused."""
     entry = _gl_entry_points()
     if entry is None:
         return False
     tex_image, pixel_store = entry
-    internal, layout = GL_FORMATS[texture.components]
     texture.use(texture.ctx.default_texture_unit)  # moderngl's own unit for uploads: no draw's binding moves
     pixel_store(GL_UNPACK_ALIGNMENT, 1)
     for i, level in enumerate(levels, start=1):
-        tex_image(GL_TEXTURE_2D, i, internal, level.shape[1], level.shape[0], 0, layout, GL_UNSIGNED_BYTE,
+        tex_image(GL_TEXTURE_2D, i, GL_RGB8, level.shape[1], level.shape[0], 0, GL_RGB, GL_UNSIGNED_BYTE,
                   level.ctypes.data)
     return texture.ctx.error == "GL_NO_ERROR"  # a driver that refused a level builds them itself
 
 
-def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray, levels: list[np.ndarray] | None = None) -> moderngl.Texture:
-    """A repeating, trilinear RGB or RGBA texture of an (H, W, 3 or 4) uint8 image (its first row
-    at v = 0); `levels`: its mip levels 1.. when given, else built here (`mip_chain`)."""
+def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
+    """A repeating, trilinear RGB texture of an (H, W, 3) uint8 image (its first row at v = 0)."""
     image = np.ascontiguousarray(image)
-    texture = ctx.texture((image.shape[1], image.shape[0]), image.shape[2], image.tobytes())
+    texture = ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
     pot = is_power_of_two(image.shape[0]) and is_power_of_two(image.shape[1])
-    if not (pot and _upload_levels(texture, mip_chain(image) if levels is None else levels)):
+    if not (pot and _upload_levels(texture, mip_chain(image))):
         texture.build_mipmaps()
     texture.repeat_x = texture.repeat_y = True
     texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
