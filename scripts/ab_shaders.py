@@ -2,12 +2,14 @@
 two renderers on one context, alternating round by round (a shader-only change needs no second
 toolkit tree, and one process removes the start-to-start noise that ab_speed.py averages out).
 
-Per mesh (the ink preset at 1024x768, framed as `sumie render` frames it): the frame (draw +
-finish, median of 6 a round) and each pass (`sumie bench --passes`' glFinish brackets, median
+Per mesh (a style at 1024x768: the ink preset unless --preset/--set say otherwise, framed as
+`sumie render` frames it, or the default view where the style has no frame_fill): the frame (draw + finish, median of 6 a round) and each pass (`sumie bench --passes`' glFinish brackets, median
 of 4 a round); reported: both versions' medians and the median of the rounds' head/base ratios.
 It first checks that both versions give the same image (printed: the pixels that differ).
 
 Usage: .venv/bin/python scripts/ab_shaders.py BASE_COMMIT [MESH ...] [--rounds 8] [--out FILE.md]
+       [--preset faithful|ink] [--set KEY=VALUE ...]  (e.g. the full style: --preset faithful
+       --set depth_prepass=true --set screen_edges=true --set bleed=2 --set granulation=0.5)
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from toolkit.rendering.bench import pass_breakdown
 from toolkit.rendering.gl import create_context
 from toolkit.rendering.presets import preset_style
 from toolkit.rendering.renderer import Renderer
+from toolkit.rendering.style import Style, style_from_pairs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,11 +54,10 @@ def frame_ms(renderer: Renderer, gpu, style, camera: Camera, frames: int = 6) ->
     return statistics.median(times) * 1e3
 
 
-def compare(renderers: dict[str, Renderer], mesh: str, rounds: int) -> list[str]:
+def compare(renderers: dict[str, Renderer], mesh: str, style: Style, rounds: int) -> list[str]:
     """Markdown rows for one mesh: its frame and passes, base and head alternating."""
-    style = preset_style("ink")
     gpus = {k: r.upload(get_mesh(mesh)) for k, r in renderers.items()}
-    camera = framed(Camera(), gpus["head"].radius, style.frame_fill)
+    camera = framed(Camera(), gpus["head"].radius, style.frame_fill) if style.frame_fill > 0 else Camera()
     images = {k: r.render(gpus[k], style, camera) for k, r in renderers.items()}
     differ = int((images["base"] != images["head"]).any(axis=2).sum())
     times: dict[str, dict[str, list[float]]] = {k: {} for k in renderers}
@@ -81,20 +83,27 @@ def main() -> None:
     parser.add_argument("meshes", nargs="*", default=["bunny", "bamboo", "cartoon-airplane-855k"])
     parser.add_argument("--rounds", type=int, default=8)
     parser.add_argument("--out", help="also write the table to this Markdown file")
+    parser.add_argument("--preset", choices=("faithful", "ink"), default="ink")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter")
     args = parser.parse_args()
+    style = style_from_pairs(args.set, preset_style(args.preset))
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], check=True,
                           capture_output=True, text=True).stdout.strip()
+    if subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "shaders"], check=True,
+                      capture_output=True, text=True).stdout.strip():
+        head += " + uncommitted shaders/ changes"  # the table then names no commit that holds them
     with tempfile.TemporaryDirectory() as tmp:
         ctx = create_context()
         renderers = {"base": Renderer(ctx, 1024, 768, shader_dir=base_shaders(args.base, Path(tmp))),
                      "head": Renderer(ctx, 1024, 768)}
+        options = " ".join([f"--preset {args.preset}", *(f"--set {pair}" for pair in args.set)])
         lines = [f"# Shaders side by side: {args.base} (base) against {head}'s checkout (head)", "",
-                 f"`.venv/bin/python scripts/ab_shaders.py {args.base} {' '.join(args.meshes)} --rounds {args.rounds}`: "
-                 "the ink preset at 1024x768, framed; ms are medians over rounds, the ratio is the median "
+                 f"`.venv/bin/python scripts/ab_shaders.py {args.base} {' '.join(args.meshes)} --rounds {args.rounds} "
+                 f"{options}`: at 1024x768, as `sumie render` frames the style; ms are medians over rounds, the ratio is the median "
                  "of the rounds' head/base ratios.", "",
                  "| mesh | measure | base ms | head ms | head/base |", "|---|---|---:|---:|---:|"]
         for mesh in args.meshes:
-            lines += compare(renderers, mesh, args.rounds)
+            lines += compare(renderers, mesh, style, args.rounds)
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:
