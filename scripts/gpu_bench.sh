@@ -2,8 +2,9 @@
 # Prepared GPU benchmark: runs unchanged on a machine with NVIDIA GPUs (headless EGL, no
 # display). Frame times of the faithful and the full pipeline and of the ink preset (with their
 # per-pass breakdown from GL timer queries) at 1024x768 and 3840x2160 for bunny, sphere-58082, bamboo and the 855k
-# airplane, then cells per second against the number
-# of GPUs (one Dask worker per EGL device). Writes results/gpu/ (OUT to change it).
+# airplane, four frames on every device against llvmpipe's (scripts/cross_driver.py), then cells
+# per second against the number of GPUs (one Dask worker per EGL device). Writes results/gpu/
+# (OUT to change it).
 # Not yet run on a GPU here (no machine was lent); QUICK=1 runs a small version on any machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,6 +45,9 @@ echo "$DEVICES" > "$OUT/egl_devices.txt"
             --record "$OUT/ink-$size.json"
     done
 } | tee "$OUT/bench.md"
+
+# The same frames on every device against llvmpipe's: does the look depend on the driver?
+$PY scripts/cross_driver.py --out "$OUT/cross_driver"
 
 GPUS=$(wc -l < "$OUT/egl_devices.txt")
 $PY scripts/scaling.py --gpus "$GPUS" --repeats "$([ "${QUICK:-0}" = 1 ] && echo 1 || echo 3)" --out "$OUT/scaling"
