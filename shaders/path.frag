@@ -20,16 +20,16 @@ out vec4 out_ink;
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
 // Depths with off-object texels (0: cleared, no object drawn) as far beyond every surface.
-vec4 nearest_last(vec4 d) { return mix(vec4(1e9), d, greaterThan(d, vec4(0.0))); }
+vec4 far_where_cleared(vec4 d) { return mix(vec4(1e9), d, greaterThan(d, vec4(0.0))); }
 
 void main() {
     // The 3x3 window around the centreline's pixel c as four 2x2 gathers whose union it is (each
     // at a texel corner, so the footprint is exact; max is idempotent): 4 fetches, not 9. The
     // G-buffer clamps to its edge, as the window's clamped coordinates did.
-    vec2 c = floor(v_centre) / vec2(textureSize(g_depth, 0));
-    vec2 texel = 1.0 / vec2(textureSize(g_depth, 0));
-    vec4 window = max(max(nearest_last(textureGather(g_depth, c)), nearest_last(textureGather(g_depth, c + vec2(texel.x, 0.0)))),
-                      max(nearest_last(textureGather(g_depth, c + vec2(0.0, texel.y))), nearest_last(textureGather(g_depth, c + texel))));
+    vec2 size = vec2(textureSize(g_depth, 0));
+    vec2 c = floor(v_centre) / size, texel = 1.0 / size;
+    vec4 window = max(max(far_where_cleared(textureGather(g_depth, c)), far_where_cleared(textureGather(g_depth, c + vec2(texel.x, 0.0)))),
+                      max(far_where_cleared(textureGather(g_depth, c + vec2(0.0, texel.y))), far_where_cleared(textureGather(g_depth, c + texel))));
     float farthest = max(max(window.x, window.y), max(window.z, window.w));
     if (v_depth > farthest * (1.0 + depth_tolerance) + 1e-4) discard;
     float half_px = 0.5 * v_width;

@@ -256,7 +256,7 @@ class Renderer:
         if self._scene_gbuffer is None:
             size = (self.width, self.height)
             textures = [self.ctx.texture(size, 4, dtype="f2"), self.ctx.texture(size, 4, dtype="f2")]
-            for tex in textures:  # path.frag's gathers past the border clamp to it, never wrap
+            for tex in textures:  # path.frag's and edges.frag's gathers past the border clamp to it, never wrap
                 tex.repeat_x = tex.repeat_y = False
             self._scene_gbuffer = self.ctx.framebuffer(  # half floats: enough for lines, half the bandwidth
                 color_attachments=textures, depth_attachment=self.depth)
