@@ -234,6 +234,35 @@ def test_post_targets_made_at_first_use_give_the_frames_of_a_fresh_renderer(gl):
             gpu.release()
 
 
+def test_a_mesh_texture_is_uploaded_only_when_a_style_samples_it(gl):
+    """`sumie render sphere-482` (its 512-texel texture unused by the default styles) uploaded
+    and mipmapped the texture at every start: now a frame that does not sample it makes none,
+    one that does (model texture, the tone texture's shading) makes it, and its frame is what a
+    mesh whose texture was made before the first frame gives."""
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.presets import preset_style
+    from toolkit.rendering.renderer import Renderer
+    from toolkit.rendering.style import Style
+
+    mesh = get_mesh("sphere-482")
+    assert mesh.texture is not None
+    with Renderer(gl, 160, 120) as renderer:
+        lazy = renderer.upload(mesh)
+        for style in (Style(), preset_style("ink")):
+            renderer.render(lazy, style, Camera())
+            assert "texture" not in vars(lazy)
+        textured = Style(model_texture=True)
+        frame = renderer.render(lazy, textured, Camera())
+        assert "texture" in vars(lazy)
+        eager = renderer.upload(mesh)
+        _ = eager.texture  # made before any frame, as every upload did
+        assert np.array_equal(frame, renderer.render(eager, textured, Camera()))
+        assert not np.array_equal(frame, renderer.render(eager, Style(), Camera()))  # the texture shows
+        for gpu in (lazy, eager):
+            gpu.release()
+
+
 def test_bands_hold_every_pixel_near_the_object_and_fewer_than_its_rectangle(gl, small_renderer):
     """Every object pixel grown by the margin lies in a band; the bands cover less than the
     rectangle where the silhouette is not a box (the passes cost per pixel covered)."""

@@ -39,9 +39,15 @@ class GpuMesh:
     mesh: Mesh
     vbo: moderngl.Buffer
     ibo: moderngl.Buffer
-    texture: moderngl.Texture
     vaos: dict = field(default_factory=dict)
     body_ibo: moderngl.Buffer | None = None
+
+    @functools.cached_property
+    def texture(self) -> moderngl.Texture:
+        """The mesh's texture (white without one), uploaded when a style first samples it
+        (`model_texture`): no default style does, and a 512-texel texture's upload and mip levels
+        were 8 ms of every start of `sumie render sphere-482`."""
+        return upload_texture(self.vbo.ctx, self.mesh.texture if self.mesh.texture is not None else WHITE)
 
     @functools.cached_property
     def radius(self) -> float:
@@ -110,7 +116,7 @@ class GpuMesh:
         make_current(self.vbo.ctx)
         for vao in self.vaos.values():
             vao.release()
-        for obj in (self.vbo, self.ibo, self.texture, self.body_ibo):
+        for obj in (self.vbo, self.ibo, self.__dict__.get("texture"), self.body_ibo):  # the texture if made
             if obj is not None:
                 obj.release()
 
@@ -202,13 +208,12 @@ class Renderer:
 
     @current
     def upload(self, mesh: Mesh) -> GpuMesh:
-        """Send a mesh's vertices, indices and texture to the GPU once."""
+        """Send a mesh's vertices and indices to the GPU once (its texture at first use)."""
         uvs = mesh.uvs if mesh.uvs is not None else np.zeros((mesh.vertex_count, 2), np.float32)
         data = np.hstack([mesh.vertices, mesh.normals, uvs]).astype(np.float32)
         vbo = self.ctx.buffer(data.tobytes())
         ibo = self.ctx.buffer(mesh.faces.astype(np.int32).tobytes())
-        texture = upload_texture(self.ctx, mesh.texture if mesh.texture is not None else WHITE)
-        return GpuMesh(mesh, vbo, ibo, texture)
+        return GpuMesh(mesh, vbo, ibo)
 
     def _draw_paper(self, camera: Camera, style: Style) -> None:
         stains = int(style.paper_age > 0)
