@@ -3,7 +3,8 @@ two renderers on one context, alternating round by round (a shader-only change n
 toolkit tree, and one process removes the start-to-start noise that ab_speed.py averages out).
 
 Per mesh (a style at 1024x768: the ink preset unless --preset/--set say otherwise, framed as
-`sumie render` frames it, or the default view where the style has no frame_fill): the frame (draw + finish, median of 6 a round) and each pass (`sumie bench --passes`' glFinish brackets, median
+`toolkit.render` frames it: by its bounding sphere and the style's frame_fill): the frame (draw +
+finish, median of 6 a round) and each pass (`sumie bench --passes`' glFinish brackets, median
 of 4 a round); reported: both versions' medians and the median of the rounds' head/base ratios.
 It first checks that both versions give the same image (printed: the pixels that differ).
 
@@ -15,17 +16,17 @@ Usage: .venv/bin/python scripts/ab_shaders.py BASE_COMMIT [MESH ...] [--rounds 8
 from __future__ import annotations
 
 import argparse
+import functools
 import io
 import statistics
 import subprocess
 import tarfile
 import tempfile
-import time
 from pathlib import Path
 
 from toolkit.camera import Camera, Light, framed
 from toolkit.mesh.catalog import get_mesh
-from toolkit.rendering.bench import pass_breakdown
+from toolkit.rendering.bench import pass_breakdown, time_draws
 from toolkit.rendering.gl import create_context
 from toolkit.rendering.presets import preset_style
 from toolkit.rendering.renderer import Renderer
@@ -43,27 +44,17 @@ def base_shaders(commit: str, into: Path) -> Path:
     return into / "shaders"
 
 
-def frame_ms(renderer: Renderer, gpu, style, camera: Camera, frames: int = 6) -> float:
-    """Median wall ms of `frames` draws, each followed by glFinish."""
-    times = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        renderer.draw(gpu, style, camera)
-        renderer.finish()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1e3
-
-
 def compare(renderers: dict[str, Renderer], mesh: str, style: Style, rounds: int) -> list[str]:
     """Markdown rows for one mesh: its frame and passes, base and head alternating."""
     gpus = {k: r.upload(get_mesh(mesh)) for k, r in renderers.items()}
-    camera = framed(Camera(), gpus["head"].radius, style.frame_fill) if style.frame_fill > 0 else Camera()
+    camera = framed(Camera(), gpus["head"].radius, style.frame_fill)
     images = {k: r.render(gpus[k], style, camera) for k, r in renderers.items()}
     differ = int((images["base"] != images["head"]).any(axis=2).sum())
     times: dict[str, dict[str, list[float]]] = {k: {} for k in renderers}
     for n in range(rounds):
         for k in ("base", "head") if n % 2 else ("head", "base"):
-            times[k].setdefault("frame", []).append(frame_ms(renderers[k], gpus[k], style, camera))
+            draw = functools.partial(renderers[k].draw, gpus[k], style, camera)
+            times[k].setdefault("frame", []).append(statistics.median(time_draws(renderers[k], draw, frames=6, warmup=0)))
             for name, ms in pass_breakdown(renderers[k], gpus[k], style, camera, Light(), frames=4)[0].items():
                 times[k].setdefault(name, []).append(ms)
     for gpu in gpus.values():
@@ -99,7 +90,7 @@ def main() -> None:
         options = " ".join([f"--preset {args.preset}", *(f"--set {pair}" for pair in args.set)])
         lines = [f"# Shaders side by side: {args.base} (base) against {head}'s checkout (head)", "",
                  f"`.venv/bin/python scripts/ab_shaders.py {args.base} {' '.join(args.meshes)} --rounds {args.rounds} "
-                 f"{options}`: at 1024x768, as `sumie render` frames the style; ms are medians over rounds, the ratio is the median "
+                 f"{options}`: at 1024x768, framed as `toolkit.render` frames the style; ms are medians over rounds, the ratio is the median "
                  "of the rounds' head/base ratios.", "",
                  "| mesh | measure | base ms | head ms | head/base |", "|---|---|---:|---:|---:|"]
         for mesh in args.meshes:

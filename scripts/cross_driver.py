@@ -4,25 +4,27 @@ The toolkit promises the same numbers for the same config and seed; on another d
 can still move by rounding (texture filtering, interpolation), and the ink preset's washes hash
 lattice points by fract(sin(x) * 43758.5453), which a GPU's fast sine may change entirely (the
 sixth part's probe, scripts/probe_wash_hash.py, by simulation). This measures it: four frames
-(faithful, full and ink on the bunny, ink on bamboo; 512x384, as `sumie render` frames each
-style) on each device, against llvmpipe's frames of the same run when llvmpipe is one of the
+(faithful, full and ink on the bunny, ink on bamboo; 512x384, framed as `toolkit.render` frames
+each style) on each device, against llvmpipe's frames of the same run when llvmpipe is one of the
 devices, else against the committed references in results/gpu/llvmpipe/ (made on llvmpipe by
 --make-reference; the table says whether the same rendering code made them). Per frame: the share of
 pixels that differ, that differ by more than 8 levels, the largest difference, the mean level.
 
 Usage: .venv/bin/python scripts/cross_driver.py [--out results/gpu/cross_driver]
        .venv/bin/python scripts/cross_driver.py --make-reference   (on llvmpipe: the references)
+       .venv/bin/python scripts/cross_driver.py --list-devices     (index and GL renderer a line)
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 from pathlib import Path
 
 import numpy as np
 
+from performance import FULL
+from toolkit.cache import file_hash
 from toolkit.camera import Camera, framed
 from toolkit.errors import ToolkitError
 from toolkit.files import write_text_atomic
@@ -35,7 +37,6 @@ from toolkit.rendering.style import Style
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / "results" / "gpu" / "llvmpipe"
-FULL = {"depth_prepass": True, "screen_edges": True, "bleed": 2.0, "granulation": 0.5}
 CASES = {"bunny-faithful": ("bunny", Style()), "bunny-full": ("bunny", Style(**FULL)),
          "bunny-ink": ("bunny", preset_style("ink")), "bamboo-ink": ("bamboo", preset_style("ink"))}
 SIZE = (512, 384)
@@ -43,12 +44,8 @@ SIZE = (512, 384)
 
 def rendering_hash() -> str:
     """Short hash of what makes these frames: the shaders and the rendering, mesh and camera code."""
-    files = sorted([*(ROOT / "shaders").glob("*.[vf][er]*"), *(ROOT / "toolkit" / "rendering").glob("*.py"),
-                    *(ROOT / "toolkit" / "mesh").glob("*.py"), ROOT / "toolkit" / "camera.py"])
-    h = hashlib.sha256()
-    for path in files:
-        h.update(path.name.encode() + path.read_bytes())
-    return h.hexdigest()[:12]
+    return file_hash(*sorted([*(ROOT / "shaders").glob("*.[vf][er]*"), *(ROOT / "toolkit" / "rendering").glob("*.py"),
+                              *(ROOT / "toolkit" / "mesh").glob("*.py"), ROOT / "toolkit" / "camera.py"]))
 
 
 def devices() -> list[tuple[int, str]]:
@@ -67,7 +64,7 @@ def frames(device: int) -> dict[str, np.ndarray]:
     out = {}
     for name, (mesh, style) in CASES.items():
         gpu = renderer.upload(get_mesh(mesh))
-        camera = framed(Camera(), gpu.radius, style.frame_fill) if style.frame_fill > 0 else Camera()
+        camera = framed(Camera(), gpu.radius, style.frame_fill)
         out[name] = renderer.render(gpu, style, camera)
         gpu.release()
     renderer.release()
@@ -131,8 +128,12 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--out", default="results/gpu/cross_driver")
     parser.add_argument("--make-reference", action="store_true", help="write llvmpipe's frames as the references")
+    parser.add_argument("--list-devices", action="store_true", help="print each EGL device's index and GL renderer")
     args = parser.parse_args()
-    make_reference() if args.make_reference else compare(Path(args.out))
+    if args.list_devices:
+        print("\n".join(f"{index} {name}" for index, name in devices()))
+    else:
+        make_reference() if args.make_reference else compare(Path(args.out))
 
 
 if __name__ == "__main__":

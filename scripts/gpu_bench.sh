@@ -17,17 +17,7 @@ if [ "${QUICK:-0}" = 1 ]; then FRAMES=3 SIZES="256x192" MESHES="bunny"; fi
 FULL=(--set depth_prepass=true --set screen_edges=true --set bleed=2 --set granulation=0.5)
 
 # EGL devices this machine exposes (the toolkit's own context, one per index until one fails).
-DEVICES=$($PY -c "
-from toolkit.errors import ToolkitError
-from toolkit.rendering.gl import create_context, renderer_info
-n = 0
-while True:
-    try:
-        print(n, renderer_info(create_context(n))['GL_RENDERER'])
-    except ToolkitError:
-        break
-    n += 1
-")
+DEVICES=$($PY scripts/cross_driver.py --list-devices)
 echo "$DEVICES" > "$OUT/egl_devices.txt"
 (command -v nvidia-smi >/dev/null && nvidia-smi -L || echo "nvidia-smi not found") > "$OUT/gpus.txt"
 

@@ -299,6 +299,7 @@ def test_framing_leaves_paper_and_never_crops(renderers):
             assert mask.mean() < 0.5
         gpu.release()
     assert framed(Camera(), UNIT_RADIUS, 0.5).distance > Camera().distance
+    assert framed(Camera(yaw=10.0, distance=2.5), UNIT_RADIUS, 0.0) == Camera(yaw=10.0, distance=2.5)  # frame_fill 0: the view's own
 
 
 def test_every_preset_key_is_a_style_key():
@@ -327,50 +328,6 @@ def test_strokes_hide_behind_nearer_surfaces(renderers):
     centre = np.zeros_like(both, bool)
     centre[95:145, 135:185] = True  # well inside the near sphere's disc, where the far silhouette would pass
     assert np.abs(both - alone)[centre].max() <= 2
-
-
-def test_a_stroke_shows_where_its_centreline_is_no_farther_than_the_clamped_3x3_depth_window(gl):
-    # path.frag's visibility test against its definition computed here: a stroke pixel shows when
-    # its centreline depth <= max(3x3 window of the G-buffer depth around the centreline's pixel,
-    # coordinates clamped to the frame, off-object texels as infinitely far) * (1 + tol) + 1e-4.
-    from toolkit.rendering.post import PATH_DEPTH_TOLERANCE, PostPasses
-    from toolkit.rendering.texture_set import TextureSet
-    from toolkit.rendering.shaders import ProgramCache
-
-    w, h = 24, 16
-    rng = np.random.default_rng(5)
-    depth = rng.integers(8, 64, (h, w)) / 8.0  # exact in half floats
-    depth[rng.random((h, w)) < 0.05] = 0.0      # off the object (cleared)
-    g_depth = gl.texture((w, h), 4, np.repeat(depth[..., None], 4, axis=2).astype("f2").tobytes(), dtype="f2")
-    g_depth.repeat_x = g_depth.repeat_y = False  # as the renderer's G-buffer
-    # Each pixel's one-fragment quad carries a centreline pixel anywhere from 3 px outside the
-    # frame to 3 px past it, and a depth just nearer or just farther than the window allows.
-    cx, cy = rng.integers(-3, w + 3, (h, w)), rng.integers(-3, h + 3, (h, w))
-    far = np.where(depth > 0, depth, np.inf)
-    window = np.max([far[np.clip(cy + dy, 0, h - 1), np.clip(cx + dx, 0, w - 1)]
-                     for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
-    nearer = rng.random((h, w)) < 0.5
-    limit = np.where(np.isfinite(window), window * (1 + PATH_DEPTH_TOLERANCE) + 1e-4, 1e6)
-    v_depth = np.where(nearer, limit * 0.99, limit * 1.01)
-    visible = nearer | ~np.isfinite(window)  # nothing drawn in the window: nothing hides the stroke
-    vertices, indices = [], []
-    for y in range(h):
-        for x in range(w):
-            base = len(vertices)
-            for ox, oy in ((0.25, 0.25), (0.75, 0.25), (0.75, 0.75), (0.25, 0.75)):
-                vertices.append((x + ox, y + oy, cx[y, x] + 0.5, cy[y, x] + 0.5, v_depth[y, x], 0.0, 0.0, 0.0, 4.0, 1.0))
-            indices += [base, base + 1, base + 2, base, base + 2, base + 3]
-    post = PostPasses(gl, ProgramCache(gl), w, h, TextureSet(gl, None, 0))
-    try:
-        brush = post.textures.flat("brush-0")
-        post._paths((np.array(vertices, np.float32), np.array(indices, np.int32)), Style(), g_depth, brush)
-        ink = np.frombuffer(post.target("path").read(components=1, dtype="f4"), np.float32).reshape(h, w)
-    finally:
-        post.release()
-        post.textures.release()
-        g_depth.release()
-    assert np.array_equal(ink > 0.5, visible)
-    assert (~visible).sum() > 80 and (nearer & np.isfinite(window)).sum() > 80 and (~np.isfinite(window)).sum() > 20
 
 
 def test_bamboo_leaves_are_thin_parts_and_closed_or_tubular_meshes_have_none():

@@ -9,8 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.rendering.post import PostPasses
+from toolkit.rendering.post import PATH_DEPTH_TOLERANCE, PostPasses
 from toolkit.rendering.shaders import ProgramCache
+from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet
 
 W, H = 37, 23  # odd sizes: windows run past both frame edges and gathers straddle them
@@ -86,3 +87,39 @@ def test_edges_mark_off_object_far_and_creased_4_neighbours(post, gl):
         expected |= on & (~q_on | far | crease)
     assert np.array_equal(out, expected)
     assert 0.1 < expected.mean() < 0.9 and (on & ~expected).any()  # both kinds of object pixel
+
+
+def test_a_stroke_shows_where_its_centreline_is_no_farther_than_the_clamped_3x3_depth_window(post, gl):
+    # path.frag's visibility test against its definition computed here: a stroke pixel shows when
+    # its centreline depth <= max(3x3 window of the G-buffer depth around the centreline's pixel,
+    # coordinates clamped to the frame, off-object texels as infinitely far) * (1 + tol) + 1e-4.
+    rng = np.random.default_rng(5)
+    depth = rng.integers(8, 64, (H, W)) / 8.0  # exact in half floats
+    depth[rng.random((H, W)) < 0.05] = 0.0      # off the object (cleared)
+    g_depth = gl.texture((W, H), 4, np.repeat(depth[..., None], 4, axis=2).astype("f2").tobytes(), dtype="f2")
+    g_depth.repeat_x = g_depth.repeat_y = False  # as the renderer's G-buffer
+    # Each pixel's one-fragment quad carries a centreline pixel anywhere from 3 px outside the
+    # frame to 3 px past it, and a depth just nearer or just farther than the window allows.
+    cx, cy = rng.integers(-3, W + 3, (H, W)), rng.integers(-3, H + 3, (H, W))
+    far = np.where(depth > 0, depth, np.inf)
+    window = np.max([far[np.clip(cy + dy, 0, H - 1), np.clip(cx + dx, 0, W - 1)]
+                     for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+    nearer = rng.random((H, W)) < 0.5
+    limit = np.where(np.isfinite(window), window * (1 + PATH_DEPTH_TOLERANCE) + 1e-4, 1e6)
+    v_depth = np.where(nearer, limit * 0.99, limit * 1.01)
+    visible = nearer | ~np.isfinite(window)  # nothing drawn in the window: nothing hides the stroke
+    vertices, indices = [], []
+    for y in range(H):
+        for x in range(W):
+            base = len(vertices)
+            for ox, oy in ((0.25, 0.25), (0.75, 0.25), (0.75, 0.75), (0.25, 0.75)):
+                vertices.append((x + ox, y + oy, cx[y, x] + 0.5, cy[y, x] + 0.5, v_depth[y, x], 0.0, 0.0, 0.0, 4.0, 1.0))
+            indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+    try:
+        post._paths((np.array(vertices, np.float32), np.array(indices, np.int32)), Style(), g_depth,
+                    post.textures.flat("brush-0"))
+        ink = read(post.target("path"), 1)[..., 0]
+    finally:
+        g_depth.release()
+    assert np.array_equal(ink > 0.5, visible)
+    assert (~visible).sum() > 80 and (nearer & np.isfinite(window)).sum() > 80 and (~np.isfinite(window)).sum() > 20

@@ -83,7 +83,10 @@ UNIT_RADIUS = math.sqrt(3) / 2  # bounds any mesh normalised to the unit box, wh
 
 def framed(camera: Camera, radius: float, fill: float) -> Camera:
     """The camera moved along its orbit so a sphere of `radius` about the origin fills `fill` of
-    the frame height (composition that leaves paper empty and never crops the object)."""
+    the frame height (composition that leaves paper empty and never crops the object); the
+    camera itself for `fill` 0 (a style's frame_fill 0: the view's own distance)."""
+    if fill <= 0:
+        return camera
     distance = radius / (fill * math.tan(math.radians(camera.fov) / 2))
     distance = min(max(distance, DISTANCE_RANGE[0]), DISTANCE_RANGE[1])
     return Camera(camera.yaw, camera.pitch, distance, camera.fov, camera.near, camera.far)

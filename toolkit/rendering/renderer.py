@@ -45,8 +45,8 @@ class GpuMesh:
     @functools.cached_property
     def texture(self) -> moderngl.Texture:
         """The mesh's texture (white without one), uploaded when a style first samples it
-        (`model_texture`): no default style does, and a 512-texel texture's upload and mip levels
-        were 8 ms of every start of `sumie render sphere-482`."""
+        (`model_texture`, or the tone texture's shading): neither preset does, and a 512-texel
+        texture's upload and mip levels were 8 ms of every start of `sumie render sphere-482`."""
         return upload_texture(self.vbo.ctx, self.mesh.texture if self.mesh.texture is not None else WHITE)
 
     @functools.cached_property
