@@ -59,7 +59,7 @@ def devices() -> list[tuple[int, str]]:
 
 
 def frames(device: int) -> dict[str, np.ndarray]:
-    """CASES rendered on EGL device `device`, each style framed as `sumie render` frames it."""
+    """CASES rendered on EGL device `device`, each style framed as `toolkit.render` frames it."""
     renderer = Renderer(create_context(device), *SIZE)
     out = {}
     for name, (mesh, style) in CASES.items():
