@@ -448,3 +448,64 @@ def test_screen_hull_is_opencvs_polygon():
         p = points.astype(np.float32).astype(np.float64)
         side = (b - a)[:, 0] * (p[:, None, 1] - a[:, 1]) - (b - a)[:, 1] * (p[:, None, 0] - a[:, 0])
         assert side.min() >= -1e-6 * np.abs(p).max() ** 2, name
+
+
+def _clipped_extent(polygon: np.ndarray, y_lo: float, y_hi: float) -> tuple[float, float]:
+    """x-extent of a convex polygon cut to the rows y_lo..y_hi, by Sutherland-Hodgman clipping
+    against the two lines (an independent construction of what the bands need)."""
+    def clip(points, keep, at):
+        out = []
+        for a, b in zip(points, points[1:] + points[:1]):
+            if keep(a):
+                out.append(a)
+            if keep(a) != keep(b):
+                t = (at - a[1]) / (b[1] - a[1])
+                out.append((a[0] + t * (b[0] - a[0]), at))
+        return out
+
+    points = clip([tuple(p) for p in polygon.tolist()], lambda p: p[1] >= y_lo, y_lo)
+    points = clip(points, lambda p: p[1] <= y_hi, y_hi) if points else []
+    return (min(p[0] for p in points), max(p[0] for p in points)) if points else (np.inf, -np.inf)
+
+
+def test_band_extents_are_the_hull_clipped_to_each_slab():
+    """The bands' x-extents, all slabs at once (a loop per band cost 1.9 ms a frame), against
+    clipping the hull to each slab: equal within rounding, and none for a slab it misses; the
+    slabs run past the hull on both sides and through its vertices' own rows."""
+    from toolkit.rendering.region import _hull_extents, convex_hull
+
+    for name, points in _point_sets():
+        hull = convex_hull(points)
+        if len(hull) < 3:
+            continue
+        y0, y1 = hull[:, 1].min(), hull[:, 1].max()
+        lo = np.concatenate([np.linspace(y0 - 30, y1 + 10, 23), hull[:3, 1], [np.floor(y0)]])
+        hi = lo + np.concatenate([np.full(23, 7.0), [0.0, 2.5, 40.0], [0.0]])
+        lows, highs = _hull_extents(hull, lo, hi)
+        for k in range(len(lo)):
+            want = _clipped_extent(hull, lo[k], hi[k])
+            if np.isinf(want[0]):
+                assert lows[k] > highs[k], (name, k)
+            else:
+                assert abs(lows[k] - want[0]) <= 1e-9 * 2048 and abs(highs[k] - want[1]) <= 1e-9 * 2048, (name, k)
+
+
+def test_a_meshs_hull_points_give_the_bands_of_all_its_vertices(gl, small_renderer):
+    """Above HULL_FROM vertices the footprint projects the mesh's 3D hull (the bunny's 1,640
+    of 28,088 vertices, 2.2 ms less a frame): the same rectangle and bands as every vertex, from
+    near, far, above and below."""
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.region import footprint
+    from toolkit.rendering.renderer import HULL_FROM
+
+    for name in ("bunny", "airplane"):
+        gpu = small_renderer.upload(get_mesh(name))
+        vertices = gpu.mesh.vertices.astype(np.float64)
+        assert len(vertices) > HULL_FROM and len(gpu.extremes) < len(vertices) / 10, name
+        for yaw, pitch, distance in ((30.0, 15.0, 1.5), (200.0, -60.0, 0.5), (95.0, 85.0, 3.0), (0.0, 0.0, 0.9)):
+            camera = Camera(yaw=yaw, pitch=pitch, distance=distance)
+            every, hull = (footprint(camera, [p], 1024, 768) for p in (vertices, gpu.extremes[:, :3]))
+            for margin in (0, 6, 14):
+                assert every.rect(margin) == hull.rect(margin) and every.bands(margin) == hull.bands(margin), name
+        gpu.release()

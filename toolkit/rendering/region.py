@@ -65,10 +65,11 @@ class Footprint:
             return [rect]
         x, y, w, h = rect
         step = math.ceil(h / count)
+        starts = list(range(y, y + h, step))
+        ends = [min(y0 + step, y + h) for y0 in starts]
+        lows, highs = _hull_extents(self.hull, np.array(starts, float) - margin, np.array(ends, float) + margin)
         out = []
-        for y0 in range(y, y + h, step):
-            y1 = min(y0 + step, y + h)
-            lo, hi = _hull_extent(self.hull, y0 - margin, y1 + margin)
+        for y0, y1, lo, hi in zip(starts, ends, lows.tolist(), highs.tolist()):
             if lo > hi:  # no part of the hull this near the band
                 continue
             x0, x1 = max(math.floor(lo) - margin, x), min(math.ceil(hi) + margin, x + w)
@@ -89,18 +90,23 @@ def footprint(camera: Camera, extremes: list[np.ndarray], width: int, height: in
     return Footprint(np.ascontiguousarray(pixels.T), width, height)
 
 
-def _hull_extent(hull: np.ndarray, y_lo: float, y_hi: float) -> tuple[float, float]:
-    """x-extent of a convex polygon (its vertices in order) within rows y_lo..y_hi: reached at a
-    vertex inside the slab or where an edge crosses one of its two lines; (inf, -inf) if none."""
-    inside = hull[(hull[:, 1] >= y_lo) & (hull[:, 1] <= y_hi), 0]
-    a, b = hull, np.roll(hull, -1, axis=0)
-    xs = [inside]
+def _hull_extents(hull: np.ndarray, y_lo: np.ndarray, y_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x-extent (lows, highs) of a convex polygon (its vertices in order) within each slab of rows
+    y_lo[i]..y_hi[i]: reached at a vertex inside the slab or where an edge crosses one of its two
+    lines; (inf, -inf) for a slab it does not reach. All slabs in whole-array steps (a loop over
+    them cost 1.9 ms a frame, the same values)."""
+    hx, hy = hull[:, 0:1], hull[:, 1:2]                     # (K, 1): vertices against slabs as columns
+    bx, by = np.roll(hull[:, 0], -1)[:, None], np.roll(hull[:, 1], -1)[:, None]
+    inside = (hy >= y_lo) & (hy <= y_hi)
+    lows = np.where(inside, hx, math.inf).min(axis=0)
+    highs = np.where(inside, hx, -math.inf).max(axis=0)
     for line in (y_lo, y_hi):
-        crosses = (a[:, 1] - line) * (b[:, 1] - line) < 0
-        t = (line - a[crosses, 1]) / (b[crosses, 1] - a[crosses, 1])
-        xs.append(a[crosses, 0] + t * (b[crosses, 0] - a[crosses, 0]))
-    xs = np.concatenate(xs)
-    return (float(xs.min()), float(xs.max())) if len(xs) else (math.inf, -math.inf)
+        crosses = (hy - line) * (by - line) < 0
+        with np.errstate(divide="ignore", invalid="ignore"):  # only crossing edges are kept
+            xs = hx + (line - hy) / (by - hy) * (bx - hx)
+        lows = np.minimum(lows, np.where(crosses, xs, math.inf).min(axis=0))
+        highs = np.maximum(highs, np.where(crosses, xs, -math.inf).max(axis=0))
+    return lows, highs
 
 
 def hull_points(vertices: np.ndarray) -> np.ndarray:

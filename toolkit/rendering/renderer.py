@@ -29,7 +29,7 @@ from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_textu
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
-HULL_FROM = 50_000  # vertices from which a mesh's screen extremes are its convex hull's, not all
+HULL_FROM = 4_096  # vertices from which a mesh's screen extremes are its convex hull's, not all
 
 
 @dataclass
@@ -57,10 +57,11 @@ class GpuMesh:
     @functools.cached_property
     def extremes(self) -> np.ndarray:
         """(K, 4) homogeneous model-space points whose projection bounds the mesh's on screen
-        (`region.hull_points`). A mesh of up to HULL_FROM vertices gives all of them: projecting
-        those each frame costs less than importing SciPy for the hull (a fifth of a second of
-        start-up); a larger one's hull is kept in the cache, keyed by its vertices and the code
-        (the 855k airplane's took 0.7 s of every ink start)."""
+        (`region.hull_points`). A mesh of up to HULL_FROM vertices gives all of them (projecting
+        a few thousand costs less than SciPy's import for the hull at a start); a larger one its
+        convex hull's, kept in the cache, keyed by its vertices and the code (SciPy's import and
+        Qhull took 0.7 s of every ink start of the 855k airplane): the bunny's 1,640 of 28,088
+        vertices, whose projection and screen hull were 2.2 ms of every frame (the same bands)."""
         vertices = self.mesh.vertices
         if len(vertices) > HULL_FROM:
             key = f"{array_hash(vertices)}-{source_hash('rendering/region')}"
