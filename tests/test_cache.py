@@ -69,6 +69,10 @@ def test_a_large_meshs_screen_hull_is_cached_and_equals_qhulls(gl, tmp_path, mon
         assert len(list((tmp_path / "hulls").glob("*.npy"))) == 1
         cached = renderer.upload(mesh)  # a new GpuMesh: its extremes read from the cache
         assert np.array_equal(cached.extremes, built)
+        # Its hull's triangles too (the silhouette's): Qhull's, read back by the next mesh.
+        triangles = fresh.silhouette.corners
+        assert len(list((tmp_path / "hull-facets").glob("*.npy"))) == 1
+        assert np.array_equal(cached.silhouette.corners, triangles) and len(triangles) > len(built)
         fresh.release()
         cached.release()
     expected = hull_points(mesh.vertices.astype(np.float64))

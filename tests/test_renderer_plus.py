@@ -509,3 +509,32 @@ def test_a_meshs_hull_points_give_the_bands_of_all_its_vertices(gl, small_render
             for margin in (0, 6, 14):
                 assert every.rect(margin) == hull.rect(margin) and every.bands(margin) == hull.bands(margin), name
         gpu.release()
+
+
+def test_a_large_hulls_silhouette_holds_every_projected_hull_vertex(gl, small_renderer):
+    """Above SILHOUETTE_FROM hull points a frame projects only those on the hull's silhouette
+    from the eye (sphere-58082: about 1,100 of 58,082; its screen hull cost 12 ms a frame): the
+    screen hull of those equals that of all of them from eyes all round, near and far, with the
+    mesh turned, scaled and moved; an eye within twice the near distance gets all of them."""
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.region import convex_hull, footprint
+
+    gpu = small_renderer.upload(get_mesh("sphere-58082"))
+    assert gpu.silhouette is not None
+    turned = np.eye(4)
+    turned[:3, :3] = 0.6 * np.array([[np.cos(0.7), 0, np.sin(0.7)], [0, 1, 0], [-np.sin(0.7), 0, np.cos(0.7)]])
+    turned[:3, 3] = (0.8, -0.2, 0.3)
+    rng = np.random.default_rng(3)
+    for model in (np.eye(4), turned):
+        every = (gpu.extremes @ model.T)[:, :3]
+        for yaw, pitch, distance in zip(rng.uniform(0, 360, 40), rng.uniform(-89, 89, 40), rng.uniform(0.8, 4.0, 40)):
+            camera = Camera(yaw=float(yaw), pitch=float(pitch), distance=float(distance))
+            seen = gpu.screen_extremes(model, camera)
+            assert len(seen) < len(every) / 10
+            assert np.array_equal(convex_hull(footprint(camera, [seen], 1024, 768).points),
+                                  convex_hull(footprint(camera, [every], 1024, 768).points))
+    close = Camera(distance=0.4)  # the near plane cuts the sphere: the footprint covers the frame
+    assert len(gpu.screen_extremes(np.eye(4), close)) == len(gpu.extremes)
+    assert footprint(close, [gpu.screen_extremes(np.eye(4), close)], 64, 48).points is None
+    gpu.release()

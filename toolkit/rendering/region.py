@@ -18,6 +18,7 @@ from toolkit.camera import Camera
 
 Rect = tuple[int, int, int, int]  # x, y, w, h in pixels, GL's bottom-left origin
 BANDS = 16
+EDGE_ON = 0.02  # a hull triangle this near edge-on (x its extent) counts as on the silhouette
 FINE_DIRECTIONS = 64  # the second filter's polygon: few points of a mesh's silhouette lie outside it
 _ANGLES = np.arange(FINE_DIRECTIONS) * (2 * math.pi / FINE_DIRECTIONS)
 _COS, _SIN = np.cos(_ANGLES)[:, None], np.sin(_ANGLES)[:, None]
@@ -120,6 +121,47 @@ def hull_points(vertices: np.ndarray) -> np.ndarray:
     except (QhullError, ValueError):
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         return np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
+
+
+def hull_facets(points: np.ndarray) -> np.ndarray:
+    """(F, 10) for the convex hull of `points` (K, 3; a mesh's hull points, `hull_points`): per
+    triangle its outward plane (normal, offset: n.x + offset > 0 outside), its corners and its
+    three neighbouring triangles (indices, as floats): what `Silhouette` is made from, kept as
+    one array in the cache (SciPy's Qhull)."""
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(points)
+    return np.hstack([hull.equations, hull.simplices, hull.neighbors]).astype(np.float64)
+
+
+class Silhouette:
+    """A convex hull's triangles, to find the hull points on its silhouette from an eye.
+
+    A projected hull vertex lies on the silhouette (a plane through the eye supports the hull
+    there), so only those points need projecting: a 58,082-point sphere's hull has about 1,100
+    on it, and its screen hull cost 12 ms a frame from all of them."""
+
+    def __init__(self, facets: np.ndarray) -> None:
+        # Columns as contiguous arrays: each step below is then one pass over them.
+        self.normal = [np.ascontiguousarray(facets[:, k]) for k in range(3)]
+        self.offset = np.ascontiguousarray(facets[:, 3])
+        self.corners = facets[:, 4:7].astype(np.intp)
+        self.neighbours = [facets[:, k].astype(np.intp) for k in range(7, 10)]
+
+    def rows(self, eye: np.ndarray, scale: float) -> np.ndarray:
+        """Hull points (rows of the points it was made from) of every triangle that faces `eye`
+        (the points' space; `scale` their extent) while a neighbour does not, or the other way
+        round, or that is nearly edge-on (the eye within EDGE_ON * scale of its plane): they hold
+        every point whose projection can be a vertex of the projected hull; the rest project
+        inside it. The margin keeps the points just inside the silhouette too, which the screen
+        hull's float32 rounding can put on its edge (one 3e-6 px outside was seen without it)."""
+        side = self.normal[0] * eye[0] + self.normal[1] * eye[1] + self.normal[2] * eye[2] + self.offset
+        margin = EDGE_ON * scale
+        kind = (side > margin).astype(np.int8) - (side < -margin)
+        seam = kind == 0
+        for neighbour in self.neighbours:
+            seam |= np.take(kind, neighbour) != kind
+        return np.unique(self.corners[seam])
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:

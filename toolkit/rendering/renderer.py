@@ -22,7 +22,7 @@ from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import PostPasses
-from toolkit.rendering.region import footprint, hull_points
+from toolkit.rendering.region import Silhouette, footprint, hull_facets, hull_points
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_texture
@@ -30,6 +30,7 @@ from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_textu
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
 HULL_FROM = 4_096  # vertices from which a mesh's screen extremes are its convex hull's, not all
+SILHOUETTE_FROM = 2_048  # hull points from which a frame projects only those on its silhouette
 
 
 @dataclass
@@ -67,6 +68,32 @@ class GpuMesh:
             key = f"{array_hash(vertices)}-{source_hash('rendering/region')}"
             vertices = cached_array("hulls", key, lambda: hull_points(self.mesh.vertices.astype(np.float64)))
         return np.c_[vertices.astype(np.float64), np.ones(len(vertices))]
+
+    @functools.cached_property
+    def silhouette(self) -> Silhouette | None:
+        """The hull's triangles (`region.Silhouette`) when it has more than SILHOUETTE_FROM
+        points (a smooth convex mesh: every vertex may be a hull point), kept in the cache as
+        the hull is; None otherwise (projecting them all costs less)."""
+        if len(self.extremes) <= SILHOUETTE_FROM:
+            return None
+        key = f"{array_hash(self.extremes)}-{source_hash('rendering/region')}"
+        return Silhouette(cached_array("hull-facets", key, lambda: hull_facets(self.extremes[:, :3])))
+
+    def screen_extremes(self, model: np.ndarray, camera: Camera) -> np.ndarray:
+        """(K, 3) world points whose projection bounds the mesh's seen by `camera` (for
+        `region.footprint`): the extremes, or for a large hull those on its silhouette from
+        the eye, the same rows of the same products (so the same footprint). All of them
+        when one lies within twice the near distance of the eye's plane, where the footprint
+        decides whether the frame is covered."""
+        world = (self.extremes @ model.T)[:, :3]
+        if self.silhouette is None:
+            return world
+        view = camera.view()
+        depth = self.extremes @ -(view[2] @ model)  # clip w (view depth) of each point
+        if depth.min() <= 2 * camera.near:
+            return world
+        eye = np.linalg.solve(model, [*camera.eye(), 1.0])[:3]
+        return world[self.silhouette.rows(eye, self.radius)]
 
     @functools.cached_property
     def edge_graph(self):
@@ -390,7 +417,7 @@ class Renderer:
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
                 [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
-                [(o.gpu.extremes @ o.model.T)[:, :3] for o in objects], colour_fbo=self.fbo,
+                [o.gpu.screen_extremes(o.model, camera) for o in objects], colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
                 brush=self.textures.flat(f"brush-{effects.brush}"), paths=paths,
                 paper_on_surface=effects.paper_space == "object" and not own_pass)
@@ -462,7 +489,7 @@ class Renderer:
         model = np.eye(4) if model is None else model
         self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera)
         # Only the mesh's screen rectangle comes back; everything outside it is off the object.
-        x, y, w, h = footprint(camera, [(gpu.extremes @ model.T)[:, :3]], self.width, self.height).rect(2)
+        x, y, w, h = footprint(camera, [gpu.screen_extremes(model, camera)], self.width, self.height).rect(2)
         out = GBuffer(np.zeros((self.height, self.width, 3), np.float32),
                       np.full((self.height, self.width), np.inf, np.float32),
                       np.full((self.height, self.width), -1, np.int64))
