@@ -171,3 +171,20 @@ def test_back_faces_show_through_alpha_without_culling(gl, small_renderer):
     leak_on = _leak(small_renderer, gpu, alpha.updated(culling=True), cam)
     assert leak_off > 0.02
     assert leak_on < leak_off
+
+
+def test_a_cameras_view_is_made_once_and_not_shared():
+    """The view matrix is kept per camera (a frame asks for it five times): each call returns
+    it afresh, so a caller that edits its copy (ray_matrix drops the translation) changes no
+    other's, and it is the orbit's look-at matrix: the eye maps to the origin, the origin
+    onto the -z axis at the orbit distance."""
+    from toolkit.camera import Camera
+
+    camera = Camera(yaw=40.0, pitch=25.0, distance=2.0)
+    first = camera.view()
+    first[:3, 3] = 0.0
+    view = camera.view()
+    assert not np.array_equal(first, view) and np.array_equal(view, Camera(yaw=40.0, pitch=25.0, distance=2.0).view())
+    assert np.allclose(view @ [*camera.eye(), 1.0], [0, 0, 0, 1], atol=1e-12)
+    assert np.allclose(view @ [0, 0, 0, 1.0], [0, 0, -2.0, 1], atol=1e-12)
+    assert np.allclose(view[:3, :3] @ view[:3, :3].T, np.eye(3), atol=1e-12)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -43,7 +44,12 @@ class Camera:
         return self.distance * np.array([math.cos(p) * math.sin(y), math.sin(p), math.cos(p) * math.cos(y)])
 
     def view(self) -> np.ndarray:
-        """World-to-view matrix (right-handed, looking at the origin)."""
+        """World-to-view matrix (right-handed, looking at the origin): made once per camera (a
+        frame asks five times; on a GPU a frame's host work is its cost), a copy each call."""
+        return self._view.copy()
+
+    @cached_property
+    def _view(self) -> np.ndarray:
         eye = self.eye()
         forward = -eye / np.linalg.norm(eye)
         up = np.array([0.0, 1.0, 0.0])
