@@ -11,6 +11,8 @@ the rounds' head/base ratios.
 Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out results/performance/same_vm]
        [--parts-only]  (the CPU parts alone: the ink preset's stroke geometry, a frame's tone features)
        [--startup-only]  (start-up alone: each process STARTS times a round, their medians' ratios)
+       [--host-only]  (frames at 64x48, where a frame costs its host work: uniforms, footprint,
+                       draw calls; what sets the frame rate on a GPU)
 """
 
 from __future__ import annotations
@@ -40,6 +42,20 @@ out = {{}}
 for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", preset_style("ink"))):
     for row in bench_meshes({list(MESHES)!r}, style, Camera(), Light(), 1024, 768, frames=8, warmup=2):
         out[f"{{row['mesh']}} {{name}}"] = row["median_ms"]
+print("RESULT " + json.dumps(out))"""
+# Frames at 64x48 (median of 30): rasterising so few pixels costs little, so a frame's time is
+# its host work (its Python, the footprint, the driver's per-draw cost), which on a GPU is what
+# sets the frame rate (no GPU timing here: none was lent).
+HOST_MESHES = ("sphere-482", "bunny", "sphere-58082")
+HOST = f"""import json
+from toolkit.camera import Camera, Light
+from toolkit.rendering.bench import bench_meshes
+from toolkit.rendering.presets import preset_style
+from toolkit.rendering.style import Style
+out = {{}}
+for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", preset_style("ink"))):
+    for row in bench_meshes({list(HOST_MESHES)!r}, style, Camera(), Light(), 64, 48, frames=30, warmup=3):
+        out[f"{{row['mesh']}} {{name}} at 64x48"] = row["median_ms"]
 print("RESULT " + json.dumps(out))"""
 # The CPU parts alone, in process CPU seconds (median of 9 calls): the ink preset's stroke
 # geometry per mesh (and its edge graph's one build) and a bunny frame's tone features, whose
@@ -108,9 +124,12 @@ def startup(tree: Path, tmp: str, starts: int) -> dict[str, float]:
 
 def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]:
     """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
-    `only`: "parts" (the CPU parts) or "startup" (start-up, STARTS times) alone."""
+    `only`: "parts" (the CPU parts), "startup" (start-up, STARTS times) or "host" (frames at
+    64x48) alone."""
     if only == "startup":
         return startup(tree, tmp, STARTS)
+    if only == "host":
+        return {f"{k} ms": v for k, v in result(HOST, tree).items()}
     parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
     if only == "parts":
         return parts
@@ -134,6 +153,8 @@ def main() -> None:
                       help="only the CPU parts (stroke geometry, tone features)")
     only.add_argument("--startup-only", action="store_const", const="startup", dest="only",
                       help=f"only start-up, each process {STARTS} times a round")
+    only.add_argument("--host-only", action="store_const", const="host", dest="only",
+                      help="only frames at 64x48: a frame's host work")
     args = parser.parse_args()
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()
