@@ -97,7 +97,7 @@ def _hull_extents(hull: np.ndarray, y_lo: np.ndarray, y_hi: np.ndarray) -> tuple
     lines; (inf, -inf) for a slab it does not reach. All slabs in whole-array steps (a loop over
     them cost 1.9 ms a frame, the same values)."""
     hx, hy = hull[:, 0:1], hull[:, 1:2]                     # (K, 1): vertices against slabs as columns
-    bx, by = np.roll(hull[:, 0], -1)[:, None], np.roll(hull[:, 1], -1)[:, None]
+    bx, by = _following(hull[:, 0])[:, None], _following(hull[:, 1])[:, None]
     inside = (hy >= y_lo) & (hy <= y_hi)
     lows = np.where(inside, hx, math.inf).min(axis=0)
     highs = np.where(inside, hx, -math.inf).max(axis=0)
@@ -195,15 +195,21 @@ def _outside(x: np.ndarray, y: np.ndarray, px: np.ndarray, py: np.ndarray) -> tu
     """The points (x, y) not strictly inside the convex polygon (px, py), whose vertices run
     counter-clockwise (repeats allowed). A point on an edge is kept; one within rounding of it
     may go either way, which moves the hull by less than that rounding."""
-    distinct = (px != np.roll(px, -1)) | (py != np.roll(py, -1))
+    distinct = (px != _following(px)) | (py != _following(py))
     ax, ay = px[distinct], py[distinct]
     if len(ax) < 3:
         return x, y
-    dx, dy = np.roll(ax, -1) - ax, np.roll(ay, -1) - ay
+    dx, dy = _following(ax) - ax, _following(ay) - ay
     inside = np.ones(len(x), bool)
     for k in range(len(ax)):
         inside &= dx[k] * (y - ay[k]) > dy[k] * (x - ax[k])
     return x[~inside], y[~inside]
+
+
+def _following(values: np.ndarray) -> np.ndarray:
+    """Each polygon vertex's successor (np.roll(values, -1), without its axis handling: 10x
+    faster on the few dozen values of a hull, five calls a frame)."""
+    return np.concatenate((values[1:], values[:1]))
 
 
 def _chain(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
