@@ -174,6 +174,33 @@ def test_reference_renders_of_the_same_frame_are_not_drawn_again(gl, small_rende
     gpu.release()
 
 
+def test_reference_buffers_are_drawn_only_for_groups_that_read_them(gl, small_renderer, monkeypatch):
+    # The truth buffers were drawn for every call, tone or strokes alone included (a third of a
+    # 1024x768 call's GL time on the bunny); now once per mesh, only for edges, shading or leak.
+    from toolkit.camera import Camera, Light
+    from toolkit.evaluation.measure import measure_render
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.style import Style
+
+    gpu, other = small_renderer.upload(get_mesh("cow")), small_renderer.upload(get_mesh("bunny-2503"))
+    image = small_renderer.render(gpu, Style(), Camera())
+    every = measure_render(small_renderer, gpu, other, image, Style(), Camera(), Light())
+    drawn = []
+    real = small_renderer.gbuffer
+    monkeypatch.setattr(small_renderer, "gbuffer", lambda mesh, *a, **k: (drawn.append(mesh), real(mesh, *a, **k))[1])
+    for metrics, truth, meshes in ((("tone",), gpu, []), (("strokes",), gpu, []), (("edges",), gpu, [gpu]),
+                                   (("shading", "leak"), gpu, [gpu]), (("edges", "leak"), other, [other, gpu]),
+                                   (("tone", "strokes", "edges", "shading", "leak"), other, [other, gpu])):
+        drawn.clear()
+        row = measure_render(small_renderer, gpu, truth, image, Style(), Camera(), Light(), metrics=metrics)
+        assert drawn == meshes, metrics
+        if truth is other:
+            assert all(row[k] == every[k] for k in row), metrics  # the same values as one call with all groups
+    monkeypatch.undo()
+    for mesh in (gpu, other):
+        mesh.release()
+
+
 def test_fast_lightness_and_seal_mask_match_scikit_image_within_stated_tolerances(references_dir):
     # ink_density's L* and seal mask moved from scikit-image's float64 rgb2lab/rgb2hsv to a
     # uint8 table + float32 (3x faster): L* within 1e-5, seal masks on 99.9% of pixels.

@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,6 +17,9 @@ from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.likeness import likeness_to
 from toolkit.evaluation.linetruth import image_lines
 from toolkit.rendering.style import Style
+
+if TYPE_CHECKING:
+    from toolkit.rendering.renderer import GBuffer
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 
@@ -63,14 +67,16 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
                image_is_render: bool) -> dict[str, float]:
     """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak."""
     row: dict[str, float] = {}
-    with clock("truth buffers (GL + readback)"):
-        truth = renderer.gbuffer(truth_gpu, camera)
-    cached = [truth] if gpu is truth_gpu else []
+    drawn: dict[int, GBuffer] = {}
 
-    def own_buffers():  # the rendered mesh's own buffers, drawn once and only when needed
-        if not cached:
-            cached.append(renderer.gbuffer(gpu, camera))
-        return cached[0]
+    def buffers(mesh) -> GBuffer:  # a mesh's reference buffers, drawn once and only for a group that reads them
+        if id(mesh) not in drawn:
+            drawn[id(mesh)] = renderer.gbuffer(mesh, camera)
+        return drawn[id(mesh)]
+
+    if {"edges", "shading"} & set(metrics):
+        with clock("truth buffers (GL + readback)"):
+            truth = buffers(truth_gpu)
 
     if {"strokes", "edges"} & set(metrics):
         # Edges are judged on the edges alone: the same style with listing 1's white interior,
@@ -96,14 +102,14 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
             reference = image if same else renderer.render(truth_gpu, style, camera, light)
         with clock("shading: SSIM, PSNR, faceting"):
             row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
-            buffers = own_buffers()
-            row["faceting_index"] = ev.faceting_index(image, buffers.face_id, region=buffers.normal[..., 2] > 0.7)
+            own = buffers(gpu)
+            row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
     if "leak" in metrics:
         with clock("leak: front-only render (GL + readback)"):
             same = image_is_render and not style.shows_through
             front = image if same else renderer.render(gpu, style, camera, light, front_only=True)
         with clock("leak: difference"):
-            row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_buffers().mask)
+            row["back_face_leak"] = ev.back_face_leak(image, front, mask=buffers(gpu).mask)
     return row
 
 
