@@ -32,31 +32,29 @@ ROOT = Path(__file__).resolve().parents[1]
 MESHES = ("bunny", "bamboo", "cartoon-airplane-855k")
 STARTS = 3  # processes of each kind per round with --startup-only
 LARGE = ("sphere-58082", "cartoon-airplane-855k")  # above HULL_FROM vertices: start-up with their 3D hull
-# Run inside each version's tree (its toolkit on the path): only APIs both versions have.
-FRAMES = f"""import json
+
+
+def frames_code(meshes: tuple[str, ...], width: int, height: int, frames: int, warmup: int, label: str = "") -> str:
+    """Code that prints the median frame ms of faithful, full and ink on `meshes` (bench_meshes),
+    run inside each version's tree (its toolkit on the path): only APIs both versions have."""
+    return f"""import json
 from toolkit.camera import Camera, Light
 from toolkit.rendering.bench import bench_meshes
 from toolkit.rendering.presets import preset_style
 from toolkit.rendering.style import Style
 out = {{}}
 for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", preset_style("ink"))):
-    for row in bench_meshes({list(MESHES)!r}, style, Camera(), Light(), 1024, 768, frames=8, warmup=2):
-        out[f"{{row['mesh']}} {{name}}"] = row["median_ms"]
+    for row in bench_meshes({list(meshes)!r}, style, Camera(), Light(), {width}, {height}, frames={frames}, warmup={warmup}):
+        out[f"{{row['mesh']}} {{name}}{label}"] = row["median_ms"]
 print("RESULT " + json.dumps(out))"""
+
+
+FRAMES = frames_code(MESHES, 1024, 768, frames=8, warmup=2)
 # Frames at 64x48 (median of 30): rasterising so few pixels costs little, so a frame's time is
 # its host work (its Python, the footprint, the driver's per-draw cost), which on a GPU is what
 # sets the frame rate (no GPU timing here: none was lent).
-HOST_MESHES = ("sphere-482", "bunny", "sphere-58082")
-HOST = f"""import json
-from toolkit.camera import Camera, Light
-from toolkit.rendering.bench import bench_meshes
-from toolkit.rendering.presets import preset_style
-from toolkit.rendering.style import Style
-out = {{}}
-for name, style in (("faithful", Style()), ("full", Style(**{FULL!r})), ("ink", preset_style("ink"))):
-    for row in bench_meshes({list(HOST_MESHES)!r}, style, Camera(), Light(), 64, 48, frames=30, warmup=3):
-        out[f"{{row['mesh']}} {{name}} at 64x48"] = row["median_ms"]
-print("RESULT " + json.dumps(out))"""
+HOST = frames_code(("sphere-482", "bunny", "sphere-58082"), 64, 48, frames=30, warmup=3, label=" at 64x48")
+
 # The CPU parts alone, in process CPU seconds (median of 9 calls): the ink preset's stroke
 # geometry per mesh (and its edge graph's one build) and a bunny frame's tone features, whose
 # changes a frame's or the metric call's wall time (GL and the VM's noise) can hide.

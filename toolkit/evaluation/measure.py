@@ -19,7 +19,7 @@ from toolkit.evaluation.linetruth import image_lines
 from toolkit.rendering.style import Style
 
 if TYPE_CHECKING:
-    from toolkit.rendering.renderer import GBuffer
+    from toolkit.rendering.renderer import GBuffer, GpuMesh
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
 
@@ -69,7 +69,7 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
     row: dict[str, float] = {}
     drawn: dict[int, GBuffer] = {}
 
-    def buffers(mesh) -> GBuffer:  # a mesh's reference buffers, drawn once and only for a group that reads them
+    def buffers(mesh: GpuMesh) -> GBuffer:  # a mesh's reference buffers, drawn once and only for a group that reads them
         if id(mesh) not in drawn:
             drawn[id(mesh)] = renderer.gbuffer(mesh, camera)
         return drawn[id(mesh)]
