@@ -124,14 +124,14 @@ def hull_points(vertices: np.ndarray) -> np.ndarray:
 
 
 def hull_facets(points: np.ndarray) -> np.ndarray:
-    """(F, 10) for the convex hull of `points` (K, 3; a mesh's hull points, `hull_points`): per
-    triangle its outward plane (normal, offset: n.x + offset > 0 outside), its corners and its
-    three neighbouring triangles (indices, as floats): what `Silhouette` is made from, kept as
-    one array in the cache (SciPy's Qhull)."""
+    """(10, F) for the F triangles of the convex hull of `points` (K, 3; a mesh's hull points,
+    `hull_points`): rows 0-3 their outward planes (normal, offset: n.x + offset > 0 outside),
+    4-6 their corners, 7-9 their neighbouring triangles (indices, as floats): what `Silhouette`
+    reads, one array for the cache, a contiguous row per quantity (SciPy's Qhull)."""
     from scipy.spatial import ConvexHull
 
     hull = ConvexHull(points)
-    return np.hstack([hull.equations, hull.simplices, hull.neighbors]).astype(np.float64)
+    return np.ascontiguousarray(np.hstack([hull.equations, hull.simplices, hull.neighbors]).T, np.float64)
 
 
 class Silhouette:
@@ -142,11 +142,10 @@ class Silhouette:
     on it, and its screen hull cost 12 ms a frame from all of them."""
 
     def __init__(self, facets: np.ndarray) -> None:
-        # Columns as contiguous arrays: each step below is then one pass over them.
-        self.normal = [np.ascontiguousarray(facets[:, k]) for k in range(3)]
-        self.offset = np.ascontiguousarray(facets[:, 3])
-        self.corners = facets[:, 4:7].astype(np.intp)
-        self.neighbours = [facets[:, k].astype(np.intp) for k in range(7, 10)]
+        # `hull_facets`' rows: each step below is one pass over contiguous values.
+        self.normal, self.offset = facets[0:3], facets[3]
+        self.corners = facets[4:7].T.astype(np.intp)  # (F, 3)
+        self.neighbours = facets[7:10].astype(np.intp)
 
     def rows(self, eye: np.ndarray, scale: float) -> np.ndarray:
         """Hull points (rows of the points it was made from) of every triangle that faces `eye`
