@@ -216,6 +216,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--out", default="results/performance")
     args = parser.parse_args()
+    from toolkit.allocator import keep_freed_memory
+
+    keep_freed_memory()  # as the sumie command does: the in-process steps below run as `sumie run` would
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meshes = ["bunny", "bamboo", "cartoon-airplane-855k"]

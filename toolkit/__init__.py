@@ -6,7 +6,8 @@ The short path::
     img = toolkit.renderer("bunny", style={"screen_edges": True}).image   # (768, 1024, 3) uint8
 
 `Renderer` draws many frames with one context; `preprocess`, `evaluate` and `run` are the
-other stages. Names load on first use, so `import toolkit` stays light.
+other stages. Names load on first use, so `import toolkit` stays light. `keep_freed_memory()`
+makes a script's frame-sized NumPy temporaries as cheap as the `sumie` command's (allocator.py).
 """
 
 from __future__ import annotations
@@ -16,12 +17,12 @@ from typing import Any
 
 __version__ = "0.1.0"
 __all__ = ["Camera", "Light", "Mesh", "RenderResult", "Renderer", "Style", "ToolkitError", "as_mesh",
-           "create_context", "evaluate", "load_mesh", "preprocess", "render", "run"]
+           "create_context", "evaluate", "keep_freed_memory", "load_mesh", "preprocess", "render", "run"]
 
 _WHERE = {"render": "api", "preprocess": "api", "evaluate": "api", "run": "api", "as_mesh": "api",
           "RenderResult": "api", "Renderer": "rendering.renderer", "Style": "rendering.style",
           "Camera": "camera", "Light": "camera", "Mesh": "mesh.core", "load_mesh": "mesh.io",
-          "ToolkitError": "errors", "create_context": "rendering.gl"}
+          "ToolkitError": "errors", "create_context": "rendering.gl", "keep_freed_memory": "allocator"}
 
 
 def __getattr__(name: str) -> Any:

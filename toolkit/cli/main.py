@@ -8,6 +8,7 @@ import importlib
 import sys
 import warnings
 
+from toolkit.allocator import keep_freed_memory
 from toolkit.cli.args import Parser, add_view_args, configure_logging, count
 from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
 from toolkit.errors import ToolkitError
@@ -73,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser(command_name(argv))
     args = parser.parse_args(argv)
     configure_logging(args.log_verbose, args.log_quiet)
+    keep_freed_memory()
     warnings.formatwarning = lambda msg, *a, **k: f"warning: {msg}\n"
     try:
         args.func(args)

@@ -37,15 +37,16 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     light)` itself (not a scene's frame), so a reference render that would draw the same frame
     again is not drawn: the truth mesh's when it is `gpu`, the front-only one when nothing can
     show through (`Style.shows_through`). `timings`, when given, receives each step's seconds (the
-    metric timing table of the performance experiment; the tone step overlaps the others)."""
+    metric timing table of the performance experiment; the steps on the pool overlap the others)."""
     clock = _Clock(timings)
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        # The tone group reads the image alone: it runs beside the GL renders and the line
-        # metrics, which stay on this thread (the context's); its columns come first, as before.
+    # GL stays on this thread (the context's); the steps that read finished arrays alone (tone,
+    # the line truth, shading) run on the pool beside it: one call's CPU work spread over two
+    # cores instead of one (the values are the same functions' of the same arrays).
+    with ThreadPoolExecutor(max_workers=2) as pool:
         tone = pool.submit(_tone, image, profile, clock) if "tone" in metrics else None
         row = _gl_groups(renderer, gpu, truth_gpu, image, style, camera, light, metrics=metrics,
                          tolerance_px=tolerance_px, line_threshold=line_threshold, clock=clock,
-                         image_is_render=image_is_render)
+                         image_is_render=image_is_render, pool=pool)
         return {k: float(v) for k, v in {**(tone.result() if tone else {}), **row}.items()}
 
 
@@ -64,9 +65,9 @@ def _tone(image: np.ndarray, profile: dict | None, clock: _Clock) -> dict[str, f
 
 def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                metrics: tuple[str, ...], tolerance_px: float, line_threshold: float, clock: _Clock,
-               image_is_render: bool) -> dict[str, float]:
-    """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak."""
-    row: dict[str, float] = {}
+               image_is_render: bool, pool: ThreadPoolExecutor) -> dict[str, float]:
+    """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak.
+    Every GL call is made here first; the line truth and the shading group go to `pool`."""
     drawn: dict[int, GBuffer] = {}
 
     def buffers(mesh: GpuMesh) -> GBuffer:  # a mesh's reference buffers, drawn once and only for a group that reads them
@@ -74,10 +75,23 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
             drawn[id(mesh)] = renderer.gbuffer(mesh, camera)
         return drawn[id(mesh)]
 
+    truth_lines = shading = None
     if {"edges", "shading"} & set(metrics):
         with clock("truth buffers (GL + readback)"):
             truth = buffers(truth_gpu)
-
+    if "edges" in metrics:
+        truth_lines = pool.submit(_line_truth, truth, truth_gpu.mesh, camera, style, renderer.height, clock)
+    if "shading" in metrics:
+        with clock("shading: reference render (GL + readback)"):
+            same = image_is_render and truth_gpu is gpu
+            reference = image if same else renderer.render(truth_gpu, style, camera, light)
+        shading = pool.submit(_shading, image, reference, truth.mask, buffers(gpu), clock)
+    if "leak" in metrics:
+        with clock("leak: front-only render (GL + readback)"):
+            same = image_is_render and not style.shows_through
+            front = image if same else renderer.render(gpu, style, camera, light, front_only=True)
+        own_mask = buffers(gpu).mask
+    row: dict[str, float] = {}
     if {"strokes", "edges"} & set(metrics):
         # Edges are judged on the edges alone: the same style with listing 1's white interior,
         # so dark shading is not mistaken for drawn lines.
@@ -88,28 +102,34 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
     if "strokes" in metrics:
         with clock("strokes: skeleton, counts"):
             row.update(ev.strokes(density, threshold=line_threshold))
-    if "edges" in metrics:
-        with clock("edges: line truth"):
+    if truth_lines is not None:
+        with clock("edges: drawn lines"):
             lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
-            gt = image_lines(truth.face_id, truth.depth, truth_gpu.mesh, camera, crease_angle=style.crease_angle,
-                             pixel_angle=camera.pixel_angle(renderer.height))
+        gt = truth_lines.result()
         with clock("edges: accuracy, continuity"):
             row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
             row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))
-    if "shading" in metrics:
-        with clock("shading: reference render (GL + readback)"):
-            same = image_is_render and truth_gpu is gpu
-            reference = image if same else renderer.render(truth_gpu, style, camera, light)
-        with clock("shading: SSIM, PSNR, faceting"):
-            row.update(ev.shading_fidelity(image, reference, mask=truth.mask))
-            own = buffers(gpu)
-            row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
+    if shading is not None:
+        row.update(shading.result())
     if "leak" in metrics:
-        with clock("leak: front-only render (GL + readback)"):
-            same = image_is_render and not style.shows_through
-            front = image if same else renderer.render(gpu, style, camera, light, front_only=True)
         with clock("leak: difference"):
-            row["back_face_leak"] = ev.back_face_leak(image, front, mask=buffers(gpu).mask)
+            row["back_face_leak"] = ev.back_face_leak(image, front, mask=own_mask)
+    return row
+
+
+def _line_truth(truth: GBuffer, mesh, camera: Camera, style: Style, height: int, clock: _Clock):
+    """The true contour and crease pixels of the truth mesh's reference buffers."""
+    with clock("edges: line truth"):
+        return image_lines(truth.face_id, truth.depth, mesh, camera, crease_angle=style.crease_angle,
+                           pixel_angle=camera.pixel_angle(height))
+
+
+def _shading(image: np.ndarray, reference: np.ndarray, truth_mask: np.ndarray, own: GBuffer,
+             clock: _Clock) -> dict[str, float]:
+    """The shading group: SSIM and PSNR against the reference render, faceting on the own buffers."""
+    with clock("shading: SSIM, PSNR, faceting"):
+        row = ev.shading_fidelity(image, reference, mask=truth_mask)
+        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
     return row
 
 

@@ -13,6 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from toolkit.allocator import keep_freed_memory
 from toolkit.experiment.config import Experiment
 from toolkit.preprocessing.operations import Step
 
@@ -31,6 +32,8 @@ def renderer_for(experiment: Experiment):
             _release_scene(scene)
         if "renderer" in _WORKER:
             _WORKER["renderer"].release()
+        if "ctx" not in _WORKER:  # this process's first cell: a spawned or cluster worker, or the runner
+            keep_freed_memory()
         ctx = _WORKER.get("ctx") or create_context()
         make_current(ctx)
         _WORKER.update(ctx=ctx, key=key, renderer=Renderer(ctx, *key[:2], seed=experiment.seed), gpus={},
