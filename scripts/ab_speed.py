@@ -13,6 +13,7 @@ Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out resu
        [--startup-only]  (start-up alone: each process STARTS times a round, their medians' ratios)
        [--host-only]  (frames at 64x48, where a frame costs its host work: uniforms, footprint,
                        draw calls; what sets the frame rate on a GPU)
+       [--metrics-only]  (the metric total of one 1024x768 bunny render alone)
 """
 
 from __future__ import annotations
@@ -85,10 +86,17 @@ for label, style in (("faithful", Style()), ("ink", ink)):
     image = renderer.render(bunny, style, Camera())
     out[f"bunny {{label}} tone features CPU"] = cpu_ms(lambda: describe_tone(image))
 print("RESULT " + json.dumps(out))"""
+# The metric call as each version's front-ends run it: with the allocator policy its `sumie`
+# command sets, where the version has one (toolkit.allocator).
 METRICS = f"""import json, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
+try:
+    from toolkit.allocator import keep_freed_memory
+    keep_freed_memory()
+except ImportError:
+    pass
 from performance import metric_timings, metric_total
-print("RESULT " + json.dumps({{"metrics total": metric_total(metric_timings())}}))"""
+print("RESULT " + json.dumps({{"metrics total": metric_total(metric_timings(repeats=7))}}))"""
 
 
 def wall(cmd: list[str], tree: Path) -> float:
@@ -122,12 +130,14 @@ def startup(tree: Path, tmp: str, starts: int) -> dict[str, float]:
 
 def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]:
     """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
-    `only`: "parts" (the CPU parts), "startup" (start-up, STARTS times) or "host" (frames at
-    64x48) alone."""
+    `only`: "parts" (the CPU parts), "startup" (start-up, STARTS times), "host" (frames at
+    64x48) or "metrics" (the metric total) alone."""
     if only == "startup":
         return startup(tree, tmp, STARTS)
     if only == "host":
         return {f"{k} ms": v for k, v in result(HOST, tree).items()}
+    if only == "metrics":
+        return {f"{k} ms": v for k, v in result(METRICS, tree).items()}
     parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
     if only == "parts":
         return parts
@@ -153,6 +163,8 @@ def main() -> None:
                       help=f"only start-up, each process {STARTS} times a round")
     only.add_argument("--host-only", action="store_const", const="host", dest="only",
                       help="only frames at 64x48: a frame's host work")
+    only.add_argument("--metrics-only", action="store_const", const="metrics", dest="only",
+                      help="only the metric total of one 1024x768 bunny render")
     args = parser.parse_args()
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()
