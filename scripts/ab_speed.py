@@ -35,10 +35,20 @@ STARTS = 3  # processes of each kind per round with --startup-only
 LARGE = ("sphere-58082", "cartoon-airplane-855k")  # above HULL_FROM vertices: start-up with their 3D hull
 
 
+# Every timed process runs its version as that version's front-ends (the `sumie` command, a runner
+# process) do: with the allocator policy they set, where the version has one (toolkit.allocator).
+FRONT_END = """try:
+    from toolkit.allocator import keep_freed_memory
+    keep_freed_memory()
+except ImportError:
+    pass
+"""
+
+
 def frames_code(meshes: tuple[str, ...], width: int, height: int, frames: int, warmup: int, label: str = "") -> str:
     """Code that prints the median frame ms of faithful, full and ink on `meshes` (bench_meshes),
     run inside each version's tree (its toolkit on the path): only APIs both versions have."""
-    return f"""import json
+    return FRONT_END + f"""import json
 from toolkit.camera import Camera, Light
 from toolkit.rendering.bench import bench_meshes
 from toolkit.rendering.presets import preset_style
@@ -59,7 +69,7 @@ HOST = frames_code(("sphere-482", "bunny", "sphere-58082"), 64, 48, frames=30, w
 # The CPU parts alone, in process CPU seconds (median of 9 calls): the ink preset's stroke
 # geometry per mesh (and its edge graph's one build) and a bunny frame's tone features, whose
 # changes a frame's or the metric call's wall time (GL and the VM's noise) can hide.
-PARTS = f"""import json, statistics, time
+PARTS = FRONT_END + f"""import json, statistics, time
 import numpy as np
 from toolkit.camera import Camera, Light
 from toolkit.evaluation.references import describe_tone
@@ -86,15 +96,8 @@ for label, style in (("faithful", Style()), ("ink", ink)):
     image = renderer.render(bunny, style, Camera())
     out[f"bunny {{label}} tone features CPU"] = cpu_ms(lambda: describe_tone(image))
 print("RESULT " + json.dumps(out))"""
-# The metric call as each version's front-ends run it: with the allocator policy its `sumie`
-# command sets, where the version has one (toolkit.allocator).
-METRICS = f"""import json, sys
+METRICS = FRONT_END + f"""import json, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
-try:
-    from toolkit.allocator import keep_freed_memory
-    keep_freed_memory()
-except ImportError:
-    pass
 from performance import metric_timings, metric_total
 print("RESULT " + json.dumps({{"metrics total": metric_total(metric_timings(repeats=7))}}))"""
 
