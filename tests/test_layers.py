@@ -12,8 +12,9 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "toolkit"
 LAYERS = ["base", "mesh", "preprocessing", "rendering", "evaluation", "report", "experiment", "viewer", "cli", "api"]
 # Shared by every stage: errors, atomic files, caches, images, package resources, the loggers, the
-# camera model (the budget step of preprocessing measures edges in pixels at a view).
-BASE = {"errors", "files", "cache", "images", "resources", "log", "camera", "data", "_glsl"}
+# camera model (the budget step of preprocessing measures edges in pixels at a view), the C
+# allocator's policy.
+BASE = {"errors", "files", "cache", "images", "resources", "log", "camera", "data", "_glsl", "allocator"}
 
 
 def module_name(path: Path) -> str:
