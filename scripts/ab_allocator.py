@@ -1,9 +1,10 @@
 """The allocator policy side by side: fresh processes of this checkout with and without
 `keep_freed_memory` (toolkit.allocator), alternating round by round, each timing one 1024x768
-bunny metric call (all groups) and frames of the faithful and ink presets on the bunny and bamboo.
+bunny metric call (all groups) and frames of the faithful and ink presets on the bunny and bamboo,
+and (in a process of its own) the README's main job, `experiments/demo.toml`.
 
 Per call or frame: wall ms, process CPU ms (every thread's, llvmpipe's included) and minor page
-faults, the medians of `--calls`; reported as each policy's medians and the median of the rounds'
+faults, the medians of `--calls`; the demo's wall seconds and peak resident memory; reported as each policy's medians and the median of the rounds'
 keep/default ratios. What it answers: how much of a call's time fresh pages cost on this machine.
 
 Usage: .venv/bin/python scripts/ab_allocator.py [--rounds 5] [--calls 15] [--out results/performance/same_vm]
@@ -23,9 +24,11 @@ POLICIES = ("default", "keep")
 
 PROBE = """import json, resource, statistics, sys, time
 policy, calls = sys.argv[1], int(sys.argv[2])
+import toolkit.allocator
 if policy == "keep":
-    from toolkit.allocator import keep_freed_memory
-    assert keep_freed_memory()
+    assert toolkit.allocator.keep_freed_memory()
+else:  # the runner's processes would set it at their first cell
+    toolkit.allocator.keep_freed_memory = lambda: False
 from toolkit.camera import Camera, Light
 from toolkit.evaluation.measure import measure_render
 from toolkit.evaluation.references import load_profile
@@ -57,10 +60,20 @@ for name, gpu in (("bunny", bunny), ("bamboo", renderer.upload(get_mesh("bamboo"
         out[f"{name} {preset} frame"] = timed(lambda: renderer.render(gpu, style, Camera()))
 print("RESULT " + json.dumps(out))"""
 
+# The README's main job in a process of its own: wall seconds and the process's peak memory.
+DEMO = """import json, resource, sys, tempfile, time
+import toolkit.allocator
+if sys.argv[1] == "default":
+    toolkit.allocator.keep_freed_memory = lambda: False  # before the runner's worker imports it
+import toolkit
+start = time.perf_counter()
+toolkit.run("experiments/demo.toml", tempfile.mkdtemp())
+print("RESULT " + json.dumps({"demo experiment": {"wall s": time.perf_counter() - start,
+                                                  "peak RSS MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}}))"""
 
-def one_process(policy: str, calls: int) -> dict[str, dict[str, float]]:
-    proc = subprocess.run([sys.executable, "-c", PROBE, policy, str(calls)], check=True, capture_output=True,
-                          text=True, cwd=ROOT)
+
+def one_process(code: str, *args: str) -> dict[str, dict[str, float]]:
+    proc = subprocess.run([sys.executable, "-c", code, *args], check=True, capture_output=True, text=True, cwd=ROOT)
     return json.loads(next(x for x in proc.stdout.splitlines() if x.startswith("RESULT ")).split(" ", 1)[1])
 
 
@@ -73,7 +86,7 @@ def main() -> None:
     rounds: dict[str, list] = {p: [] for p in POLICIES}
     for i in range(args.rounds):
         for policy in (POLICIES if i % 2 == 0 else POLICIES[::-1]):
-            rounds[policy].append(one_process(policy, args.calls))
+            rounds[policy].append({**one_process(PROBE, policy, str(args.calls)), **one_process(DEMO, policy)})
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()
     lines = [f"# The allocator policy at {head}, {args.rounds} alternating rounds of fresh processes, medians of "
