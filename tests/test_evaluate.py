@@ -436,3 +436,51 @@ def test_faceting_index_does_not_wrap_across_the_frame():
     padded_ids = np.pad(face_id, [(3, 3), (0, 0)], constant_values=-1)
     padded = np.pad(image, [(3, 3), (0, 0), (0, 0)], mode="edge")
     assert ev.faceting_index(image, face_id) == pytest.approx(ev.faceting_index(padded, padded_ids), abs=1e-12)
+
+
+def test_components_are_scikit_images_8_connected_partition():
+    # components (OpenCV) replaced skimage's measure.label (connectivity 2) in strokes and the
+    # contour metrics: the same components, numbered in another order (3 of 4 random images).
+    from skimage import measure
+
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        mask = rng.random(tuple(rng.integers(1, 120, 2))) < rng.uniform(0.05, 0.7)
+        labels, n = ev.components(mask)
+        theirs = measure.label(mask, connectivity=2)
+        assert n == theirs.max() and labels.dtype == np.int32
+        assert np.array_equal(labels > 0, mask)
+        pairs = np.unique(np.stack([labels[mask], theirs[mask]]), axis=1)
+        assert pairs.shape[1] == n  # one skimage component for each of ours, and no more
+    for shape in ((0, 0), (0, 7), (7, 0)):
+        labels, n = ev.components(np.zeros(shape, bool))
+        assert n == 0 and labels.shape == shape
+
+
+def test_stroke_and_contour_metrics_do_not_depend_on_how_components_are_numbered(monkeypatch):
+    # The same values with the components numbered in reverse order (label k -> n + 1 - k).
+    import cv2
+
+    rng = np.random.default_rng(3)
+    cases = []
+    for trial in range(12):
+        lines, contour = (np.zeros((160, 200), np.uint8) for _ in range(2))
+        for canvas, count in ((lines, 14), (contour, 9)):
+            for _ in range(count):
+                a, b = rng.integers(0, (200, 160), 2), rng.integers(0, (200, 160), 2)
+                cv2.line(canvas, tuple(map(int, a)), tuple(map(int, b)), 1, 1)
+        cases.append((lines.astype(bool), contour.astype(bool), rng.random((160, 200))))
+    real = ev.components
+
+    def values() -> list[dict]:
+        return [{**ev.strokes(density, threshold=0.5), **ev.contour_continuity(lines, contour, tolerance=2.0)}
+                for lines, contour, density in cases]
+
+    expected = values()
+
+    def reversed_numbering(mask):
+        labels, n = real(mask)
+        return np.where(labels > 0, n + 1 - labels, 0).astype(np.int32), n
+
+    monkeypatch.setattr(ev, "components", reversed_numbering)
+    assert values() == expected

@@ -13,7 +13,7 @@ from contextvars import ContextVar
 
 import numpy as np
 from scipy import ndimage
-from skimage import color, measure, metrics, morphology
+from skimage import color, metrics, morphology
 
 TONE_BINS = 32  # ink-density histogram: 32 equal bins on [0, 1]
 
@@ -257,6 +257,18 @@ def _cross_morphology(operation: str, mask: np.ndarray, iterations: int) -> np.n
                                    borderType=cv2.BORDER_CONSTANT, borderValue=0).astype(bool)
 
 
+def components(mask: np.ndarray) -> tuple[np.ndarray, int]:
+    """8-connected components of a boolean image: labels (H, W) int32, 0 off the mask and 1..n
+    on it, and n. OpenCV's: the partition of scikit-image's label (connectivity 2) in a third of
+    its time, numbered in another order, on which no metric here depends (tested)."""
+    import cv2
+
+    if mask.size == 0:  # OpenCV refuses an empty image
+        return np.zeros(mask.shape, np.int32), 0
+    n, labels = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    return labels, n - 1
+
+
 def _neighbours(skeleton: np.ndarray) -> np.ndarray:
     """Set 8-neighbours of each set pixel of a boolean image (0 off it), as uint8."""
     import cv2
@@ -280,7 +292,7 @@ def strokes(density: np.ndarray, *, threshold: float = 0.5, mask: np.ndarray | N
         ink &= mask
     box = bounding_slices(ink, 1)  # thinning, labels and neighbour counts see nothing beyond
     skeleton = thin(ink[box])
-    labels = measure.label(skeleton, connectivity=2)
+    labels, _ = components(skeleton)
     counts = np.bincount(labels.ravel())
     kept = counts >= 3
     kept[0] = False  # the background
@@ -320,16 +332,16 @@ def contour_continuity(lines: np.ndarray, contour: np.ndarray, *, tolerance: flo
     n = max(int(contour.sum()), 1)
     box = bounding_slices(lines | contour, 0)  # every line component and contour pixel lies in it
     lines, contour = lines[box], contour[box]
-    labels = measure.label(lines, connectivity=2)
-    if labels.max() == 0:
+    labels, n_lines = components(lines)
+    if n_lines == 0:
         return {"contour_covered_by_one": 0.0, "contour_covered_each": 0.0,
-                "contour_breaks_per_100px": 100.0 * measure.label(contour, connectivity=2).max() / n}
+                "contour_breaks_per_100px": 100.0 * components(contour)[1] / n}
     covered = contour & within(lines, tolerance)
     nearest = _nearest_labels(labels, np.nonzero(covered), tolerance)
-    counts = np.bincount(nearest, minlength=labels.max() + 1)
-    gaps = measure.label(contour & ~covered, connectivity=2).max()
+    counts = np.bincount(nearest, minlength=n_lines + 1)
+    gaps = components(contour & ~covered)[1]
     return {"contour_covered_by_one": float(counts.max() / n),
-            "contour_covered_each": _covered_each(contour, covered, nearest, labels.max()),
+            "contour_covered_each": _covered_each(contour, covered, nearest, n_lines),
             "contour_breaks_per_100px": 100.0 * gaps / n}
 
 
@@ -358,9 +370,9 @@ MIN_CONTOUR_PX = 10  # truth pieces shorter than this are specks, not contours a
 def _covered_each(contour: np.ndarray, covered: np.ndarray, nearest: np.ndarray, n_lines: int) -> float:
     """Length-weighted mean over the contours of the share the best single line covers
     (`nearest`: the covering line of each covered pixel, in C order)."""
-    pieces = measure.label(contour, connectivity=2)
+    pieces, _ = components(contour)
     length = np.bincount(pieces.ravel())
-    by_line = np.bincount(pieces[covered] * (n_lines + 1) + nearest,
+    by_line = np.bincount(pieces[covered].astype(np.int64) * (n_lines + 1) + nearest,
                           minlength=len(length) * (n_lines + 1)).reshape(len(length), n_lines + 1)
     kept = np.flatnonzero(length >= MIN_CONTOUR_PX)
     kept = kept[kept > 0]
