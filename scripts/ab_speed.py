@@ -13,7 +13,7 @@ Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out resu
        [--startup-only]  (start-up alone: each process STARTS times a round, their medians' ratios)
        [--host-only]  (frames at 64x48, where a frame costs its host work: uniforms, footprint,
                        draw calls; what sets the frame rate on a GPU)
-       [--metrics-only]  (the metric total of one 1024x768 bunny render alone)
+       [--metrics-only]  (the metric total of one 1024x768 bunny render alone, wall and process CPU)
 """
 
 from __future__ import annotations
@@ -98,8 +98,9 @@ for label, style in (("faithful", Style()), ("ink", ink)):
 print("RESULT " + json.dumps(out))"""
 METRICS = FRONT_END + f"""import json, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
-from performance import metric_timings, metric_total
-print("RESULT " + json.dumps({{"metrics total": metric_total(metric_timings(repeats=7))}}))"""
+from performance import CPU, metric_timings, metric_total
+steps = metric_timings(repeats=7)
+print("RESULT " + json.dumps({{"metrics total": metric_total(steps), "metrics process CPU": steps[CPU]}}))"""
 
 
 def wall(cmd: list[str], tree: Path) -> float:
@@ -167,7 +168,7 @@ def main() -> None:
     only.add_argument("--host-only", action="store_const", const="host", dest="only",
                       help="only frames at 64x48: a frame's host work")
     only.add_argument("--metrics-only", action="store_const", const="metrics", dest="only",
-                      help="only the metric total of one 1024x768 bunny render")
+                      help="only the metric total of one 1024x768 bunny render (wall, process CPU)")
     args = parser.parse_args()
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()

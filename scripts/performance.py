@@ -134,14 +134,16 @@ def metric_timings(rendered: str = "bunny", truth: str = "bunny", repeats: int =
     runs = []
     for _ in range(repeats):
         timings: dict[str, float] = {}
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         measure_render(renderer, gpu, truth_gpu, image, Style(), Camera(), Light(), profile=profile, timings=timings)
-        timings[WALL] = time.perf_counter() - start
+        timings[WALL], timings[CPU] = time.perf_counter() - start, time.process_time() - cpu
         runs.append(timings)
     return {k: statistics.median(r[k] for r in runs) * 1e3 for k in runs[0]}
 
 
 WALL = "wall (the tone step runs beside the others)"  # metric_timings' key of one call's wall time
+# ... and of its process CPU time, every thread's (llvmpipe's too): steadier than wall on a noisy VM
+CPU = "process CPU, all threads"
 
 
 def metric_total(steps: dict[str, float]) -> float:
@@ -257,10 +259,12 @@ def tables(data: dict, args: argparse.Namespace) -> str:
     old_metrics = old.get("metrics_ms", {})
     other = data.get("metrics_preprocessed_ms", {})
     metrics = [{"step": k, "ms": v, "preprocessed_ms": other.get(k), "previous_ms": old_metrics.get(k)}
-               for k, v in data["metrics_ms"].items() if k != WALL]
+               for k, v in data["metrics_ms"].items() if k not in (WALL, CPU)]
     metrics.append({"step": "total (wall)", "ms": metric_total(data["metrics_ms"]),
                     "preprocessed_ms": metric_total(other) if other else None,
                     "previous_ms": metric_total(old_metrics) if old_metrics else None})
+    metrics.append({"step": f"{CPU} (not a step)", "ms": data["metrics_ms"].get(CPU),
+                    "preprocessed_ms": other.get(CPU), "previous_ms": old_metrics.get(CPU)})
     p = data["preprocess"]
     s = data["startup"]
     return "\n".join([
