@@ -37,11 +37,13 @@ LARGE = ("sphere-58082", "cartoon-airplane-855k")  # above HULL_FROM vertices: s
 
 # Every timed process runs its version as that version's front-ends (the `sumie` command, a runner
 # process) do: with the allocator policy they set, where the version has one (toolkit.allocator).
-FRONT_END = """try:
+# Looked up in the version's own tree: the checkout's editable install would import a submodule
+# the base tree lacks from the checkout instead.
+FRONT_END = """from pathlib import Path
+import toolkit
+if (Path(toolkit.__file__).parent / "allocator.py").is_file():
     from toolkit.allocator import keep_freed_memory
     keep_freed_memory()
-except ImportError:
-    pass
 """
 
 
