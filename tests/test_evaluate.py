@@ -463,7 +463,7 @@ def test_stroke_and_contour_metrics_do_not_depend_on_how_components_are_numbered
 
     rng = np.random.default_rng(3)
     cases = []
-    for trial in range(12):
+    for _ in range(12):
         lines, contour = (np.zeros((160, 200), np.uint8) for _ in range(2))
         for canvas, count in ((lines, 14), (contour, 9)):
             for _ in range(count):

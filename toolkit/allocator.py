@@ -2,9 +2,10 @@
 
 glibc hands every freed block above 128 KB back to the kernel (its mmap and trim thresholds),
 so each frame-sized NumPy temporary is page-faulted in anew: on the 2-core VM the toolkit is
-built on, one 1024x768 float64 subtraction took 7 ms that way and 0.3 ms in pages already
-mapped. `keep_freed_memory` keeps freed blocks in the heap for reuse; the price is that a
-process's resident memory stays at its peak instead of shrinking after it. The toolkit's own
+built on, a 700x700 float64 difference and its absolute value took 8.6 ms that way and 0.43 ms
+in pages already mapped (a metric call faulted 11,000 pages). `keep_freed_memory` keeps freed
+blocks in the heap for reuse; the price is that a process's resident memory stays at its peak
+instead of shrinking after it. The toolkit's own
 front-ends (the `sumie` command, every runner process) call it; a script using the API may.
 Written by hand: no maintained package sets glibc's mallopt thresholds (one ctypes call each).
 """
@@ -15,7 +16,7 @@ import ctypes
 import os
 
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc's <malloc.h> parameter numbers
-MMAP_THRESHOLD = 32 << 20  # glibc's largest: a block above it (e.g. a 2048x1536 float64 RGB frame) is still mapped anew
+MMAP_THRESHOLD = 32 << 20  # glibc's largest: a block above it (a 2048x1536 float64 RGB frame) is mapped anew
 TRIM_THRESHOLD = 1 << 30  # free memory at the heap's top kept up to this much before it is returned
 
 
@@ -29,4 +30,5 @@ def keep_freed_memory() -> bool:
     if not glibc:
         return False
     libc = ctypes.CDLL(None)
-    return bool(libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    mapped = bool(libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD))
+    return mapped and bool(libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))

@@ -15,10 +15,11 @@ import numpy as np
 from toolkit.camera import Camera, Light
 from toolkit.evaluation import metrics as ev
 from toolkit.evaluation.likeness import likeness_to
-from toolkit.evaluation.linetruth import image_lines
+from toolkit.evaluation.linetruth import LineTruth, image_lines
 from toolkit.rendering.style import Style
 
 if TYPE_CHECKING:
+    from toolkit.mesh.core import Mesh
     from toolkit.rendering.renderer import GBuffer, GpuMesh
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
@@ -117,7 +118,7 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
     return row
 
 
-def _line_truth(truth: GBuffer, mesh, camera: Camera, style: Style, height: int, clock: _Clock):
+def _line_truth(truth: GBuffer, mesh: Mesh, camera: Camera, style: Style, height: int, clock: _Clock) -> LineTruth:
     """The true contour and crease pixels of the truth mesh's reference buffers."""
     with clock("edges: line truth"):
         return image_lines(truth.face_id, truth.depth, mesh, camera, crease_angle=style.crease_angle,
