@@ -484,3 +484,36 @@ def test_stroke_and_contour_metrics_do_not_depend_on_how_components_are_numbered
 
     monkeypatch.setattr(ev, "components", reversed_numbering)
     assert values() == expected
+
+
+def test_a_truth_cache_serves_the_same_truth_to_later_cells(gl, small_renderer, monkeypatch):
+    # The cells of a sweep judge renders against one truth mesh from one camera. With its cache a
+    # later call draws no truth buffers and traces no line truth; every value is that of a call
+    # without it; another crease angle traces again, another camera or frame size draws again.
+    from toolkit.camera import Camera, Light
+    from toolkit.evaluation import measure
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.style import Style
+
+    gpu, truth = small_renderer.upload(get_mesh("bunny-2503")), small_renderer.upload(get_mesh("bunny"))
+    cache, drawn, traced = measure.TruthCache(), [], []
+    real_gbuffer, real_lines = small_renderer.gbuffer, measure.image_lines
+    monkeypatch.setattr(small_renderer, "gbuffer",
+                        lambda mesh, *a, **k: (drawn.append(mesh), real_gbuffer(mesh, *a, **k))[1])
+    monkeypatch.setattr(measure, "image_lines",
+                        lambda *a, **k: (traced.append(k["crease_angle"]), real_lines(*a, **k))[1])
+    views = [(Style(wobble=0.0), Camera()), (Style(wobble=0.6), Camera()),  # two cells of a sweep
+             (Style(wobble=0.6, crease_angle=40.0), Camera()), (Style(), Camera(yaw=50.0))]
+    expected = [(1, [60.0]), (0, []), (0, [40.0]), (1, [60.0])]  # truth buffers drawn, line truths traced
+    for (style, camera), (draws, traces) in zip(views, expected):
+        image = small_renderer.render(gpu, style, camera)
+        uncached = measure.measure_render(small_renderer, gpu, truth, image, style, camera, Light())
+        drawn.clear()
+        traced.clear()
+        cached = measure.measure_render(small_renderer, gpu, truth, image, style, camera, Light(), truth_cache=cache)
+        assert cached == uncached
+        assert (drawn.count(truth), traced) == (draws, traces), (style, camera)
+    kept = cache.get(("buffers", Camera(), small_renderer.width, small_renderer.height))
+    assert kept is not None and not kept.face_id.flags.writeable  # later cells read the same arrays
+    for mesh in (gpu, truth):
+        mesh.release()

@@ -4,11 +4,13 @@ this module gathers their inputs: buffers of the reference pass and reference re
 
 from __future__ import annotations
 
+import functools
 import time
-from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -23,13 +25,51 @@ if TYPE_CHECKING:
     from toolkit.rendering.renderer import GBuffer, GpuMesh
 
 METRIC_GROUPS = ("tone", "strokes", "edges", "shading", "leak")
+T = TypeVar("T")
+
+
+class TruthCache:
+    """One ground-truth mesh's reference buffers and line truth for the views it was judged from.
+    The cells of a sweep judge their renders against the same mesh from the same camera, and would
+    draw and trace the same truth again (at 1024x768 on the bunny: 36 ms of GL and 26 of CPU). The
+    caller keeps one per truth mesh (the runner's worker, beside the resident mesh); the last
+    `size` entries are kept (a 1024x768 view's buffers hold about 20 MB), read-only."""
+
+    def __init__(self, size: int = 8) -> None:
+        self.size = size
+        self._entries: OrderedDict[Hashable, object] = OrderedDict()
+
+    def get(self, key: Hashable) -> object | None:
+        """The entry made for `key`, or None."""
+        if key in self._entries:
+            self._entries.move_to_end(key)
+        return self._entries.get(key)
+
+    def get_or_make(self, key: Hashable, make: Callable[[], T]) -> T:
+        """The entry for `key`, made by `make` and kept when there is none."""
+        value = self.get(key)
+        if value is None:
+            value = make()
+            self.put(key, value)
+        return value
+
+    def put(self, key: Hashable, value: object) -> None:
+        """Keep `value` (its arrays made read-only: every later cell reads the same ones)."""
+        for array in vars(value).values():
+            if isinstance(array, np.ndarray):
+                array.setflags(write=False)
+        self._entries[key] = value
+        self._entries.move_to_end(key)
+        while len(self._entries) > self.size:
+            self._entries.popitem(last=False)
 
 
 @ev.shared_thinning()  # one thinning of the lines when strokes and edges would thin the same ink
 def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                    metrics: tuple[str, ...] = METRIC_GROUPS, profile: dict | None = None,
                    tolerance_px: float = 2.0, line_threshold: float = 0.5,
-                   timings: dict[str, float] | None = None, image_is_render: bool = True) -> dict[str, float]:
+                   timings: dict[str, float] | None = None, image_is_render: bool = True,
+                   truth_cache: TruthCache | None = None) -> dict[str, float]:
     """Metric groups for `image` (a render of `gpu`); `truth_gpu` is the ground-truth mesh.
 
     tone: the image itself; strokes and edges: a render of the edges alone (interior=False);
@@ -38,7 +78,9 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
     light)` itself (not a scene's frame), so a reference render that would draw the same frame
     again is not drawn: the truth mesh's when it is `gpu`, the front-only one when nothing can
     show through (`Style.shows_through`). `timings`, when given, receives each step's seconds (the
-    metric timing table of the performance experiment; the steps on the pool overlap the others)."""
+    metric timing table of the performance experiment; the steps on the pool overlap the others).
+    `truth_cache`: `truth_gpu`'s own cache, whose buffers and line truth for this camera, frame
+    size and crease angle are used when it has them and kept when it has not."""
     clock = _Clock(timings)
     # GL stays on this thread (the context's); the steps that read finished arrays alone (tone,
     # the line truth, shading) run on the pool beside it: one call's CPU work spread over two
@@ -47,7 +89,7 @@ def measure_render(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, ca
         tone = pool.submit(_tone, image, profile, clock) if "tone" in metrics else None
         row = _gl_groups(renderer, gpu, truth_gpu, image, style, camera, light, metrics=metrics,
                          tolerance_px=tolerance_px, line_threshold=line_threshold, clock=clock,
-                         image_is_render=image_is_render, pool=pool)
+                         image_is_render=image_is_render, pool=pool, truth_cache=truth_cache)
         return {k: float(v) for k, v in {**(tone.result() if tone else {}), **row}.items()}
 
 
@@ -66,21 +108,27 @@ def _tone(image: np.ndarray, profile: dict | None, clock: _Clock) -> dict[str, f
 
 def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera: Camera, light: Light, *,
                metrics: tuple[str, ...], tolerance_px: float, line_threshold: float, clock: _Clock,
-               image_is_render: bool, pool: ThreadPoolExecutor) -> dict[str, float]:
+               image_is_render: bool, pool: ThreadPoolExecutor, truth_cache: TruthCache | None) -> dict[str, float]:
     """The groups that need GL (reference buffers and renders): strokes, edges, shading, leak.
     Every GL call is made here first; the line truth and the shading group go to `pool`."""
     drawn: dict[int, GBuffer] = {}
+    view = (camera, renderer.width, renderer.height)  # what the truth's buffers depend on
 
     def buffers(mesh: GpuMesh) -> GBuffer:  # a mesh's reference buffers, drawn once and only for a group that reads them
         if id(mesh) not in drawn:
-            drawn[id(mesh)] = renderer.gbuffer(mesh, camera)
+            draw = functools.partial(renderer.gbuffer, mesh, camera)
+            cached = mesh is truth_gpu and truth_cache is not None
+            drawn[id(mesh)] = truth_cache.get_or_make(("buffers", *view), draw) if cached else draw()
         return drawn[id(mesh)]
 
-    truth_lines = shading = None
+    truth_lines: Future | None = None
+    shading = None
     if {"edges", "shading"} & set(metrics):
         with clock("truth buffers (GL + readback)"):
             truth = buffers(truth_gpu)
-    if "edges" in metrics:
+    lines_key = ("lines", *view, style.crease_angle)
+    known = truth_cache.get(lines_key) if truth_cache is not None else None
+    if "edges" in metrics and known is None:
         truth_lines = pool.submit(_line_truth, truth, truth_gpu.mesh, camera, style, renderer.height, clock)
     if "shading" in metrics:
         with clock("shading: reference render (GL + readback)"):
@@ -103,10 +151,12 @@ def _gl_groups(renderer, gpu, truth_gpu, image: np.ndarray, style: Style, camera
     if "strokes" in metrics:
         with clock("strokes: skeleton, counts"):
             row.update(ev.strokes(density, threshold=line_threshold))
-    if truth_lines is not None:
+    if "edges" in metrics:
         with clock("edges: drawn lines"):
             lines = ev.drawn_lines(density, threshold=line_threshold, mask=truth.mask)
-        gt = truth_lines.result()
+        gt = known if known is not None else truth_lines.result()
+        if known is None and truth_cache is not None:
+            truth_cache.put(lines_key, gt)
         with clock("edges: accuracy, continuity"):
             row.update({f"edge_{k}": v for k, v in ev.edge_accuracy(lines, gt.lines, tolerance=tolerance_px).items()})
             row.update(ev.contour_continuity(lines, gt.contour, tolerance=tolerance_px))

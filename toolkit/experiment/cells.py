@@ -7,7 +7,8 @@ import time
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment
-from toolkit.experiment.worker import profile_for, renderer_for, resident, resident_scene, scene_table
+from toolkit.experiment.worker import (profile_for, renderer_for, resident, resident_scene, scene_table,
+                                       truth_cache_for)
 
 
 def lod_budget(mesh) -> int:
@@ -81,10 +82,14 @@ def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, styl
     from toolkit.rendering.scene import is_scene
 
     cfg = experiment.evaluation
-    truth_gpu = gpu if is_scene(cell.mesh) else resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])[2]
+    scene = is_scene(cell.mesh)
+    # A mesh's own truth is that of its name (its original, no steps): cells share its cache. A
+    # scene is judged on its merged objects after the cell's steps, so it has none to share.
+    truth_gpu = gpu if scene else resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])[2]
     return measure_render(renderer, gpu, truth_gpu, image, style, camera, light, metrics=cfg.metrics,
                           profile=profile_for(experiment), tolerance_px=cfg.tolerance_px,
-                          line_threshold=cfg.line_threshold, image_is_render=not is_scene(cell.mesh))
+                          line_threshold=cfg.line_threshold, image_is_render=not scene,
+                          truth_cache=None if scene else truth_cache_for(truth_gpu))
 
 
 def cell_result(experiment: Experiment, cell: Cell) -> dict:

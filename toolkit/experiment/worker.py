@@ -37,7 +37,7 @@ def renderer_for(experiment: Experiment):
         ctx = _WORKER.get("ctx") or create_context()
         make_current(ctx)
         _WORKER.update(ctx=ctx, key=key, renderer=Renderer(ctx, *key[:2], seed=experiment.seed), gpus={},
-                       scenes={}, info=renderer_info(ctx))
+                       scenes={}, truths={}, info=renderer_info(ctx))
     return _WORKER["renderer"]
 
 
@@ -106,10 +106,23 @@ def resident(renderer, name: str, steps: list[Step]):
     entries = _WORKER["gpus"]
     if key not in entries:
         if len(entries) >= 4:  # keep at most a few meshes resident
-            entries.pop(next(iter(entries)))[2].release()
+            gone = entries.pop(next(iter(entries)))[2]
+            _WORKER["truths"].pop(id(gone), None)
+            gone.release()
         mesh, reports = run_steps(source_mesh(name), steps)
         entries[key] = (mesh, reports, renderer.upload(mesh))
     return entries[key]
+
+
+def truth_cache_for(gpu):
+    """The truth cache of a resident mesh (measure_render's `truth_cache`), dropped with it: the
+    cells judged against that mesh from one camera share its reference buffers and line truth."""
+    from toolkit.evaluation.measure import TruthCache
+
+    caches = _WORKER["truths"]
+    if id(gpu) not in caches:
+        caches[id(gpu)] = (gpu, TruthCache())  # the mesh held with it, so its id is not reused
+    return caches[id(gpu)][1]
 
 
 def evaluation_profile(experiment: Experiment) -> dict:
