@@ -124,3 +124,19 @@ def test_orientation_flip_is_not_a_crease():
     assert table.flipped.sum() == 3  # the flipped face's three edges
     _, is_crease = lt.feature_edges(mesh, np.array([5.0, 4.0, 3.0]), crease_angle=80.0)
     assert not is_crease.any()
+
+
+def test_where_parts_cross_is_kept_in_the_cache_by_the_triangles(tmp_path, monkeypatch):
+    # Bamboo's 448 parts took 5.3 s of each process's first metric call to intersect; the
+    # segments are now read back from the cache: none computed the second time, the same ones,
+    # and computed again for moved geometry.
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
+    real, calls = lt.intersection_segments, []
+    monkeypatch.setattr(lt, "intersection_segments", lambda *a: calls.append(1) or real(*a))
+    mesh = get_mesh("cartoon-airplane")  # 11 parts: wings through the fuselage
+    first = lt._build_edge_table(mesh).intersections
+    again = lt._build_edge_table(mesh).intersections
+    assert len(calls) == 1 and len(first) > 100 and np.array_equal(first, again)
+    moved = make_mesh("moved", mesh.vertices * np.float32(1.01), mesh.faces)
+    lt._build_edge_table(moved)
+    assert len(calls) == 2

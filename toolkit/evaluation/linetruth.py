@@ -19,6 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
+from toolkit.cache import array_hash, cached_array, source_hash
 from toolkit.camera import Camera
 from toolkit.evaluation.metrics import bounding_slices
 from toolkit.mesh.core import Mesh, face_normals, rows, vector_lengths
@@ -87,12 +88,22 @@ def edge_table(mesh: Mesh) -> EdgeTable:
 def _build_edge_table(mesh: Mesh) -> EdgeTable:
     edges = mesh_edges(mesh)  # the topology (mesh/edges.py); the line rules below are the truth's own
     component = _components(edges.corners, len(edges.positions))
-    segments = intersection_segments(edges.positions[edges.corners], component)
+    segments = _crossings(edges.positions, edges.corners, component)
     pairs = edges.faces[edges.count == 2]
     adjacent = np.sort(pairs.min(1).astype(np.int64) * len(mesh.faces) + pairs.max(1))
     return EdgeTable(edges.positions, edges.ends, edges.faces, edges.count, edges.flipped, component, segments,
                      adjacent, face_normals(mesh.vertices, mesh.faces),
                      mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1))
+
+
+def _crossings(positions: np.ndarray, corners: np.ndarray, component: np.ndarray) -> np.ndarray:
+    """`intersection_segments` of the welded triangles, kept in the cache by them and this code
+    when the mesh has parts to cross: bamboo's 448 parts took 5.3 s of every process's first
+    metric call (47,957 segments; read back in 0.09 s, the same arrays)."""
+    if component.max(initial=0) == 0:  # one part crosses nothing
+        return intersection_segments(positions[corners], component)
+    key = f"{array_hash(positions, corners)}-{source_hash('evaluation/linetruth')}"
+    return cached_array("intersections", key, lambda: intersection_segments(positions[corners], component))
 
 
 def _components(faces: np.ndarray, n_positions: int) -> np.ndarray:
