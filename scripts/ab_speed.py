@@ -14,6 +14,7 @@ Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out resu
        [--host-only]  (frames at 64x48, where a frame costs its host work: uniforms, footprint,
                        draw calls; what sets the frame rate on a GPU)
        [--metrics-only]  (the metric total of one 1024x768 bunny render alone, wall and process CPU)
+       [--run-only]  (a whole experiment, `sumie run experiments/scaling.toml`, into a fresh folder)
 """
 
 from __future__ import annotations
@@ -134,16 +135,27 @@ def startup(tree: Path, tmp: str, starts: int) -> dict[str, float]:
     return {f"start-up {name} x bare": statistics.median(times[name]) / bare for name in commands if name != "bare"}
 
 
+RUN = "experiments/scaling.toml"  # --run-only: 24 cells of 3 meshes x 8 wobble values, every metric group
+
+
+def experiment_run(tree: Path, tmp: str) -> dict[str, float]:
+    """Wall seconds of `sumie run RUN` into a fresh folder (the cells' preprocessing cache kept)."""
+    out = tempfile.mkdtemp(dir=tmp)
+    return {"scaling experiment s": wall([sys.executable, "-m", "toolkit", "run", RUN, "--out", out], tree)}
+
+
 def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]:
     """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
     `only`: "parts" (the CPU parts), "startup" (start-up, STARTS times), "host" (frames at
-    64x48) or "metrics" (the metric total) alone."""
+    64x48), "metrics" (the metric total) or "run" (a whole experiment) alone."""
     if only == "startup":
         return startup(tree, tmp, STARTS)
     if only == "host":
         return {f"{k} ms": v for k, v in result(HOST, tree).items()}
     if only == "metrics":
         return {f"{k} ms": v for k, v in result(METRICS, tree).items()}
+    if only == "run":
+        return experiment_run(tree, tmp)
     parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
     if only == "parts":
         return parts
@@ -169,6 +181,8 @@ def main() -> None:
                       help=f"only start-up, each process {STARTS} times a round")
     only.add_argument("--host-only", action="store_const", const="host", dest="only",
                       help="only frames at 64x48: a frame's host work")
+    only.add_argument("--run-only", action="store_const", const="run", dest="only",
+                      help=f"only a whole experiment, sumie run {RUN}")
     only.add_argument("--metrics-only", action="store_const", const="metrics", dest="only",
                       help="only the metric total of one 1024x768 bunny render (wall, process CPU)")
     args = parser.parse_args()
