@@ -517,3 +517,24 @@ def test_a_truth_cache_serves_the_same_truth_to_later_cells(gl, small_renderer, 
     assert kept is not None and not kept.face_id.flags.writeable  # later cells read the same arrays
     for mesh in (gpu, truth):
         mesh.release()
+
+
+def test_a_truth_cache_keeps_the_recently_used_entries_within_its_budget():
+    from toolkit.evaluation.linetruth import LineTruth
+    from toolkit.evaluation.measure import TruthCache
+
+    def entry() -> LineTruth:  # 8,000 bytes
+        return LineTruth(np.zeros((40, 100), bool), np.zeros((40, 100), bool))
+
+    cache = TruthCache(max_bytes=16_000)
+    first, second, third = entry(), entry(), entry()
+    cache.put("a", first)
+    cache.put("b", second)
+    assert cache.get("a") is first  # now the most recently used
+    cache.put("c", third)
+    assert cache.get("a") is first and cache.get("b") is None and cache.get("c") is third
+    assert not third.contour.flags.writeable
+    tight = TruthCache(max_bytes=0)  # the newest is kept even alone over the budget
+    tight.put("a", entry())
+    tight.put("b", second)
+    assert tight.get("a") is None and tight.get("b") is second

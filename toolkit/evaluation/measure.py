@@ -32,18 +32,20 @@ class TruthCache:
     """One ground-truth mesh's reference buffers and line truth for the views it was judged from.
     The cells of a sweep judge their renders against the same mesh from the same camera, and would
     draw and trace the same truth again (at 1024x768 on the bunny: 36 ms of GL and 26 of CPU). The
-    caller keeps one per truth mesh (the runner's worker, beside the resident mesh); the last
-    `size` entries are kept (a 1024x768 view's buffers hold about 20 MB), read-only."""
+    caller keeps one per truth mesh (the runner's worker, beside the resident mesh). Entries are
+    read-only and kept while their arrays hold at most `max_bytes` together, the newest always
+    (a 1024x768 view's buffers hold 19 MB, a 3840x2160 view's 200 MB)."""
 
-    def __init__(self, size: int = 8) -> None:
-        self.size = size
-        self._entries: OrderedDict[Hashable, object] = OrderedDict()
+    def __init__(self, max_bytes: int = 256 << 20) -> None:
+        self.max_bytes = max_bytes
+        self._entries: OrderedDict[Hashable, tuple[object, int]] = OrderedDict()
 
     def get(self, key: Hashable) -> object | None:
         """The entry made for `key`, or None."""
-        if key in self._entries:
-            self._entries.move_to_end(key)
-        return self._entries.get(key)
+        if key not in self._entries:
+            return None
+        self._entries.move_to_end(key)
+        return self._entries[key][0]
 
     def get_or_make(self, key: Hashable, make: Callable[[], T]) -> T:
         """The entry for `key`, made by `make` and kept when there is none."""
@@ -54,13 +56,14 @@ class TruthCache:
         return value
 
     def put(self, key: Hashable, value: object) -> None:
-        """Keep `value` (its arrays made read-only: every later cell reads the same ones)."""
-        for array in vars(value).values():
-            if isinstance(array, np.ndarray):
-                array.setflags(write=False)
-        self._entries[key] = value
+        """Keep `value` (its arrays made read-only: every later cell reads the same ones), and
+        drop the least recently used entries beyond `max_bytes`."""
+        arrays = [a for a in vars(value).values() if isinstance(a, np.ndarray)]
+        for array in arrays:
+            array.setflags(write=False)
+        self._entries[key] = (value, sum(a.nbytes for a in arrays))
         self._entries.move_to_end(key)
-        while len(self._entries) > self.size:
+        while len(self._entries) > 1 and sum(n for _, n in self._entries.values()) > self.max_bytes:
             self._entries.popitem(last=False)
 
 
