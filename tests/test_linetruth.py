@@ -126,7 +126,7 @@ def test_orientation_flip_is_not_a_crease():
     assert not is_crease.any()
 
 
-def test_where_parts_cross_is_kept_in_the_cache_by_the_triangles(tmp_path, monkeypatch):
+def test_where_parts_cross_is_kept_in_the_cache_by_the_mesh(tmp_path, monkeypatch):
     # Bamboo's 448 parts took 5.3 s of each process's first metric call to intersect; the
     # segments are now read back from the cache: none computed the second time, the same ones,
     # and computed again for moved geometry.
@@ -134,9 +134,9 @@ def test_where_parts_cross_is_kept_in_the_cache_by_the_triangles(tmp_path, monke
     real, calls = lt.intersection_segments, []
     monkeypatch.setattr(lt, "intersection_segments", lambda *a: calls.append(1) or real(*a))
     mesh = get_mesh("cartoon-airplane")  # 11 parts: wings through the fuselage
-    first = lt._build_edge_table(mesh).intersections
-    again = lt._build_edge_table(mesh).intersections
+    first = lt._build_edge_table(mesh, mesh.content_hash()).intersections
+    again = lt._build_edge_table(mesh, mesh.content_hash()).intersections
     assert len(calls) == 1 and len(first) > 100 and np.array_equal(first, again)
     moved = make_mesh("moved", mesh.vertices * np.float32(1.01), mesh.faces)
-    lt._build_edge_table(moved)
+    lt._build_edge_table(moved, moved.content_hash())
     assert len(calls) == 2

@@ -19,7 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
-from toolkit.cache import array_hash, cached_array, source_hash
+from toolkit.cache import cached_array, source_hash
 from toolkit.camera import Camera
 from toolkit.evaluation.metrics import bounding_slices
 from toolkit.mesh.core import Mesh, face_normals, rows, vector_lengths
@@ -81,14 +81,15 @@ def edge_table(mesh: Mesh) -> EdgeTable:
     if key not in _EDGE_TABLES:
         if len(_EDGE_TABLES) >= 8:
             _EDGE_TABLES.pop(next(iter(_EDGE_TABLES)))
-        _EDGE_TABLES[key] = _build_edge_table(mesh)
+        _EDGE_TABLES[key] = _build_edge_table(mesh, key)
     return _EDGE_TABLES[key]
 
 
-def _build_edge_table(mesh: Mesh) -> EdgeTable:
+def _build_edge_table(mesh: Mesh, content: str) -> EdgeTable:
+    """The edge table of `mesh`, whose content hash is `content`."""
     edges = mesh_edges(mesh)  # the topology (mesh/edges.py); the line rules below are the truth's own
     component = _components(edges.corners, len(edges.positions))
-    segments = _crossings(edges.positions, edges.corners, component)
+    segments = _crossings(edges.positions, edges.corners, component, content)
     pairs = edges.faces[edges.count == 2]
     adjacent = np.sort(pairs.min(1).astype(np.int64) * len(mesh.faces) + pairs.max(1))
     return EdgeTable(edges.positions, edges.ends, edges.faces, edges.count, edges.flipped, component, segments,
@@ -96,13 +97,14 @@ def _build_edge_table(mesh: Mesh) -> EdgeTable:
                      mesh.vertices[mesh.faces].astype(np.float64).mean(axis=1))
 
 
-def _crossings(positions: np.ndarray, corners: np.ndarray, component: np.ndarray) -> np.ndarray:
-    """`intersection_segments` of the welded triangles, kept in the cache by them and this code
-    when the mesh has parts to cross: bamboo's 448 parts took 5.3 s of every process's first
-    metric call (47,957 segments; read back in 0.09 s, the same arrays)."""
+def _crossings(positions: np.ndarray, corners: np.ndarray, component: np.ndarray, content: str) -> np.ndarray:
+    """`intersection_segments` of the welded triangles, kept in the cache by the mesh's content
+    hash and the code that welds and cuts them, when the mesh has parts to cross: bamboo's 448
+    parts took 5.3 s of every process's first metric call (47,957 segments; read back in 0.09 s,
+    the same arrays)."""
     if component.max(initial=0) == 0:  # one part crosses nothing
         return intersection_segments(positions[corners], component)
-    key = f"{array_hash(positions, corners)}-{source_hash('evaluation/linetruth')}"
+    key = f"{content}-{source_hash('evaluation/linetruth', 'mesh/edges')}"
     return cached_array("intersections", key, lambda: intersection_segments(positions[corners], component))
 
 

@@ -7,8 +7,8 @@ import time
 
 from toolkit.errors import ToolkitError
 from toolkit.experiment.config import Cell, Experiment
-from toolkit.experiment.worker import (profile_for, renderer_for, resident, resident_scene, scene_table,
-                                       truth_cache_for)
+from toolkit.experiment.worker import (profile_for, renderer_for, resident, resident_scene, resident_truth,
+                                       scene_table)
 
 
 def lod_budget(mesh) -> int:
@@ -83,13 +83,13 @@ def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, styl
 
     cfg = experiment.evaluation
     scene = is_scene(cell.mesh)
-    # A mesh's own truth is that of its name (its original, no steps): cells share its cache. A
-    # scene is judged on its merged objects after the cell's steps, so it has none to share.
-    truth_gpu = gpu if scene else resident(renderer, cfg.ground_truth.get(cell.mesh, cell.mesh), [])[2]
+    # A mesh's truth is its original (no steps), whose cache the cells share. A scene is judged on
+    # its merged objects after the cell's steps, so it has none to share.
+    truth = cfg.ground_truth.get(cell.mesh, cell.mesh)
+    truth_gpu, truth_cache = (gpu, None) if scene else resident_truth(renderer, truth)
     return measure_render(renderer, gpu, truth_gpu, image, style, camera, light, metrics=cfg.metrics,
                           profile=profile_for(experiment), tolerance_px=cfg.tolerance_px,
-                          line_threshold=cfg.line_threshold, image_is_render=not scene,
-                          truth_cache=None if scene else truth_cache_for(truth_gpu))
+                          line_threshold=cfg.line_threshold, image_is_render=not scene, truth_cache=truth_cache)
 
 
 def cell_result(experiment: Experiment, cell: Cell) -> dict:

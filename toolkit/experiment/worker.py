@@ -106,23 +106,22 @@ def resident(renderer, name: str, steps: list[Step]):
     entries = _WORKER["gpus"]
     if key not in entries:
         if len(entries) >= 4:  # keep at most a few meshes resident
-            gone = entries.pop(next(iter(entries)))[2]
-            _WORKER["truths"].pop(id(gone), None)
-            gone.release()
+            gone = next(iter(entries))
+            _WORKER["truths"].pop(gone, None)
+            entries.pop(gone)[2].release()
         mesh, reports = run_steps(source_mesh(name), steps)
         entries[key] = (mesh, reports, renderer.upload(mesh))
     return entries[key]
 
 
-def truth_cache_for(gpu):
-    """The truth cache of a resident mesh (measure_render's `truth_cache`), dropped with it: the
-    cells judged against that mesh from one camera share its reference buffers and line truth."""
+def resident_truth(renderer, name: str):
+    """A ground-truth mesh (`name` as loaded, no steps) and its TruthCache (measure_render's
+    `truth_cache`), dropped with the resident mesh: the cells judged against that mesh from one
+    camera share its reference buffers and line truth."""
     from toolkit.evaluation.measure import TruthCache
 
-    caches = _WORKER["truths"]
-    if id(gpu) not in caches:
-        caches[id(gpu)] = (gpu, TruthCache())  # the mesh held with it, so its id is not reused
-    return caches[id(gpu)][1]
+    gpu = resident(renderer, name, [])[2]
+    return gpu, _WORKER["truths"].setdefault((name, ()), TruthCache())  # keyed as `resident` keys it
 
 
 def evaluation_profile(experiment: Experiment) -> dict:
