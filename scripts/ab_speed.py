@@ -15,6 +15,7 @@ Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out resu
                        draw calls; what sets the frame rate on a GPU)
        [--metrics-only]  (the metric total of one 1024x768 bunny render alone, wall and process CPU)
        [--run-only]  (a whole experiment, `sumie run experiments/scaling.toml`, into a fresh folder)
+       [--frames-only]  (frames alone, at 1024x768 and 2048x1536, and full and ink x faithful)
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ print("RESULT " + json.dumps(out))"""
 
 
 FRAMES = frames_code(MESHES, 1024, 768, frames=8, warmup=2)
+FRAMES_2048 = frames_code(MESHES, 2048, 1536, frames=6, warmup=2, label=" at 2048x1536")
 # Frames at 64x48 (median of 30): rasterising so few pixels costs little, so a frame's time is
 # its host work (its Python, the footprint, the driver's per-draw cost), which on a GPU is what
 # sets the frame rate (no GPU timing here: none was lent).
@@ -147,7 +149,8 @@ def experiment_run(tree: Path, tmp: str) -> dict[str, float]:
 def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]:
     """Every measurement of one version once (start-up as a ratio to a bare process run beside it);
     `only`: "parts" (the CPU parts), "startup" (start-up, STARTS times), "host" (frames at
-    64x48), "metrics" (the metric total) or "run" (a whole experiment) alone."""
+    64x48), "metrics" (the metric total), "run" (a whole experiment) or "frames" (frames at
+    two sizes) alone."""
     if only == "startup":
         return startup(tree, tmp, STARTS)
     if only == "host":
@@ -156,17 +159,24 @@ def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]
         return {f"{k} ms": v for k, v in result(METRICS, tree).items()}
     if only == "run":
         return experiment_run(tree, tmp)
+    if only == "frames":
+        return frame_ratios({**result(FRAMES, tree), **result(FRAMES_2048, tree)})
     parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
     if only == "parts":
         return parts
-    row = startup(tree, tmp, 1)
-    frames = result(FRAMES, tree)
-    row.update({f"{k} ms": v for k, v in frames.items()})
-    for mesh in MESHES:
-        for style in ("full", "ink"):
-            row[f"{mesh} {style} x faithful"] = frames[f"{mesh} {style}"] / frames[f"{mesh} faithful"]
+    row = {**startup(tree, tmp, 1), **frame_ratios(result(FRAMES, tree))}
     row.update({f"{k} ms": v for k, v in result(METRICS, tree).items()})
     return {**row, **parts}
+
+
+def frame_ratios(frames: dict[str, float]) -> dict[str, float]:
+    """Frame ms by "mesh style[ at size]" as measures, with full and ink x faithful per mesh and size."""
+    row = {f"{k} ms": v for k, v in frames.items()}
+    for key, ms in frames.items():
+        mesh, style, *size = key.split(" ", 2)
+        if style != "faithful":
+            row[f"{mesh} {style} x faithful{' ' + size[0] if size else ''}"] = ms / frames[" ".join([mesh, "faithful", *size])]
+    return row
 
 
 def main() -> None:
@@ -183,6 +193,8 @@ def main() -> None:
                       help="only frames at 64x48: a frame's host work")
     only.add_argument("--run-only", action="store_const", const="run", dest="only",
                       help=f"only a whole experiment, sumie run {RUN}")
+    only.add_argument("--frames-only", action="store_const", const="frames", dest="only",
+                      help="only frames, at 1024x768 and 2048x1536, with their ratios to faithful")
     only.add_argument("--metrics-only", action="store_const", const="metrics", dest="only",
                       help="only the metric total of one 1024x768 bunny render (wall, process CPU)")
     args = parser.parse_args()

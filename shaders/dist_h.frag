@@ -1,8 +1,12 @@
 #version 330
 // First half of an exact windowed distance transform: per row, the signed column offset to the
-// nearest line pixel within `radius`, and how many line pixels the row window holds.
+// nearest line pixel within `radius`, and how many line pixels the row window holds. And each
+// pixel's class for strokes.frag's two draws, to depth: 0.25 where a line may be within reach
+// (a tile of line_tiles.frag meets the (2 radius + 1)^2 window about the pixel), else 0.75.
 uniform sampler2D edge_mask;
+uniform sampler2D line_tiles; // x 1 on a tile holding a line pixel
 uniform int radius;
+uniform int tile;             // line_tiles' tile size in pixels
 
 out vec4 out_h;               // x signed dx to nearest (1e4 if none), y count in the window
 
@@ -20,4 +24,10 @@ void main() {
         }
     }
     out_h = vec4(best, count, 0.0, 1.0);
+    ivec2 low = max(p - radius, ivec2(0)) / tile, high = min(p + radius, size - 1) / tile;
+    float near = 0.0;
+    for (int ty = low.y; ty <= high.y; ++ty)
+        for (int tx = low.x; tx <= high.x; ++tx)
+            near = max(near, texelFetch(line_tiles, ivec2(tx, ty), 0).x);
+    gl_FragDepth = near > 0.5 ? 0.25 : 0.75;
 }

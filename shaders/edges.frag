@@ -41,4 +41,5 @@ void main() {
         }
     }
     out_edge = vec4(edge, 0.0, 0.0, 1.0);
+    gl_FragDepth = n.w > 0.5 ? 0.25 : 0.75;  // the pixel's class for ink.frag's two draws (post.py)
 }

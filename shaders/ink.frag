@@ -19,6 +19,13 @@
 #ifndef STAINS
 #error STAINS must be defined (1 age stains by paper_age; 0 none, no fetch)
 #endif
+#ifndef PIXELS
+#error PIXELS must be defined (1 object pixels, 2 background pixels: post.py draws the pass once for each)
+#endif
+// The pass is drawn once per pixel class (g_normal.w, which edges.frag or strokes.frag wrote to the depth the
+// draw tests), so each pixel runs only its own side's fetches: llvmpipe ran both sides of the
+// object/background branches for every pixel (the world paper's triplanar and cube map, 20% of a
+// 1024x768 full frame of the bunny).
 uniform sampler2D ink_tex;    // from strokes.frag: ink density alone (one channel: the bleed taps filter less)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
@@ -47,15 +54,13 @@ float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 vec3 paper_texture(vec2 uv, ivec2 p) {
 #if PAPER_SCREEN
     return texture(paper_flat, vec2(p) / vec2(textureSize(paper_flat, 0))).rgb;
-#else
-    vec4 n = texelFetch(g_normal, p, 0);
-    if (n.w < 0.5) {
-        vec4 world = inv_view_proj * vec4(uv * 2.0 - 1.0, 1.0, 1.0);
-        return texture(paper, normalize(world.xyz / world.w)).rgb;
-    }
-#if PAPER_SURFACE
+#elif PIXELS == 2
+    vec4 world = inv_view_proj * vec4(uv * 2.0 - 1.0, 1.0, 1.0);
+    return texture(paper, normalize(world.xyz / world.w)).rgb;
+#elif PAPER_SURFACE
     return vec3(0.0);  // not reached: main() reads the surface paper on objects
 #else
+    vec4 n = texelFetch(g_normal, p, 0);
     float depth = texelFetch(g_depth, p, 0).x;
     vec3 pos_view = vec3((uv * 2.0 - 1.0) * tan_half_fov, -1.0) * depth;
     vec3 pos = (inv_view * vec4(pos_view, 1.0)).xyz * 1.5;     // paper tiles 1.5x per unit
@@ -64,7 +69,6 @@ vec3 paper_texture(vec2 uv, ivec2 p) {
     return w.x * texture(paper_flat, pos.yz).rgb + w.y * texture(paper_flat, pos.zx).rgb
          + w.z * texture(paper_flat, pos.xy).rgb;
 #endif
-#endif
 }
 
 void main() {
@@ -72,18 +76,15 @@ void main() {
     vec2 texel = 1.0 / vec2(textureSize(ink_tex, 0));
     vec3 paper_raw;
     float stain;
-#if PAPER_SURFACE
-    if (texelFetch(g_normal, p, 0).w > 0.5) {  // laid on by the colour pass
-        vec3 surface = texelFetch(g_depth, p, 0).xyz;
-        paper_raw = paper_mean * surface.y / max(luminance(paper_mean), 1e-3);
-        stain = surface.z;
-    } else
+#if PAPER_SURFACE && PIXELS == 1  // laid on by the colour pass
+    vec3 surface = texelFetch(g_depth, p, 0).xyz;
+    paper_raw = paper_mean * surface.y / max(luminance(paper_mean), 1e-3);
+    stain = surface.z;
+#else
+    paper_raw = paper_texture(v_uv, p);
+    vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
+    stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
 #endif
-    {
-        paper_raw = paper_texture(v_uv, p);
-        vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
-        stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
-    }
 #if STAINS
     vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);
 #else
@@ -107,11 +108,9 @@ void main() {
     // Pigment settles in the darker fibres; with grain_cover it shows in washes more than where
     // dense strokes cover the grain.
     ink *= 1.0 - granulation * 0.9 * (grain - 0.5) * (1.0 - grain_cover * clamp(ink, 0.0, 1.0));
-#if ATMOSPHERE
-    if (texelFetch(g_normal, p, 0).w > 0.5) {
-        float depth = texelFetch(g_depth, p, 0).x;
-        ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);
-    }
+#if ATMOSPHERE && PIXELS == 1
+    float depth = texelFetch(g_depth, p, 0).x;
+    ink *= 1.0 - 0.7 * atmosphere * smoothstep(depth_range.x, depth_range.y, depth);
 #endif
     frag_color = vec4(paper_rgb * (1.0 - ink_max * clamp(ink, 0.0, 1.0)), 1.0);
 }

@@ -3,7 +3,10 @@
 // the faithful image, as one ink density (0 = paper, 1 = black).
 // Switches are defines (llvmpipe runs both sides of a uniform branch for every pixel):
 #ifndef SCREEN_EDGES
-#error SCREEN_EDGES must be defined (1 lines from the G-buffer, 0 only the faithful ink passes through)
+#error SCREEN_EDGES must be defined (1 the draw over pixels a line from the G-buffer may reach, 0 over pixels none reaches, or without lines)
+#endif
+#ifndef PIXEL_CLASS
+#error PIXEL_CLASS must be defined (1 write each pixel's class, object or not, to depth for ink.frag; 0 edges.frag wrote it, or no ink pass)
 #endif
 #ifndef STROKE_BRUSH
 #error STROKE_BRUSH must be defined (1 the brush texture along the lines, 0 solid)
@@ -115,5 +118,8 @@ void main() {
     }
     float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
     out_ink = vec4(1.0 - (1.0 - ink) * (1.0 - line), on_object, 0.0, 1.0);
+#if PIXEL_CLASS  // for ink.frag's two draws, as edges.frag writes it
+    gl_FragDepth = on_object > 0.5 ? 0.25 : 0.75;
+#endif
 #endif
 }

@@ -16,6 +16,7 @@ import pytest
 from toolkit.camera import Camera
 from toolkit.images import write_png
 from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.presets import preset_style
 from toolkit.rendering.renderer import Renderer
 from toolkit.rendering.style import Style
 
@@ -28,6 +29,10 @@ CASES = {
     "airplane-listing8-wobble": ("cartoon-airplane", Style(listing8=True, wobble=0.6, brush=2)),
     "bamboo-solid-min": ("bamboo", Style(outline_texture=False, solid_outline_color=0.3, cel_shader=False,
                                          tone_form="min")),
+    # The screen-space passes (scissor bands, ink.frag drawn once per pixel class, world and object paper).
+    "bunny-full": ("bunny", Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5)),
+    "bamboo-ink": ("bamboo", preset_style("ink")),
+    "cow-ink-world-paper": ("cow", preset_style("ink", paper_space="world", screen_edges=True)),
 }
 
 

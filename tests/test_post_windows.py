@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.rendering.post import PATH_DEPTH_TOLERANCE, PostPasses
+from toolkit.rendering.post import PATH_DEPTH_TOLERANCE, UNCLASSED, PostPasses, line_tile
 from toolkit.rendering.shaders import ProgramCache
 from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet
@@ -30,6 +30,13 @@ def read(fbo, components: int) -> np.ndarray:
     return np.frombuffer(fbo.read(components=components, dtype="f4"), np.float32).reshape(H, W, components)
 
 
+def read_class(post, name: str) -> np.ndarray:
+    """The class depth `name` as (H, W) bools: True for the first class (0.25), False for the second."""
+    depth = np.frombuffer(post._depth(name).depth_attachment.read(), np.float32).reshape(H, W)
+    assert np.all(np.isclose(depth, 0.25, atol=1e-6) | np.isclose(depth, 0.75, atol=1e-6))
+    return depth < 0.5
+
+
 @pytest.mark.parametrize("radius", [1, 3, 5])
 def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window(post, radius):
     # Per pixel: among line pixels at dx in [-radius, radius] of its row, inside the frame, the
@@ -37,8 +44,13 @@ def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window
     mask = (np.random.default_rng(radius).random((H, W)) < 0.2).astype(np.uint8) * 255
     edge = post.target("edge")
     edge.color_attachments[0].write(mask.tobytes())
-    post._pass("dist_h.frag", post.target("h"), [(0, 0, W, H)], {"radius": radius},
-               {"edge_mask": edge.color_attachments[0]})
+    tile = line_tile(radius)
+    tiles = post._line_tiles(tile)
+    post._pass("line_tiles.frag", tiles, [None], {"tile": tile}, {"edge_mask": edge.color_attachments[0]})
+    post.clear_classes(("lines",))
+    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)], {"radius": radius, "tile": tile},
+               {"edge_mask": edge.color_attachments[0], "line_tiles": tiles.color_attachments[0]},
+               draws=[(None, "write")])
     out = read(post.target("h"), 2)
     best, count = np.full((H, W), 1e4, np.float32), np.zeros((H, W), np.float32)
     for dx in range(-radius, radius + 1):  # left to right: a tie keeps the first (the left)
@@ -50,6 +62,42 @@ def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window
         best = np.where(hit & (abs(dx) < np.abs(best)), np.float32(dx), best)
     assert np.array_equal(out[..., 0], best) and np.array_equal(out[..., 1], count)
     assert (best == 1e4).any() and (best < 0).any() and (best > 0).any()  # every case is present
+
+
+@pytest.mark.parametrize("radius,density", [(1, 0.004), (3, 0.01), (5, 0.01)])
+def test_line_tiles_and_the_lines_class_hold_every_pixel_a_line_can_reach(post, radius, density):
+    # line_tiles.frag: a tile is marked when it holds a line pixel; dist_h.frag's class: a pixel is
+    # near when a marked tile meets the (2 radius + 1)^2 window about it, so that every pixel with a
+    # line pixel in that window (all strokes.frag's brush can ink) gets strokes.frag's brush draw.
+    mask = np.random.default_rng(radius).random((H, W)) < density
+    edge = post.target("edge")
+    edge.color_attachments[0].write((mask * 255).astype(np.uint8).tobytes())
+    tile = line_tile(radius)
+    tiles = post._line_tiles(tile)
+    post._pass("line_tiles.frag", tiles, [None], {"tile": tile}, {"edge_mask": edge.color_attachments[0]})
+    post.clear_classes(("lines",))
+    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)], {"radius": radius, "tile": tile},
+               {"edge_mask": edge.color_attachments[0], "line_tiles": tiles.color_attachments[0]},
+               draws=[(None, "write")])
+    rows, cols = tiles.size[1], tiles.size[0]
+    padded = np.zeros((rows * tile, cols * tile), bool)
+    padded[:H, :W] = mask
+    marked = padded.reshape(rows, tile, cols, tile).any(axis=(1, 3))
+    got = np.frombuffer(tiles.read(components=1), np.uint8).reshape(rows, cols) > 127
+    assert np.array_equal(got, marked)
+    ys, xs = np.mgrid[0:H, 0:W]
+    near = np.zeros((H, W), bool)
+    reach = np.zeros((H, W), bool)
+    for dy in range(-radius, radius + 1):
+        for dx in range(-radius, radius + 1):
+            qy, qx = ys + dy, xs + dx
+            inside = (qy >= 0) & (qy < H) & (qx >= 0) & (qx < W)
+            qy, qx = np.clip(qy, 0, H - 1), np.clip(qx, 0, W - 1)
+            near |= inside & marked[qy // tile, qx // tile]
+            reach |= inside & mask[qy, qx]
+    lines = read_class(post, "lines")
+    assert np.array_equal(lines, near)
+    assert not (reach & ~lines).any() and reach.any() and (~near).any()  # all reach; not everything
 
 
 def test_edges_mark_off_object_far_and_creased_4_neighbours(post, gl):
@@ -67,14 +115,19 @@ def test_edges_mark_off_object_far_and_creased_4_neighbours(post, gl):
         tex.repeat_x = tex.repeat_y = False  # as the renderer's scene G-buffer
     crease_cos, depth_jump, pixel_angle = math.cos(math.radians(30.0)), 0.02, 0.001
     try:
-        post._pass("edges.frag", post.target("edge"), [(0, 0, W, H)],
+        post.clear_classes(("objects",))
+        post._pass("edges.frag", post.classed(post.target("edge"), "objects"), [(0, 0, W - 3, H)],
                    {"crease_cos": crease_cos, "depth_jump": depth_jump, "pixel_angle": pixel_angle},
-                   {"g_normal": g_normal, "g_depth": g_depth})
+                   {"g_normal": g_normal, "g_depth": g_depth}, draws=[(None, "write")])
         out = np.frombuffer(post.target("edge").read(components=1), np.uint8).reshape(H, W) > 127
     finally:
         g_normal.release()
         g_depth.release()
     on, d, n = normal[..., 3] > 0.5, depth[..., 0], normal[..., :3]
+    # The object class, for ink.frag's two draws: the object mask where the pass drew (the last
+    # 3 columns were left out), the cleared second class (UNCLASSED) elsewhere.
+    assert UNCLASSED == 0.75 and np.array_equal(read_class(post, "objects")[:, :W - 3], on[:, :W - 3])
+    assert not read_class(post, "objects")[:, W - 3:].any()
     nz = np.clip(np.abs(n[..., 2]), 0.1, 1.0)
     slope = 2.0 * d * pixel_angle * np.sqrt(1.0 - nz * nz) / nz
     expected = np.zeros((H, W), bool)
@@ -85,7 +138,7 @@ def test_edges_mark_off_object_far_and_creased_4_neighbours(post, gl):
         far = dq > d * (1 + depth_jump) + slope
         crease = q_on & ~far & (np.abs(dq - d) <= d * depth_jump + slope) & ((n * nq).sum(axis=2) < crease_cos)
         expected |= on & (~q_on | far | crease)
-    assert np.array_equal(out, expected)
+    assert np.array_equal(out[:, :W - 3], expected[:, :W - 3])
     assert 0.1 < expected.mean() < 0.9 and (on & ~expected).any()  # both kinds of object pixel
 
 

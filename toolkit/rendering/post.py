@@ -29,6 +29,22 @@ PATH_ATTRIBUTES = ("in_pos", "in_centre", "in_depth", "in_across", "in_u", "in_t
 # horizontal distances; ink: the ink layer; out: lines composed over a copy of the colour image;
 # path: the contour strokes' ink.
 TARGETS = {"edge": (1, "f1"), "h": (2, "f2"), "ink": (1, "f2"), "out": (4, "f1"), "path": (1, "f2")}
+# Pixel classes, so that a pass draws each side of a per-pixel branch only where it is taken
+# (llvmpipe ran both sides for every pixel): a pass writes each pixel's class to a depth target
+# (0.25 or 0.75), and the pass that branches on it is drawn once per class at post.vert's depth
+# 0.5, each draw's depth test passing on its class's pixels only (early, before shading).
+# "objects": on an object or not (edges.frag, else strokes.frag) for ink.frag's paper;
+# "lines": whether a line may reach the pixel (dist_h.frag) for strokes.frag's brush.
+DEPTHS = ("objects", "lines")
+FIRST, SECOND = ">", "<"  # the depth tests of a class's two draws: 0.25, then 0.75
+UNCLASSED = 0.75  # each frame's class depths start as the second class: off objects and lines
+Draw = tuple[dict[str, int] | None, str | None]  # a draw's extra defines and depth test ("write": writes it)
+
+
+def line_tile(radius: int) -> int:
+    """line_tiles.frag's tile size for a search radius: a power of two from 8 at least twice the
+    radius, so the window about a pixel meets at most 2 x 2 tiles (dist_h.frag reads each)."""
+    return max(8, 1 << (2 * radius - 1).bit_length())
 
 
 class PostPasses:
@@ -45,6 +61,9 @@ class PostPasses:
         self._path_vbo: moderngl.Buffer | None = None
         self._path_ibo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
+        self._depths: dict[str, moderngl.Framebuffer] = {}  # depth-only, to clear
+        self._classed: dict[tuple[int, str], moderngl.Framebuffer] = {}  # (colour texture's glo, depth)
+        self._tiles: moderngl.Framebuffer | None = None
         self.timed = lambda name: contextlib.nullcontext()  # the renderer's pass timer, when it has one
 
     def target(self, name: str) -> moderngl.Framebuffer:
@@ -58,11 +77,59 @@ class PostPasses:
             self._targets[name] = self.ctx.framebuffer(color_attachments=[tex])
         return self._targets[name]
 
+    def classed(self, fbo: moderngl.Framebuffer, depth: str) -> moderngl.Framebuffer:
+        """`fbo`'s first colour texture with the class depth `depth` (DEPTHS), to draw into only
+        (`clear_classes` clears the depths)."""
+        colour = fbo.color_attachments[0]
+        key = (colour.glo, depth)
+        if key not in self._classed:
+            self._classed[key] = self.ctx.framebuffer(color_attachments=[colour],
+                                                      depth_attachment=self._depth(depth).depth_attachment)
+        return self._classed[key]
+
+    def _depth(self, name: str) -> moderngl.Framebuffer:
+        """The class depth `name` (DEPTHS) as a depth-only framebuffer, made at its first use."""
+        if name not in self._depths:
+            self._depths[name] = self.ctx.framebuffer(depth_attachment=self.ctx.depth_texture(self.size))
+        return self._depths[name]
+
+    def clear_classes(self, names: tuple[str, ...]) -> None:
+        """Set the class depths `names` to UNCLASSED everywhere: a pass may draw rows that the
+        pass writing its classes did not (bands of another margin), which then hold no object
+        and no line, not an earlier frame's classes."""
+        for name in names:
+            fbo = self._depth(name)
+            fbo.scissor = None
+            fbo.depth_mask = True
+            fbo.clear(depth=UNCLASSED)
+
+    def _line_tiles(self, tile: int) -> moderngl.Framebuffer:
+        """The target of line_tiles.frag: one texel per `tile` x `tile` pixels."""
+        w, h = self.size
+        size = (-(-w // tile), -(-h // tile))
+        if self._tiles is None or self._tiles.size != size:
+            if self._tiles is not None:
+                self._tiles.color_attachments[0].release()
+                self._tiles.release()
+            self._tiles = self.ctx.framebuffer(color_attachments=[self.ctx.texture(size, 1, dtype="f1")])
+        return self._tiles
+
     def release(self) -> None:
         """Free the intermediate targets made and the vertex arrays (programs belong to the cache)."""
         for buffer in (self._path_vbo, self._path_ibo):
             if buffer is not None:
                 buffer.release()
+        for fbo in self._classed.values():
+            fbo.release()
+        self._classed.clear()
+        for fbo in self._depths.values():
+            fbo.depth_attachment.release()
+            fbo.release()
+        self._depths.clear()
+        if self._tiles is not None:
+            self._tiles.color_attachments[0].release()
+            self._tiles.release()
+            self._tiles = None
         for fbo in self._targets.values():
             for tex in fbo.color_attachments:
                 tex.release()
@@ -74,10 +141,25 @@ class PostPasses:
 
     def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissors: list[Rect],
               uniforms: dict, textures: dict[str, TextureSource],
-              defines: dict[str, int] | None = None) -> None:
+              defines: dict[str, int] | None = None, draws: list[Draw] = ((None, None),)) -> None:
         """One full-screen pass of `frag` into `fbo`, drawn within each of `scissors` (region.py's
-        bands); a texture may be given as a function that makes it (TextureSet's), called only
-        where the program samples it."""
+        bands) once per entry of `draws` (one time for all: a pixel class each, DEPTHS); a
+        texture may be given as a function that makes it (TextureSet's), called only where the
+        program samples it."""
+        fbo.use()
+        self.ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        with self.timed(frag):
+            for extra, test in draws:
+                vao = self._program_vao(frag, {**(defines or {}), **(extra or {})}, uniforms, textures)
+                self._depth_test(fbo, test)
+                for scissor in scissors:
+                    fbo.scissor = scissor
+                    vao.render(moderngl.TRIANGLES, vertices=3)
+        self.ctx.disable(moderngl.DEPTH_TEST)
+
+    def _program_vao(self, frag: str, defines: dict[str, int] | None, uniforms: dict,
+                     textures: dict[str, TextureSource]) -> moderngl.VertexArray:
+        """The full-screen triangle's vertex array of post.vert + `frag`, its uniforms and textures set."""
         program = self.programs.get("post.vert", frag, defines)
         bind_sampled(program, textures, {name: unit for unit, name in enumerate(textures)})
         for name, value in uniforms.items():
@@ -86,14 +168,19 @@ class PostPasses:
                     program[name].write(value)
                 else:
                     program[name].value = value
-        fbo.use()
-        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         if id(program) not in self._vaos:
             self._vaos[id(program)] = self.ctx.vertex_array(program, [])
-        with self.timed(frag):
-            for scissor in scissors:
-                fbo.scissor = scissor
-                self._vaos[id(program)].render(moderngl.TRIANGLES, vertices=3)
+        return self._vaos[id(program)]
+
+    def _depth_test(self, fbo: moderngl.Framebuffer, test: str | None) -> None:
+        """No depth test (None), every fragment writing its depth ("write"), or `test` against
+        the depth `fbo` holds without writing it."""
+        fbo.depth_mask = test in (None, "write")
+        if test is None:
+            self.ctx.disable(moderngl.DEPTH_TEST)
+        else:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self.ctx.depth_func = "1" if test == "write" else test
 
     def _paths(self, triangles: tuple[np.ndarray, np.ndarray], style: Style, g_depth: moderngl.Texture,
                brush: moderngl.Texture) -> None:
@@ -172,6 +259,7 @@ class PostPasses:
         light_view = view[:3, :3] @ (to_light / max(np.linalg.norm(to_light), 1e-9))
         radius = int(math.ceil(line_width / 2)) + 1
         t = math.tan(math.radians(camera.fov) / 2)
+        self.clear_classes(DEPTHS if style.screen_edges else ("objects",))
         if style.screen_edges:
             # The line passes cover the bands grown by the search radius (strokes.frag reads that
             # far), on targets cleared to what they hold far from any line (no edge; none within
@@ -181,12 +269,16 @@ class PostPasses:
                 fbo.use()
                 fbo.clear(value, 0.0, 0.0, 0.0)
             wide = seen.bands(margin + radius + 1)
-            self._pass("edges.frag", self.target("edge"), wide,
+            self._pass("edges.frag", self.classed(self.target("edge"), "objects"), wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
                         "pixel_angle": camera.pixel_angle(h)},
-                       {"g_normal": g_normal, "g_depth": g_depth})
-            self._pass("dist_h.frag", self.target("h"), wide, {"radius": radius},
+                       {"g_normal": g_normal, "g_depth": g_depth}, draws=[(None, "write")])
+            tile = line_tile(radius)
+            self._pass("line_tiles.frag", self._unscissored(self._line_tiles(tile)), [None], {"tile": tile},
                        {"edge_mask": self.target("edge").color_attachments[0]})
+            self._pass("dist_h.frag", self.classed(self.target("h"), "lines"), wide, {"radius": radius, "tile": tile},
+                       {"edge_mask": self.target("edge").color_attachments[0],
+                        "line_tiles": self._line_tiles(tile).color_attachments[0]}, draws=[(None, "write")])
         if paths is not None:
             self._paths(paths, style, g_depth, brush)
         paper, stains = functools.partial(self.textures.cube, "paper"), functools.partial(self.textures.cube, "stains")
@@ -196,7 +288,16 @@ class PostPasses:
             ink.scissor = None
             ink.use()
             ink.clear(0.0, 0.0, 0.0, 0.0)
-        self._pass("strokes.frag", self.target("out") if compose else self.target("ink"), bands, {
+        strokes = self.target("out") if compose else self.target("ink")
+        if style.screen_edges:  # the brush where a line may reach; lines alone leave the copy as it is elsewhere
+            strokes = self.classed(strokes, "lines")
+            draws = [({"SCREEN_EDGES": 1}, FIRST)] + ([] if compose and paths is None else [({"SCREEN_EDGES": 0}, SECOND)])
+        elif compose:
+            draws = [({"SCREEN_EDGES": 0}, None)]
+        else:  # strokes.frag writes the object class itself
+            strokes = self.classed(strokes, "objects")
+            draws = [({"SCREEN_EDGES": 0}, "write")]
+        self._pass("strokes.frag", strokes, bands, {
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
@@ -205,11 +306,11 @@ class PostPasses:
              "path_ink": lambda: self.target("path").color_attachments[0],
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper},
-            {"SCREEN_EDGES": style.screen_edges, "STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None,
-             "COMPOSE": compose, "STAINS": style.paper_age > 0})
+            {"STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None, "COMPOSE": compose,
+             "STAINS": style.paper_age > 0, "PIXEL_CLASS": not compose and not style.screen_edges}, draws)
         if compose:
             return self._unscissored(self.target("out"))
-        self._pass("ink.frag", colour_fbo, bands, {
+        self._pass("ink.frag", self.classed(colour_fbo, "objects"), bands, {
             "inv_view_proj": inv_view_proj, "inv_view": mat4_bytes(np.linalg.inv(view)),
             "tan_half_fov": (t * w / h, t), "bleed": style.bleed, "granulation": style.granulation,
             "grain_cover": style.grain_cover,
@@ -219,7 +320,8 @@ class PostPasses:
             {"stains": stains, "ink_tex": self.target("ink").color_attachments[0], "g_normal": g_normal, "g_depth": g_depth,
              "paper_flat": paper_flat, "paper": paper},
             {"PAPER_SCREEN": style.paper_space == "screen", "PAPER_SURFACE": paper_on_surface,
-             "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0, "STAINS": style.paper_age > 0})
+             "BLEED": style.bleed > 0, "ATMOSPHERE": style.atmosphere > 0, "STAINS": style.paper_age > 0},
+            [({"PIXELS": 1}, FIRST), ({"PIXELS": 2}, SECOND)])
         return self._unscissored(colour_fbo)
 
     @staticmethod
