@@ -1,5 +1,5 @@
 """Two code versions timed side by side: this checkout against a base commit, round by round
-(base, head, base, head, ...) in fresh processes, so the VM's drift moves both alike.
+(base, head, head, base, ...) in fresh processes, so the VM's drift moves both alike.
 
 Per round and version: start-up (`sumie render sphere-482`, faithful and ink, and the ink
 preset on two large meshes, against a bare moderngl process), frame ms (`bench_meshes`,
@@ -65,7 +65,37 @@ print("RESULT " + json.dumps(out))"""
 
 
 FRAMES = frames_code(MESHES, 1024, 768, frames=8, warmup=2)
-FRAMES_2048 = frames_code(MESHES, 2048, 1536, frames=6, warmup=2, label=" at 2048x1536")
+# --frames-only: per mesh and size, the three styles' frames interleaved (faithful, full, ink,
+# faithful, ...) in one process, each frame's wall and process CPU time (llvmpipe's threads
+# included: on this VM wall time moves with the host's load, CPU time less), medians of 7.
+FRAME_SIZES = FRONT_END + f"""import json, statistics, time
+from toolkit.camera import Camera, Light
+from toolkit.mesh.catalog import get_mesh
+from toolkit.rendering.gl import create_context
+from toolkit.rendering.presets import preset_style
+from toolkit.rendering.renderer import Renderer
+from toolkit.rendering.style import Style
+styles = {{"faithful": Style(), "full": Style(**{FULL!r}), "ink": preset_style("ink")}}
+ctx, out = create_context(), {{}}
+for w, h in ((1024, 768), (2048, 1536)):
+    renderer = Renderer(ctx, w, h)
+    for name in {list(MESHES)!r}:
+        gpu = renderer.upload(get_mesh(name))
+        times = {{k: ([], []) for k in styles}}
+        for frame in range(9):
+            for k, style in styles.items():
+                start, cpu = time.perf_counter(), time.process_time()
+                renderer.draw(gpu, style, Camera(), Light())
+                renderer.finish()
+                if frame >= 2:
+                    times[k][0].append((time.perf_counter() - start) * 1e3)
+                    times[k][1].append((time.process_time() - cpu) * 1e3)
+        for k, (walls, cpus) in times.items():
+            out[f"{{name}} {{k}} at {{w}}x{{h}}"] = statistics.median(walls)
+            out[f"{{name}} {{k}} at {{w}}x{{h}} CPU"] = statistics.median(cpus)
+        gpu.release()
+    renderer.release()
+print("RESULT " + json.dumps(out))"""
 # Frames at 64x48 (median of 30): rasterising so few pixels costs little, so a frame's time is
 # its host work (its Python, the footprint, the driver's per-draw cost), which on a GPU is what
 # sets the frame rate (no GPU timing here: none was lent).
@@ -160,7 +190,7 @@ def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]
     if only == "run":
         return experiment_run(tree, tmp)
     if only == "frames":
-        return frame_ratios({**result(FRAMES, tree), **result(FRAMES_2048, tree)})
+        return frame_ratios(result(FRAME_SIZES, tree))
     parts = {f"{k} ms": v for k, v in result(PARTS, tree).items()}
     if only == "parts":
         return parts
@@ -170,12 +200,12 @@ def one_round(tree: Path, tmp: str, only: str | None = None) -> dict[str, float]
 
 
 def frame_ratios(frames: dict[str, float]) -> dict[str, float]:
-    """Frame ms by "mesh style[ at size]" as measures, with full and ink x faithful per mesh and size."""
+    """Frame ms by "mesh style[ at size][ CPU]" as measures, with full and ink x faithful of each."""
     row = {f"{k} ms": v for k, v in frames.items()}
     for key, ms in frames.items():
-        mesh, style, *size = key.split(" ", 2)
+        mesh, style, *rest = key.split(" ", 2)
         if style != "faithful":
-            row[f"{mesh} {style} x faithful{' ' + size[0] if size else ''}"] = ms / frames[" ".join([mesh, "faithful", *size])]
+            row[f"{mesh} {style} x faithful{' ' + rest[0] if rest else ''}"] = ms / frames[" ".join([mesh, "faithful", *rest])]
     return row
 
 
@@ -209,8 +239,8 @@ def main() -> None:
             for tree in trees.values():  # caches and bytecode first
                 one_round(tree, tmp, args.only)
             rounds = {"base": [], "head": []}
-            for _ in range(args.rounds):
-                for name, tree in trees.items():
+            for i in range(args.rounds):  # base first in even rounds, head first in odd: drift within a round cancels
+                for name, tree in list(trees.items())[::1 if i % 2 == 0 else -1]:
                     rounds[name].append(one_round(tree, tmp, args.only))
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT, check=True)
