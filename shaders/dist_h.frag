@@ -24,10 +24,11 @@ void main() {
         }
     }
     out_h = vec4(best, count, 0.0, 1.0);
+    // The window is at most a tile wide (post.line_tile): it meets the tiles of its corners only
+    // (four fetches, not a loop: llvmpipe ran a loop of per-pixel bounds at 6 ms a 1024x768 frame).
     ivec2 low = max(p - radius, ivec2(0)) / tile, high = min(p + radius, size - 1) / tile;
-    float near = 0.0;
-    for (int ty = low.y; ty <= high.y; ++ty)
-        for (int tx = low.x; tx <= high.x; ++tx)
-            near = max(near, texelFetch(line_tiles, ivec2(tx, ty), 0).x);
+    float near = max(max(texelFetch(line_tiles, low, 0).x, texelFetch(line_tiles, high, 0).x),
+                     max(texelFetch(line_tiles, ivec2(low.x, high.y), 0).x,
+                         texelFetch(line_tiles, ivec2(high.x, low.y), 0).x));
     gl_FragDepth = near > 0.5 ? 0.25 : 0.75;
 }
