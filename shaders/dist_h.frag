@@ -6,7 +6,7 @@
 uniform sampler2D edge_mask;
 uniform sampler2D line_tiles; // x 1 on a tile holding a line pixel
 uniform int radius;
-uniform int tile;             // line_tiles' tile size in pixels
+uniform int tile_shift;       // line_tiles' tile size in pixels is 1 << tile_shift
 
 out vec4 out_h;               // x signed dx to nearest (1e4 if none), y count in the window
 
@@ -24,9 +24,10 @@ void main() {
         }
     }
     out_h = vec4(best, count, 0.0, 1.0);
-    // The window is at most a tile wide (post.line_tile): it meets the tiles of its corners only
-    // (four fetches, not a loop: llvmpipe ran a loop of per-pixel bounds at 6 ms a 1024x768 frame).
-    ivec2 low = max(p - radius, ivec2(0)) / tile, high = min(p + radius, size - 1) / tile;
+    // The window is at most a tile wide (post.line_tile): it meets the tiles of its corners only.
+    // Tiles by shifts: llvmpipe divides integers one lane at a time (that and a loop over the
+    // tiles cost 6 ms a 1024x768 frame).
+    ivec2 low = max(p - radius, ivec2(0)) >> tile_shift, high = min(p + radius, size - 1) >> tile_shift;
     float near = max(max(texelFetch(line_tiles, low, 0).x, texelFetch(line_tiles, high, 0).x),
                      max(texelFetch(line_tiles, ivec2(low.x, high.y), 0).x,
                          texelFetch(line_tiles, ivec2(high.x, low.y), 0).x));

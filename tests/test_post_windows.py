@@ -48,7 +48,8 @@ def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window
     tiles = post._line_tiles(tile)
     post._pass("line_tiles.frag", tiles, [None], {"tile": tile}, {"edge_mask": edge.color_attachments[0]})
     post.clear_classes(("lines",))
-    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)], {"radius": radius, "tile": tile},
+    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)],
+               {"radius": radius, "tile_shift": tile.bit_length() - 1},
                {"edge_mask": edge.color_attachments[0], "line_tiles": tiles.color_attachments[0]},
                draws=[(None, "write")])
     out = read(post.target("h"), 2)
@@ -76,7 +77,8 @@ def test_line_tiles_and_the_lines_class_hold_every_pixel_a_line_can_reach(post, 
     tiles = post._line_tiles(tile)
     post._pass("line_tiles.frag", tiles, [None], {"tile": tile}, {"edge_mask": edge.color_attachments[0]})
     post.clear_classes(("lines",))
-    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)], {"radius": radius, "tile": tile},
+    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)],
+               {"radius": radius, "tile_shift": tile.bit_length() - 1},
                {"edge_mask": edge.color_attachments[0], "line_tiles": tiles.color_attachments[0]},
                draws=[(None, "write")])
     rows, cols = tiles.size[1], tiles.size[0]

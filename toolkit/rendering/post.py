@@ -276,7 +276,8 @@ class PostPasses:
             tile = line_tile(radius)
             self._pass("line_tiles.frag", self._unscissored(self._line_tiles(tile)), [None], {"tile": tile},
                        {"edge_mask": self.target("edge").color_attachments[0]})
-            self._pass("dist_h.frag", self.classed(self.target("h"), "lines"), wide, {"radius": radius, "tile": tile},
+            self._pass("dist_h.frag", self.classed(self.target("h"), "lines"), wide,
+                       {"radius": radius, "tile_shift": tile.bit_length() - 1},
                        {"edge_mask": self.target("edge").color_attachments[0],
                         "line_tiles": self._line_tiles(tile).color_attachments[0]}, draws=[(None, "write")])
         if paths is not None:
