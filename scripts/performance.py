@@ -97,20 +97,37 @@ def pass_table(meshes: list[str]) -> list[dict]:
 
 
 def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[dict]:
-    """Faithful and full frame ms (draw + finish) per mesh and size, and their ratio."""
+    """Faithful, full and ink frame ms (draw + finish) per mesh and size, and the ratios to
+    faithful: the three styles' frames interleaved (faithful, full, ink, faithful, ...), medians
+    of 10 after 2, so the VM's drift moves the three alike (one style's 10 frames after another's
+    moved a ratio by up to 1 between runs)."""
     from toolkit.camera import Camera, Light
-    from toolkit.rendering.bench import bench_meshes
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.gl import create_context
     from toolkit.rendering.presets import preset_style
+    from toolkit.rendering.renderer import Renderer
     from toolkit.rendering.style import Style
 
-    rows = []
+    styles = {"faithful": Style(), "full": Style(**FULL), "ink": preset_style("ink")}
+    ctx, rows = create_context(), []
     for w, h in sizes:
-        faithful = bench_meshes(meshes, Style(), Camera(), Light(), w, h, frames=10, warmup=2)
-        full = bench_meshes(meshes, Style(**FULL), Camera(), Light(), w, h, frames=10, warmup=2)
-        ink = bench_meshes(meshes, preset_style("ink"), Camera(), Light(), w, h, frames=10, warmup=2)
-        rows += [{"mesh": a["mesh"], "size": f"{w}x{h}", "faithful_ms": a["median_ms"], "full_ms": b["median_ms"],
-                  "full_x_faithful": b["median_ms"] / a["median_ms"], "ink_ms": c["median_ms"],
-                  "ink_x_faithful": c["median_ms"] / a["median_ms"]} for a, b, c in zip(faithful, full, ink)]
+        renderer = Renderer(ctx, w, h)
+        for name in meshes:
+            gpu = renderer.upload(get_mesh(name))
+            times: dict[str, list[float]] = {k: [] for k in styles}
+            for frame in range(12):
+                for k, style in styles.items():
+                    start = time.perf_counter()
+                    renderer.draw(gpu, style, Camera(), Light())
+                    renderer.finish()
+                    if frame >= 2:
+                        times[k].append((time.perf_counter() - start) * 1e3)
+            ms = {k: statistics.median(v) for k, v in times.items()}
+            rows.append({"mesh": name, "size": f"{w}x{h}", "faithful_ms": ms["faithful"], "full_ms": ms["full"],
+                         "full_x_faithful": ms["full"] / ms["faithful"], "ink_ms": ms["ink"],
+                         "ink_x_faithful": ms["ink"] / ms["faithful"]})
+            gpu.release()
+        renderer.release()
     return rows
 
 
@@ -278,7 +295,7 @@ def tables(data: dict, args: argparse.Namespace) -> str:
         "## Per pass, 1024x768 (`sumie bench MESH --passes`, the full style and the ink preset, same view)", "",
         fmt(passes, ["mesh", "style", "pass", "ms", "share"]), "",
         f"Method: {data['passes'][0]['pass_method']}.", "",
-        "## Resolution sweep: draw + finish, median of 10 frames", "",
+        "## Resolution sweep: draw + finish, the three styles' frames interleaved, median of 10 frames", "",
         fmt(data["resolution"], ["mesh", "size", "faithful_ms", "full_ms", "full_x_faithful", "ink_ms",
                                  "ink_x_faithful"]), "",
         "## Metrics of one 1024x768 render (bunny, default style, all groups), median of 3", "",
