@@ -15,6 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from ab_speed import base_worktree, head_commit
 from performance import FULL, installed_env
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,6 +29,11 @@ def bench(tree: Path, mesh: str, width: int, height: int, record: Path) -> dict:
                     "--frames", "10", "--width", str(width), "--height", str(height), "--record", str(record)],
                    check=True, capture_output=True, cwd=tree, env=installed_env(tree))
     return json.loads(record.read_text())[0]
+
+
+def cell(ms: float | None) -> str:
+    """A table cell: milliseconds, or - for a pass the version does not run."""
+    return "-" if ms is None else f"{ms:.2f}"
 
 
 def table(runs: dict[str, list[dict]]) -> list[str]:
@@ -44,8 +50,7 @@ def table(runs: dict[str, list[dict]]) -> list[str]:
                 return statistics.median(values) if values else None
             b, h = median(base), median(head)
             ratio = f"{h / b:.3f}" if b and h else ""
-            lines.append(f"| {mesh} | {width}x{height} | {name} | {b or 0:.2f} | {h or 0:.2f} | {ratio} |"
-                         .replace("| 0.00 |", "| - |"))
+            lines.append(f"| {mesh} | {width}x{height} | {name} | {cell(b)} | {cell(h)} | {ratio} |")
     return lines
 
 
@@ -55,22 +60,15 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "performance" / "same_vm")
     args = parser.parse_args()
-    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                          check=True).stdout.strip()
+    head = head_commit()
     runs: dict[str, list[dict]] = {"base": [], "head": []}
-    with tempfile.TemporaryDirectory() as tmp:
-        base_tree = Path(tmp) / "base"
-        subprocess.run(["git", "worktree", "add", "--detach", str(base_tree), args.base], cwd=ROOT, check=True,
-                       capture_output=True)
-        try:
-            for run in range(args.runs):
-                for version, tree in (("base", base_tree), ("head", ROOT)):
-                    for mesh, width, height in CASES:
-                        row = bench(tree, mesh, width, height, Path(tmp) / "row.json")
-                        runs[version].append({"case": f"{mesh} {width}x{height}", "run": run,
-                                              "median_ms": row["median_ms"], "passes": row["passes"]})
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT, check=True)
+    with tempfile.TemporaryDirectory() as tmp, base_worktree(args.base, tmp) as base_tree:
+        for run in range(args.runs):
+            for version, tree in (("base", base_tree), ("head", ROOT)):
+                for mesh, width, height in CASES:
+                    row = bench(tree, mesh, width, height, Path(tmp) / "row.json")
+                    runs[version].append({"case": f"{mesh} {width}x{height}", "run": run,
+                                          "median_ms": row["median_ms"], "passes": row["passes"]})
     stem = args.out / f"passes_{args.base[:7]}_{head}"
     args.out.mkdir(parents=True, exist_ok=True)
     stem.with_suffix(".json").write_text(json.dumps({"base": args.base, "head": head, "runs": runs}, indent=1))

@@ -27,6 +27,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from performance import BARE, FULL, installed_env
@@ -209,6 +211,23 @@ def frame_ratios(frames: dict[str, float]) -> dict[str, float]:
     return row
 
 
+def head_commit() -> str:
+    """This checkout's HEAD, short."""
+    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                          check=True).stdout.strip()
+
+
+@contextmanager
+def base_worktree(base: str, tmp: str) -> Iterator[Path]:
+    """A detached git worktree of commit `base` under `tmp`, removed afterwards."""
+    tree = Path(tmp) / "base"
+    subprocess.run(["git", "worktree", "add", "--detach", str(tree), base], cwd=ROOT, check=True, capture_output=True)
+    try:
+        yield tree
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, check=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("base")
@@ -228,22 +247,15 @@ def main() -> None:
     only.add_argument("--metrics-only", action="store_const", const="metrics", dest="only",
                       help="only the metric total of one 1024x768 bunny render (wall, process CPU)")
     args = parser.parse_args()
-    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                          check=True).stdout.strip()
-    with tempfile.TemporaryDirectory() as tmp:
-        base_tree = Path(tmp) / "base"
-        subprocess.run(["git", "worktree", "add", "--detach", str(base_tree), args.base], cwd=ROOT, check=True,
-                       capture_output=True)
-        try:
-            trees = {"base": base_tree, "head": ROOT}
-            for tree in trees.values():  # caches and bytecode first
-                one_round(tree, tmp, args.only)
-            rounds = {"base": [], "head": []}
-            for i in range(args.rounds):  # base first in even rounds, head first in odd: drift within a round cancels
-                for name, tree in list(trees.items())[::1 if i % 2 == 0 else -1]:
-                    rounds[name].append(one_round(tree, tmp, args.only))
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT, check=True)
+    head = head_commit()
+    with tempfile.TemporaryDirectory() as tmp, base_worktree(args.base, tmp) as base_tree:
+        trees = {"base": base_tree, "head": ROOT}
+        for tree in trees.values():  # caches and bytecode first
+            one_round(tree, tmp, args.only)
+        rounds = {"base": [], "head": []}
+        for i in range(args.rounds):  # base first in even rounds, head first in odd: drift within a round cancels
+            for name, tree in list(trees.items())[::1 if i % 2 == 0 else -1]:
+                rounds[name].append(one_round(tree, tmp, args.only))
     keys = list(rounds["head"][0])
     rows = [{"measure": k, "base": statistics.median(r[k] for r in rounds["base"]),
              "head": statistics.median(r[k] for r in rounds["head"]),

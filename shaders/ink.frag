@@ -22,10 +22,10 @@
 #ifndef PIXELS
 #error PIXELS must be defined (1 object pixels, 2 background pixels: post.py draws the pass once for each)
 #endif
-// The pass is drawn once per pixel class (g_normal.w, which edges.frag or strokes.frag wrote to the depth the
-// draw tests), so each pixel runs only its own side's fetches: llvmpipe ran both sides of the
-// object/background branches for every pixel (the world paper's triplanar and cube map, 20% of a
-// 1024x768 full frame of the bunny).
+// The pass is drawn once per pixel class (g_normal.w, which edges.frag or strokes.frag wrote to
+// the depth the draw tests), so each pixel runs only its own side's fetches: llvmpipe ran both
+// sides of the object/background branches for every pixel (the world paper's triplanar alone was
+// a fifth of a 1024x768 full frame of the bunny).
 uniform sampler2D ink_tex;    // from strokes.frag: ink density alone (one channel: the bleed taps filter less)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;

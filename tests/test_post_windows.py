@@ -37,13 +37,11 @@ def read_class(post, name: str) -> np.ndarray:
     return depth < 0.5
 
 
-@pytest.mark.parametrize("radius", [1, 3, 5])
-def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window(post, radius):
-    # Per pixel: among line pixels at dx in [-radius, radius] of its row, inside the frame, the
-    # smallest |dx| (the left one of two as near), 1e4 if none, and how many there are.
-    mask = (np.random.default_rng(radius).random((H, W)) < 0.2).astype(np.uint8) * 255
+def line_passes(post, mask: np.ndarray, radius: int):
+    """line_tiles.frag then dist_h.frag over the whole frame on the line mask `mask` (H, W bools),
+    as post.run draws them; returns line_tiles' target and its tile size."""
     edge = post.target("edge")
-    edge.color_attachments[0].write(mask.tobytes())
+    edge.color_attachments[0].write((mask * 255).astype(np.uint8).tobytes())
     tile = line_tile(radius)
     tiles = post._line_tiles(tile)
     post._pass("line_tiles.frag", tiles, [None], {"tile": tile}, {"edge_mask": edge.color_attachments[0]})
@@ -52,13 +50,22 @@ def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window
                {"radius": radius, "tile_shift": tile.bit_length() - 1},
                {"edge_mask": edge.color_attachments[0], "line_tiles": tiles.color_attachments[0]},
                draws=[(None, "write")])
+    return tiles, tile
+
+
+@pytest.mark.parametrize("radius", [1, 3, 5])
+def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window(post, radius):
+    # Per pixel: among line pixels at dx in [-radius, radius] of its row, inside the frame, the
+    # smallest |dx| (the left one of two as near), 1e4 if none, and how many there are.
+    mask = np.random.default_rng(radius).random((H, W)) < 0.2
+    line_passes(post, mask, radius)
     out = read(post.target("h"), 2)
     best, count = np.full((H, W), 1e4, np.float32), np.zeros((H, W), np.float32)
     for dx in range(-radius, radius + 1):  # left to right: a tie keeps the first (the left)
         x = np.arange(W) + dx
         inside = (x >= 0) & (x < W)
         hit = np.zeros((H, W), bool)
-        hit[:, inside] = mask[:, x[inside]] > 127
+        hit[:, inside] = mask[:, x[inside]]
         count += hit
         best = np.where(hit & (abs(dx) < np.abs(best)), np.float32(dx), best)
     assert np.array_equal(out[..., 0], best) and np.array_equal(out[..., 1], count)
@@ -71,16 +78,7 @@ def test_line_tiles_and_the_lines_class_hold_every_pixel_a_line_can_reach(post, 
     # near when a marked tile meets the (2 radius + 1)^2 window about it, so that every pixel with a
     # line pixel in that window (all strokes.frag's brush can ink) gets strokes.frag's brush draw.
     mask = np.random.default_rng(radius).random((H, W)) < density
-    edge = post.target("edge")
-    edge.color_attachments[0].write((mask * 255).astype(np.uint8).tobytes())
-    tile = line_tile(radius)
-    tiles = post._line_tiles(tile)
-    post._pass("line_tiles.frag", tiles, [None], {"tile": tile}, {"edge_mask": edge.color_attachments[0]})
-    post.clear_classes(("lines",))
-    post._pass("dist_h.frag", post.classed(post.target("h"), "lines"), [(0, 0, W, H)],
-               {"radius": radius, "tile_shift": tile.bit_length() - 1},
-               {"edge_mask": edge.color_attachments[0], "line_tiles": tiles.color_attachments[0]},
-               draws=[(None, "write")])
+    tiles, tile = line_passes(post, mask, radius)
     rows, cols = tiles.size[1], tiles.size[0]
     padded = np.zeros((rows * tile, cols * tile), bool)
     padded[:H, :W] = mask
