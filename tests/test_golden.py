@@ -29,10 +29,14 @@ CASES = {
     "airplane-listing8-wobble": ("cartoon-airplane", Style(listing8=True, wobble=0.6, brush=2)),
     "bamboo-solid-min": ("bamboo", Style(outline_texture=False, solid_outline_color=0.3, cel_shader=False,
                                          tone_form="min")),
-    # The screen-space passes (scissor bands, ink.frag drawn once per pixel class, world and object paper).
+    # The screen-space passes (ink.frag and strokes.frag drawn once per pixel class; world and object paper),
+    # made with the code before the pixel classes (934dd61).
     "bunny-full": ("bunny", Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5)),
     "bamboo-ink": ("bamboo", preset_style("ink")),
     "cow-ink-world-paper": ("cow", preset_style("ink", paper_space="world", screen_edges=True)),
+    # Lines alone (no ink pass): the brush's draw only, and with contour strokes the draw without it too.
+    "airplane-lines": ("cartoon-airplane", Style(depth_prepass=True, screen_edges=True)),
+    "cow-lines-strokes": ("cow", Style(depth_prepass=True, screen_edges=True, contour_strokes=True)),
 }
 
 
