@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 import pytest
 from skimage.morphology import skeletonize
@@ -538,3 +540,37 @@ def test_a_large_hulls_silhouette_holds_every_projected_hull_vertex(gl, small_re
     assert len(gpu.screen_extremes(np.eye(4), close)) == len(gpu.extremes)
     assert footprint(close, [gpu.screen_extremes(np.eye(4), close)], 64, 48).points is None
     gpu.release()
+
+
+class SamplesPassed:
+    """A pass timer's stand-in that counts each pass's samples passing the depth test instead."""
+
+    def __init__(self, ctx) -> None:
+        self.ctx, self.samples = ctx, {}
+
+    @contextmanager
+    def measure(self, name: str):
+        query = self.ctx.query(samples=True)
+        with query:
+            yield
+        self.samples[name] = query.samples
+
+
+@pytest.mark.parametrize("style,under_objects", [
+    (Style(), False), (Style(alpha_skip=0.05), False), (preset_style("ink"), False),
+    (Style(alpha=True), True), (Style(alpha_skip=0.05, depth_prepass=True), True)])
+def test_paper_is_shaded_under_the_objects_only_where_they_can_show_it(gl, small_renderer, style, under_objects):
+    # Where nothing blends and no pass wrote depth before the colour pass, the paper is drawn after
+    # the objects, on the pixels they left (their depth still cleared): the same image (the faithful
+    # frames bit for bit, tested elsewhere) without shading paper under them.
+    r = small_renderer
+    gpu = r.upload(get_mesh("bunny"))
+    r.timer = SamplesPassed(gl)
+    try:
+        r.render(gpu, style, Camera())
+    finally:
+        samples, r.timer = r.timer.samples["paper (skybox)"], None
+    depth = np.frombuffer(r.depth.read(), np.float32)
+    background = int((depth == 1.0).sum())
+    assert 0 < background < 0.9 * depth.size
+    assert samples == (depth.size if under_objects else background)

@@ -243,7 +243,9 @@ class Renderer:
         ibo = self.ctx.buffer(mesh.faces.astype(np.int32).tobytes())
         return GpuMesh(mesh, vbo, ibo)
 
-    def _draw_paper(self, camera: Camera, style: Style) -> None:
+    def _draw_paper(self, camera: Camera, style: Style, *, behind: bool = False) -> None:
+        """The paper skybox over every pixel, or with `behind` only where no object was drawn (its
+        depth 1.0 against the cleared depth: the early depth test skips the objects' pixels)."""
         stains = int(style.paper_age > 0)
         program = self.programs.get("skybox.vert", "skybox.frag", {"STAINS": stains})
         program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
@@ -255,9 +257,13 @@ class Renderer:
             self.textures.cube("stains").use(1)
             program["stains"].value = 1
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        if behind:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self.ctx.depth_func = "<="
         if stains not in self._sky_vaos:
             self._sky_vaos[stains] = self.ctx.vertex_array(program, [])
         self._sky_vaos[stains].render(moderngl.TRIANGLES, vertices=3)
+        self.ctx.depth_func = "<"
 
     def frame_uniforms(self, style: Style, camera: Camera, light: Light, model: np.ndarray) -> dict:
         """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
@@ -395,11 +401,16 @@ class Renderer:
             self._scene_gbuffer_pass(objects, camera)  # also the pre-pass
         elif prepass:
             self._depth_prepass(objects, camera)
+        # The paper after the objects where nothing blends over it and no earlier pass wrote depth
+        # (a discarded fragment leaves the cleared depth, so the paper shows there as before):
+        # the same image, without shading paper under the objects (a third of the bunny's skybox).
+        paper_last = not (prepass or own_pass or any(o.style.alpha for o in objects))
         self.fbo.use()
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
-        with self.timed("paper (skybox)"):
-            self._draw_paper(camera, effects)  # covers every pixel, so the pre-pass depth needs no colour clear
+        if not paper_last:
+            with self.timed("paper (skybox)"):
+                self._draw_paper(camera, effects)  # covers every pixel, so the pre-pass depth needs no colour clear
         if effects.post_effects and not own_pass:
             self._colour_targets().use()
         self.ctx.depth_func = "<=" if prepass else "<"
@@ -407,6 +418,10 @@ class Renderer:
             for obj in objects:
                 self._colour_pass(obj, camera, light)
         self.ctx.depth_func = "<"
+        if paper_last:
+            self.fbo.use()
+            with self.timed("paper (skybox)"):
+                self._draw_paper(camera, effects, behind=True)
         self._result = self.fbo
         if effects.post_effects:
             if self._post is None:
