@@ -257,13 +257,15 @@ class Renderer:
             self.textures.cube("stains").use(1)
             program["stains"].value = 1
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        if behind:
+        if behind:  # tested, not written: the paper's depth 1.0 is the cleared value
             self.ctx.enable(moderngl.DEPTH_TEST)
             self.ctx.depth_func = "<="
+            self.fbo.depth_mask = False
         if stains not in self._sky_vaos:
             self._sky_vaos[stains] = self.ctx.vertex_array(program, [])
         self._sky_vaos[stains].render(moderngl.TRIANGLES, vertices=3)
         self.ctx.depth_func = "<"
+        self.fbo.depth_mask = True
 
     def frame_uniforms(self, style: Style, camera: Camera, light: Light, model: np.ndarray) -> dict:
         """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
