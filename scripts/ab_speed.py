@@ -67,36 +67,16 @@ print("RESULT " + json.dumps(out))"""
 
 
 FRAMES = frames_code(MESHES, 1024, 768, frames=8, warmup=2)
-# --frames-only: per mesh and size, the three styles' frames interleaved (faithful, full, ink,
-# faithful, ...) in one process, each frame's wall and process CPU time (llvmpipe's threads
-# included: on this VM wall time moves with the host's load, CPU time less), medians of 7.
-FRAME_SIZES = FRONT_END + f"""import json, statistics, time
-from toolkit.camera import Camera, Light
-from toolkit.mesh.catalog import get_mesh
-from toolkit.rendering.gl import create_context
-from toolkit.rendering.presets import preset_style
-from toolkit.rendering.renderer import Renderer
-from toolkit.rendering.style import Style
-styles = {{"faithful": Style(), "full": Style(**{FULL!r}), "ink": preset_style("ink")}}
-ctx, out = create_context(), {{}}
-for w, h in ((1024, 768), (2048, 1536)):
-    renderer = Renderer(ctx, w, h)
-    for name in {list(MESHES)!r}:
-        gpu = renderer.upload(get_mesh(name))
-        times = {{k: ([], []) for k in styles}}
-        for frame in range(9):
-            for k, style in styles.items():
-                start, cpu = time.perf_counter(), time.process_time()
-                renderer.draw(gpu, style, Camera(), Light())
-                renderer.finish()
-                if frame >= 2:
-                    times[k][0].append((time.perf_counter() - start) * 1e3)
-                    times[k][1].append((time.process_time() - cpu) * 1e3)
-        for k, (walls, cpus) in times.items():
-            out[f"{{name}} {{k}} at {{w}}x{{h}}"] = statistics.median(walls)
-            out[f"{{name}} {{k}} at {{w}}x{{h}} CPU"] = statistics.median(cpus)
-        gpu.release()
-    renderer.release()
+# --frames-only: per mesh and size, the three styles' frames interleaved in one process, each
+# frame's wall and process CPU time (performance.interleaved_frames; on this VM wall time moves
+# with the host's load, CPU time less), medians of 7.
+FRAME_SIZES = FRONT_END + f"""import json, sys
+sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
+from performance import interleaved_frames
+out = {{}}
+for (mesh, size, style), (wall, cpu) in interleaved_frames({list(MESHES)!r}, [(1024, 768), (2048, 1536)], frames=7).items():
+    out[f"{{mesh}} {{style}} at {{size}}"] = wall
+    out[f"{{mesh}} {{style}} at {{size}} CPU"] = cpu
 print("RESULT " + json.dumps(out))"""
 # Frames at 64x48 (median of 30): rasterising so few pixels costs little, so a frame's time is
 # its host work (its Python, the footprint, the driver's per-draw cost), which on a GPU is what

@@ -96,11 +96,13 @@ def pass_table(meshes: list[str]) -> list[dict]:
     return rows
 
 
-def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[dict]:
-    """Faithful, full and ink frame ms (draw + finish) per mesh and size, and the ratios to
-    faithful: the three styles' frames interleaved (faithful, full, ink, faithful, ...), medians
-    of 10 after 2, so the VM's drift moves the three alike (one style's 10 frames after another's
-    moved a ratio by up to 1 between runs)."""
+def interleaved_frames(meshes: list[str], sizes: list[tuple[int, int]], *, frames: int = 10,
+                       warmup: int = 2) -> dict[tuple[str, str, str], tuple[float, float]]:
+    """Median wall and process CPU ms (llvmpipe's threads included) of the faithful, full and ink
+    frames (draw + finish) by (mesh, "WxH", style): the three styles' frames interleaved
+    (faithful, full, ink, faithful, ...), `frames` after `warmup`, so the VM's drift moves the
+    three alike (one style's frames after another's moved a ratio by up to 1 between runs). Only
+    APIs every version since 934dd61 has: ab_speed.py runs it in a base tree too."""
     from toolkit.camera import Camera, Light
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.gl import create_context
@@ -109,25 +111,37 @@ def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[di
     from toolkit.rendering.style import Style
 
     styles = {"faithful": Style(), "full": Style(**FULL), "ink": preset_style("ink")}
-    ctx, rows = create_context(), []
+    ctx, out = create_context(), {}
     for w, h in sizes:
         renderer = Renderer(ctx, w, h)
         for name in meshes:
             gpu = renderer.upload(get_mesh(name))
-            times: dict[str, list[float]] = {k: [] for k in styles}
-            for frame in range(12):
+            times: dict[str, tuple[list[float], list[float]]] = {k: ([], []) for k in styles}
+            for frame in range(warmup + frames):
                 for k, style in styles.items():
-                    start = time.perf_counter()
+                    start, cpu = time.perf_counter(), time.process_time()
                     renderer.draw(gpu, style, Camera(), Light())
                     renderer.finish()
-                    if frame >= 2:
-                        times[k].append((time.perf_counter() - start) * 1e3)
-            ms = {k: statistics.median(v) for k, v in times.items()}
-            rows.append({"mesh": name, "size": f"{w}x{h}", "faithful_ms": ms["faithful"], "full_ms": ms["full"],
-                         "full_x_faithful": ms["full"] / ms["faithful"], "ink_ms": ms["ink"],
-                         "ink_x_faithful": ms["ink"] / ms["faithful"]})
+                    if frame >= warmup:
+                        times[k][0].append((time.perf_counter() - start) * 1e3)
+                        times[k][1].append((time.process_time() - cpu) * 1e3)
+            for k, (walls, cpus) in times.items():
+                out[name, f"{w}x{h}", k] = (statistics.median(walls), statistics.median(cpus))
             gpu.release()
         renderer.release()
+    return out
+
+
+def resolution_sweep(meshes: list[str], sizes: list[tuple[int, int]]) -> list[dict]:
+    """Faithful, full and ink frame ms per mesh and size (`interleaved_frames`), and the ratios to faithful."""
+    ms = {key: wall for key, (wall, _) in interleaved_frames(meshes, sizes).items()}
+    rows = []
+    for w, h in sizes:
+        for name in meshes:
+            size = f"{w}x{h}"
+            faithful, full, ink = (ms[name, size, k] for k in ("faithful", "full", "ink"))
+            rows.append({"mesh": name, "size": size, "faithful_ms": faithful, "full_ms": full,
+                         "full_x_faithful": full / faithful, "ink_ms": ink, "ink_x_faithful": ink / faithful})
     return rows
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+from collections.abc import Sequence
 
 import moderngl
 import numpy as np
@@ -33,9 +34,8 @@ TARGETS = {"edge": (1, "f1"), "h": (2, "f2"), "ink": (1, "f2"), "out": (4, "f1")
 # (llvmpipe ran both sides for every pixel): a pass writes each pixel's class to a depth target
 # (0.25 or 0.75), and the pass that branches on it is drawn once per class at post.vert's depth
 # 0.5, each draw's depth test passing on its class's pixels only (early, before shading).
-# "objects": on an object or not (edges.frag, else strokes.frag) for ink.frag's paper;
-# "lines": whether a line may reach the pixel (dist_h.frag) for strokes.frag's brush.
-DEPTHS = ("objects", "lines")
+# The class depths by name: "objects", on an object or not (edges.frag, else strokes.frag), for
+# ink.frag's paper; "lines", whether a line may reach the pixel (dist_h.frag), for strokes.frag's brush.
 FIRST, SECOND = ">", "<"  # the depth tests of a class's two draws: 0.25, then 0.75
 UNCLASSED = 0.75  # each frame's class depths start as the second class: off objects and lines
 Draw = tuple[dict[str, int] | None, str | None]  # a draw's extra defines and depth test ("write": writes it)
@@ -78,7 +78,7 @@ class PostPasses:
         return self._targets[name]
 
     def classed(self, fbo: moderngl.Framebuffer, depth: str) -> moderngl.Framebuffer:
-        """`fbo`'s first colour texture with the class depth `depth` (DEPTHS), to draw into only
+        """`fbo`'s first colour texture with the class depth `depth` ("objects" or "lines"), to draw into only
         (`clear_classes` clears the depths)."""
         colour = fbo.color_attachments[0]
         key = (colour.glo, depth)
@@ -88,7 +88,7 @@ class PostPasses:
         return self._classed[key]
 
     def _depth(self, name: str) -> moderngl.Framebuffer:
-        """The class depth `name` (DEPTHS) as a depth-only framebuffer, made at its first use."""
+        """The class depth `name` as a depth-only framebuffer, made at its first use."""
         if name not in self._depths:
             self._depths[name] = self.ctx.framebuffer(depth_attachment=self.ctx.depth_texture(self.size))
         return self._depths[name]
@@ -141,9 +141,9 @@ class PostPasses:
 
     def _pass(self, frag: str, fbo: moderngl.Framebuffer, scissors: list[Rect],
               uniforms: dict, textures: dict[str, TextureSource],
-              defines: dict[str, int] | None = None, draws: list[Draw] = ((None, None),)) -> None:
+              defines: dict[str, int] | None = None, draws: Sequence[Draw] = ((None, None),)) -> None:
         """One full-screen pass of `frag` into `fbo`, drawn within each of `scissors` (region.py's
-        bands) once per entry of `draws` (one time for all: a pixel class each, DEPTHS); a
+        bands) once per entry of `draws` (one time for all: a pixel class each); a
         texture may be given as a function that makes it (TextureSet's), called only where the
         program samples it."""
         fbo.use()
@@ -259,7 +259,8 @@ class PostPasses:
         light_view = view[:3, :3] @ (to_light / max(np.linalg.norm(to_light), 1e-9))
         radius = int(math.ceil(line_width / 2)) + 1
         t = math.tan(math.radians(camera.fov) / 2)
-        self.clear_classes(DEPTHS if style.screen_edges else ("objects",))
+        # The object class only for an ink pass (lines alone have none); the lines class with lines.
+        self.clear_classes(("objects",) * (not compose) + ("lines",) * style.screen_edges)
         if style.screen_edges:
             # The line passes cover the bands grown by the search radius (strokes.frag reads that
             # far), on targets cleared to what they hold far from any line (no edge; none within
@@ -269,12 +270,13 @@ class PostPasses:
                 fbo.use()
                 fbo.clear(value, 0.0, 0.0, 0.0)
             wide = seen.bands(margin + radius + 1)
-            self._pass("edges.frag", self.classed(self.target("edge"), "objects"), wide,
+            edges = self.target("edge") if compose else self.classed(self.target("edge"), "objects")
+            self._pass("edges.frag", edges, wide,
                        {"crease_cos": math.cos(math.radians(style.crease_angle)), "depth_jump": DEPTH_JUMP,
                         "pixel_angle": camera.pixel_angle(h)},
-                       {"g_normal": g_normal, "g_depth": g_depth}, draws=[(None, "write")])
+                       {"g_normal": g_normal, "g_depth": g_depth}, draws=[(None, None if compose else "write")])
             tile = line_tile(radius)
-            self._pass("line_tiles.frag", self._unscissored(self._line_tiles(tile)), [None], {"tile": tile},
+            self._pass("line_tiles.frag", self._line_tiles(tile), [None], {"tile": tile},
                        {"edge_mask": self.target("edge").color_attachments[0]})
             self._pass("dist_h.frag", self.classed(self.target("h"), "lines"), wide,
                        {"radius": radius, "tile_shift": tile.bit_length() - 1},

@@ -264,8 +264,9 @@ class Renderer:
         if stains not in self._sky_vaos:
             self._sky_vaos[stains] = self.ctx.vertex_array(program, [])
         self._sky_vaos[stains].render(moderngl.TRIANGLES, vertices=3)
-        self.ctx.depth_func = "<"
-        self.fbo.depth_mask = True
+        if behind:
+            self.ctx.depth_func = "<"
+            self.fbo.depth_mask = True
 
     def frame_uniforms(self, style: Style, camera: Camera, light: Light, model: np.ndarray) -> dict:
         """Every uniform of sumie.vert/sumie.frag for one frame (matrices as column-major bytes)."""
