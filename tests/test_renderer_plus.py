@@ -16,7 +16,7 @@ from toolkit.mesh.core import make_mesh
 from toolkit.mesh.io import load_mesh
 from toolkit.preprocessing.operations import op_normals
 from toolkit.rendering.presets import preset_style
-from toolkit.rendering.renderer import SceneObject
+from toolkit.rendering.renderer import FACING_Z, SceneObject
 from toolkit.rendering.scene import model_matrix
 from toolkit.rendering.style import Style
 
@@ -361,13 +361,35 @@ def test_gbuffer_read_back_on_the_mesh_rectangle_equals_the_whole_frame(gl, smal
     # must be what the whole targets hold there: off the object. distance 0.06: the near plane cuts the mesh (the whole frame is read).
     gpu = small_renderer.upload(get_mesh("cow"))
     gb = small_renderer.gbuffer(gpu, camera)
-    fbo = small_renderer._gbuffer_fbo
+    truth = small_renderer._readback(small_renderer._gbuffer_fbo, 2, "f4")
+    on = truth[..., 1] != 0
+    assert 0 < on.sum() and np.array_equal(gb.mask, on)
+    assert np.array_equal(gb.facing, truth[..., 1] > 0) and 0 < gb.facing.sum() < on.sum()
+    assert np.array_equal(gb.depth, np.where(on, truth[..., 0], np.inf))
+    assert np.array_equal(gb.face_id, np.where(on, np.rint(np.abs(truth[..., 1])).astype(np.int64) - 1, -1))
+
+
+@pytest.mark.parametrize("mesh, camera", [("cow", Camera(yaw=60.0, pitch=10.0)), ("bunny", Camera()),
+                                          ("sphere-482", Camera(yaw=30.0, pitch=40.0, distance=2.0))])
+def test_reference_buffers_hold_what_full_normals_and_ids_gave(gl, small_renderer, mesh, camera):
+    # truth.frag writes depth and the face id signed by facing (normal z > FACING_Z) to one
+    # RG32F target; the definition it replaces: gbuffer.frag's float32 normals, depth and face
+    # ids in two RGBA32F targets, the facing mask taken from the normals read back.
+    gpu = small_renderer.upload(get_mesh(mesh))
+    gb = small_renderer.gbuffer(gpu, camera)
+    size = (small_renderer.width, small_renderer.height)
+    ctx = small_renderer.ctx
+    fbo = ctx.framebuffer(color_attachments=[ctx.texture(size, 4, dtype="f4"), ctx.texture(size, 4, dtype="f4")],
+                          depth_attachment=ctx.depth_texture(size))
+    small_renderer._draw_gbuffer(fbo, [(gpu, np.eye(4), False, False)], camera)
     normal, depth = (small_renderer._readback(fbo, 4, "f4", i) for i in (0, 1))
     on = normal[..., 3] > 0.5
-    assert 0 < on.sum() and np.array_equal(gb.mask, on)
-    assert np.array_equal(gb.normal, np.where(on[..., None], normal[..., :3], 0.0))
+    assert np.array_equal(gb.mask, on)
+    assert np.array_equal(gb.facing, on & (normal[..., 2] > FACING_Z))
     assert np.array_equal(gb.depth, np.where(on, depth[..., 0], np.inf))
     assert np.array_equal(gb.face_id, np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1))
+    assert ctx.error == "GL_NO_ERROR"
+    fbo.release()
 
 
 def test_a_prepass_that_cannot_change_the_frame_is_skipped(gl, small_renderer, monkeypatch):

@@ -183,7 +183,7 @@ def _shading(image: np.ndarray, reference: np.ndarray, truth_mask: np.ndarray, o
     """The shading group: SSIM and PSNR against the reference render, faceting on the own buffers."""
     with clock("shading: SSIM, PSNR, faceting"):
         row = ev.shading_fidelity(image, reference, mask=truth_mask)
-        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.normal[..., 2] > 0.7)
+        row["faceting_index"] = ev.faceting_index(image, own.face_id, region=own.facing)
     return row
 
 

@@ -30,6 +30,7 @@ from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_textu
 WHITE = np.full((1, 1, 3), 255, np.uint8)
 SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
 HULL_FROM = 4_096  # vertices from which a mesh's screen extremes are its convex hull's, not all
+FACING_Z = 0.7  # view-space normal z above which evaluation counts a surface as facing the camera (faceting's region)
 SILHOUETTE_FROM = 2_048  # hull points from which a frame projects only those on its silhouette
 
 
@@ -153,13 +154,14 @@ class GpuMesh:
 class GBuffer:
     """Reference buffers of the front-most surface, for evaluation (arrays are top row first).
 
-    normal (H, W, 3) float32 view-space unit normals; depth (H, W) float32 linear view depth,
-    inf off the object; face_id (H, W) int64, -1 off the object; mask (H, W) bool.
+    depth (H, W) float32 linear view depth, inf off the object; face_id (H, W) int64, -1 off
+    the object; facing (H, W) bool: the surface faces the camera (view-space normal z above the
+    `facing_z` it was drawn with); mask (H, W) bool.
     """
 
-    normal: np.ndarray
     depth: np.ndarray
     face_id: np.ndarray
+    facing: np.ndarray
 
     @property
     def mask(self) -> np.ndarray:
@@ -497,30 +499,31 @@ class Renderer:
         return self.read()
 
     @current
-    def gbuffer(self, gpu: GpuMesh, camera: Camera, model: np.ndarray | None = None) -> GBuffer:
-        """Render the reference buffers of the front-most surface (culling off, no blending)."""
+    def gbuffer(self, gpu: GpuMesh, camera: Camera, model: np.ndarray | None = None, *,
+                facing_z: float = FACING_Z) -> GBuffer:
+        """Render the reference buffers of the front-most surface (culling off, no blending):
+        truth.frag's one RG32F target, depth and face id signed by `facing_z`."""
         if self._gbuffer_fbo is None:
             size = (self.width, self.height)
-            self._gbuffer_fbo = self.ctx.framebuffer(
-                color_attachments=[self.ctx.texture(size, 4, dtype="f4"), self.ctx.texture(size, 4, dtype="f4")],
-                depth_attachment=self.ctx.depth_texture(size))
+            self._gbuffer_fbo = self.ctx.framebuffer(color_attachments=[self.ctx.texture(size, 2, dtype="f4")],
+                                                     depth_attachment=self.ctx.depth_texture(size))
         model = np.eye(4) if model is None else model
-        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera)
+        self.programs.get("sumie.vert", "truth.frag")["facing_z"].value = facing_z
+        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera, frag="truth.frag")
         # Only the mesh's screen rectangle comes back; everything outside it is off the object.
         x, y, w, h = footprint(camera, [gpu.screen_extremes(model, camera)], self.width, self.height).rect(2)
-        out = GBuffer(np.zeros((self.height, self.width, 3), np.float32),
-                      np.full((self.height, self.width), np.inf, np.float32),
-                      np.full((self.height, self.width), -1, np.int64))
+        out = GBuffer(np.full((self.height, self.width), np.inf, np.float32),
+                      np.full((self.height, self.width), -1, np.int64), np.zeros((self.height, self.width), bool))
         if w == 0 or h == 0:  # wholly off screen
             return out
-        # What comes back is what is kept: xyz of the normals, depth and face id + 1 (0 off the
-        # object, where the clear left it), each copied once into the frame-sized arrays.
-        depth = self._readback(self._gbuffer_fbo, 2, "f4", 1, (x, y, w, h), copy=False)
-        on = depth[..., 1] > 0.5
+        # Depth and the signed face id + 1 (0 off the object, where the clear left it), each
+        # copied once into the frame-sized arrays.
+        truth = self._readback(self._gbuffer_fbo, 2, "f4", 0, (x, y, w, h), copy=False)
+        signed = truth[..., 1]
         box = slice(self.height - y - h, self.height - y), slice(x, x + w)
-        out.normal[box] = self._readback(self._gbuffer_fbo, 3, "f4", 0, (x, y, w, h), copy=False)
-        out.depth[box] = np.where(on, depth[..., 0], np.inf)
-        out.face_id[box] = np.rint(depth[..., 1]).astype(np.int64) - 1
+        out.depth[box] = np.where(signed != 0, truth[..., 0], np.inf)
+        out.face_id[box] = np.rint(np.abs(signed)).astype(np.int64) - 1
+        out.facing[box] = signed > 0
         return out
 
     @current
