@@ -192,9 +192,12 @@ def frame_ratios(frames: dict[str, float]) -> dict[str, float]:
 
 
 def head_commit() -> str:
-    """This checkout's HEAD, short."""
-    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                          check=True).stdout.strip()
+    """This checkout's HEAD, short, with "-dirty" where the timed tree has uncommitted changes."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+
+    dirty = git("status", "--porcelain", "--", "toolkit", "shaders", "scripts")
+    return git("rev-parse", "--short=7", "HEAD") + ("-dirty" if dirty else "")
 
 
 @contextmanager
