@@ -84,11 +84,12 @@ def edge_softness(density: np.ndarray, valid: np.ndarray) -> float:
     square = np.ones((5, 5), np.uint8)
     contrast = (cv2.dilate(density, square, borderType=cv2.BORDER_REFLECT)
                 - cv2.erode(density, square, borderType=cv2.BORDER_REFLECT))
-    gradient = np.hypot(ndimage.sobel(density, 0), ndimage.sobel(density, 1)) / 8.0
     sel = ring & (contrast > 0.2)
     if not sel.any():
         return 0.0
-    return float(np.median(np.clip(contrast[sel] / np.maximum(gradient[sel], 1e-3), 0.0, 20.0)))
+    # The gradient magnitude only on the pixels selected (the same values, a fraction of the frame's hypot)
+    gradient = np.hypot(ndimage.sobel(density, 0)[sel], ndimage.sobel(density, 1)[sel]) / 8.0
+    return float(np.median(np.clip(contrast[sel] / np.maximum(gradient, 1e-3), 0.0, 20.0)))
 
 
 def _texture(grey: np.ndarray, inked: np.ndarray) -> dict[str, float]:

@@ -474,7 +474,7 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
 
     g, face_id, on = grey(image[box]), face_id[box], on[box]
     # OpenCV's Sobel: SciPy's kernels and border ('reflect'), float64, within 1e-15, half the time
-    grad = np.hypot(*(cv2.Sobel(g, cv2.CV_64F, dx, 1 - dx, ksize=3, borderType=cv2.BORDER_REFLECT) for dx in (0, 1)))
+    gx, gy = (cv2.Sobel(g, cv2.CV_64F, dx, 1 - dx, ksize=3, borderType=cv2.BORDER_REFLECT) for dx in (0, 1))
     edge = np.zeros(on.shape, bool)
     # A pixel whose upper or left neighbour (in the frame) lies on another face.
     edge[1:] |= on[1:] & (face_id[:-1] >= 0) & (face_id[:-1] != face_id[1:])
@@ -482,7 +482,8 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     inner = on & ~edge
     if not edge.any() or not inner.any():
         return 1.0
-    return float(grad[edge].mean() / max(grad[inner].mean(), 1e-9))
+    # The magnitude only where it is averaged (the same values: hypot of the whole box was 40% of the call)
+    return float(np.hypot(gx[edge], gy[edge]).mean() / max(np.hypot(gx[inner], gy[inner]).mean(), 1e-9))
 
 
 def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarray, tolerance: float = 8 / 255) -> float:
