@@ -228,13 +228,27 @@ def startup(repeats: int) -> dict[str, float]:
                                "--preset", "faithful"]))
             ink.append(wall([sys.executable, "-m", "toolkit", "render", "sphere-482", "-o", f"{tmp}/x.png"]))
             bare.append(wall([sys.executable, "-c", BARE]))
+        frames = {preset: warm_frame_s(preset, tmp, env) for preset in ("faithful", "ink")}
+    bare_s = statistics.median(bare)
     # Paired: each round's ratio, then their median (the VM's load drifts by 30% between rounds,
     # and moves all three processes of a round together).
     return {"sumie_render_s": statistics.median(sumie), "sumie_render_ink_s": statistics.median(ink),
+            "frame_faithful_s": frames["faithful"], "frame_ink_s": frames["ink"],
+            "floor_ratio": (bare_s + frames["faithful"]) / bare_s, "floor_ratio_ink": (bare_s + frames["ink"]) / bare_s,
             "bare_moderngl_s": statistics.median(bare), "ratio": statistics.median(sumie) / statistics.median(bare),
             "ratio_ink": statistics.median(ink) / statistics.median(bare),
             "ratio_paired": statistics.median(s / b for s, b in zip(sumie, bare)),
             "ratio_ink_paired": statistics.median(i / b for i, b in zip(ink, bare)), "rounds": repeats}
+
+
+def warm_frame_s(preset: str, tmp: str, env: dict[str, str]) -> float:
+    """Median seconds of a warm frame of the start-up's render (`sumie bench sphere-482`, draw +
+    finish, no readback): work every start does beyond a bare process whatever its start costs,
+    so (bare + frame) / bare bounds the start-up ratio from below."""
+    record = Path(tmp) / f"frame_{preset}.json"
+    subprocess.run([sys.executable, "-m", "toolkit", "bench", "sphere-482", "--preset", preset, "--frames", "20",
+                    "--record", str(record)], check=True, capture_output=True, env=env)
+    return json.loads(record.read_text())[0]["median_ms"] / 1e3
 
 
 def cpu_model() -> str:
@@ -327,7 +341,12 @@ def tables(data: dict, args: argparse.Namespace) -> str:
         f"{s.get('sumie_render_ink_s', float('nan')):.2f} s; a bare moderngl process (context, one "
         f"1024x768 frame read back): {s['bare_moderngl_s']:.2f} s; ratios of the medians {s['ratio']:.2f}x and "
         f"{s.get('ratio_ink', float('nan')):.2f}x; medians of each round's ratio {s.get('ratio_paired', float('nan')):.2f}x "
-        f"and {s.get('ratio_ink_paired', float('nan')):.2f}x.", ""])
+        f"and {s.get('ratio_ink_paired', float('nan')):.2f}x.", "",
+        f"Floor: a warm frame of the same render (`sumie bench sphere-482`, no readback) takes "
+        f"{1e3 * s.get('frame_faithful_s', float('nan')):.1f} ms faithful and {1e3 * s.get('frame_ink_s', float('nan')):.1f} ms ink, "
+        "work every start does beyond the bare process however cheap its start becomes: (bare + frame) / bare = "
+        f"{s.get('floor_ratio', float('nan')):.2f}x and {s.get('floor_ratio_ink', float('nan')):.2f}x, before any import, "
+        "compilation, upload or PNG.", ""])
 
 
 if __name__ == "__main__":
