@@ -392,6 +392,18 @@ def test_reference_buffers_hold_what_full_normals_and_ids_gave(gl, small_rendere
     fbo.release()
 
 
+def test_reference_buffers_facing_follows_its_threshold(gl, small_renderer):
+    # facing_z moves only the sign of the face ids: depth and ids stay, and a lower threshold
+    # counts more pixels as facing (every front-most pixel of a closed sphere has n.z > -1).
+    gpu = small_renderer.upload(get_mesh("sphere-482"))
+    camera = Camera(yaw=30.0, pitch=20.0, distance=2.0)
+    loose, default, strict = (small_renderer.gbuffer(gpu, camera, facing_z=z) for z in (-1.0, FACING_Z, 0.99))
+    for other in (loose, strict):
+        assert np.array_equal(other.face_id, default.face_id) and np.array_equal(other.depth, default.depth)
+    assert loose.facing.sum() == loose.mask.sum() > default.facing.sum() > strict.facing.sum() > 0
+    assert not (strict.facing & ~default.facing).any() and not (default.facing & ~loose.facing).any()
+
+
 def test_a_prepass_that_cannot_change_the_frame_is_skipped(gl, small_renderer, monkeypatch):
     # Without blending or alpha skip the depth test alone keeps the front-most surface: the
     # pre-pass drew all geometry again for nothing (92 ms a frame on the 1.7M-face airplane).

@@ -347,12 +347,14 @@ class Renderer:
         return [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects]
 
     def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool, bool]],
-                      camera: Camera, frag: str = "gbuffer.frag") -> None:
-        """`frag` (gbuffer.frag: front-most normals and depth) for (mesh, model, culling, body
-        only) items into `fbo`."""
+                      camera: Camera, frag: str = "gbuffer.frag", uniforms: dict[str, float] | None = None) -> None:
+        """`frag` (gbuffer.frag: front-most normals and depth) with its `uniforms` for (mesh,
+        model, culling, body only) items into `fbo`."""
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         program = self.programs.get("sumie.vert", frag)
+        for name, value in (uniforms or {}).items():
+            program[name].value = value
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.depth_func = "<"
         self.ctx.disable(moderngl.BLEND)
@@ -508,8 +510,8 @@ class Renderer:
             self._gbuffer_fbo = self.ctx.framebuffer(color_attachments=[self.ctx.texture(size, 2, dtype="f4")],
                                                      depth_attachment=self.ctx.depth_texture(size))
         model = np.eye(4) if model is None else model
-        self.programs.get("sumie.vert", "truth.frag")["facing_z"].value = facing_z
-        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera, frag="truth.frag")
+        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera, frag="truth.frag",
+                           uniforms={"facing_z": facing_z})
         # Only the mesh's screen rectangle comes back; everything outside it is off the object.
         x, y, w, h = footprint(camera, [gpu.screen_extremes(model, camera)], self.width, self.height).rect(2)
         out = GBuffer(np.full((self.height, self.width), np.inf, np.float32),
