@@ -361,7 +361,7 @@ def test_gbuffer_read_back_on_the_mesh_rectangle_equals_the_whole_frame(gl, smal
     # must be what the whole targets hold there: off the object. distance 0.06: the near plane cuts the mesh (the whole frame is read).
     gpu = small_renderer.upload(get_mesh("cow"))
     gb = small_renderer.gbuffer(gpu, camera)
-    truth = small_renderer._readback(small_renderer._gbuffer_fbo, 2, "f4")
+    truth = small_renderer._readback(small_renderer._truth_fbos[False], 2, "f4")
     on = truth[..., 1] != 0
     assert 0 < on.sum() and np.array_equal(gb.mask, on)
     assert np.array_equal(gb.facing, truth[..., 1] > 0) and 0 < gb.facing.sum() < on.sum()
@@ -402,6 +402,33 @@ def test_reference_buffers_facing_follows_its_threshold(gl, small_renderer):
         assert np.array_equal(other.face_id, default.face_id) and np.array_equal(other.depth, default.depth)
     assert loose.facing.sum() == loose.mask.sum() > default.facing.sum() > strict.facing.sum() > 0
     assert not (strict.facing & ~default.facing).any() and not (default.facing & ~loose.facing).any()
+
+
+def test_reference_buffers_hold_face_ids_past_float32_integers(gl, small_renderer):
+    # A float32 channel holds integers exactly below 2^24 (16,777,216): a mesh with more faces
+    # (MAX_FACES allows 20M) had its ids rounded, so the line truth saw faces that are not there.
+    # 2^24 + 5 faces: degenerate ones (no pixel, but each counts as a primitive), then one
+    # visible triangle facing the eye, whose id must come back exactly. About 0.8 GB, 2 s.
+    from toolkit.mesh.core import Mesh
+    from toolkit.rendering.renderer import EXACT_IDS
+
+    camera = Camera(yaw=0.0, pitch=0.0, distance=2.0)
+    eye = camera.eye() / np.linalg.norm(camera.eye())
+    side = np.cross(eye, [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    up = np.cross(side, eye)
+    vertices = np.array([[0, 0, 0], -0.4 * side - 0.4 * up, 0.4 * side - 0.4 * up, 0.5 * up], np.float32)
+    faces = np.zeros((EXACT_IDS + 5, 3), np.int32)
+    faces[-1] = (1, 2, 3)
+    mesh = Mesh("ids", vertices, faces, np.tile(eye.astype(np.float32), (4, 1)))
+    gpu = small_renderer.upload(mesh)
+    gb = small_renderer.gbuffer(gpu, camera)
+    gpu.release()
+    del faces, mesh, gpu
+    h, w = gb.mask.shape
+    assert gb.mask[h // 2, w // 2] and 0.05 * h * w < gb.mask.sum() < 0.5 * h * w
+    assert np.all(gb.face_id[gb.mask] == EXACT_IDS + 4)
+    assert np.all(gb.facing[gb.mask]) and np.allclose(gb.depth[gb.mask], 2.0, atol=0.2)
 
 
 def test_a_prepass_that_cannot_change_the_frame_is_skipped(gl, small_renderer, monkeypatch):

@@ -31,6 +31,7 @@ WHITE = np.full((1, 1, 3), 255, np.uint8)
 SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
 HULL_FROM = 4_096  # vertices from which a mesh's screen extremes are its convex hull's, not all
 FACING_Z = 0.7  # view-space normal z above which evaluation counts a surface as facing the camera (faceting's region)
+EXACT_IDS = 1 << 24  # face counts from which a face id + 1 no longer fits a float32 channel exactly
 SILHOUETTE_FROM = 2_048  # hull points from which a frame projects only those on its silhouette
 
 
@@ -226,7 +227,7 @@ class Renderer:
         self.textures = TextureSet(ctx, texture_set, self.seed)
         self.depth = ctx.depth_texture((width, height))
         self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4)], depth_attachment=self.depth)
-        self._gbuffer_fbo: moderngl.Framebuffer | None = None
+        self._truth_fbos: dict[bool, moderngl.Framebuffer] = {}  # gbuffer()'s, by wide ids
         self._scene_gbuffer: moderngl.Framebuffer | None = None
         self._lines_fbo: moderngl.Framebuffer | None = None
         self._depth_fbo: moderngl.Framebuffer | None = None
@@ -347,12 +348,13 @@ class Renderer:
         return [(o.gpu, o.model, o.style.culling, o.style.thin_strokes) for o in objects]
 
     def _draw_gbuffer(self, fbo: moderngl.Framebuffer, items: list[tuple[GpuMesh, np.ndarray, bool, bool]],
-                      camera: Camera, frag: str = "gbuffer.frag", uniforms: dict[str, float] | None = None) -> None:
-        """`frag` (gbuffer.frag: front-most normals and depth) with its `uniforms` for (mesh,
-        model, culling, body only) items into `fbo`."""
+                      camera: Camera, frag: str = "gbuffer.frag", defines: dict[str, int] | None = None,
+                      uniforms: dict[str, float] | None = None) -> None:
+        """`frag` (gbuffer.frag: front-most normals and depth) with its `defines` and `uniforms`
+        for (mesh, model, culling, body only) items into `fbo`."""
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        program = self.programs.get("sumie.vert", frag)
+        program = self.programs.get("sumie.vert", frag, defines)
         for name, value in (uniforms or {}).items():
             program[name].value = value
         self.ctx.enable(moderngl.DEPTH_TEST)
@@ -504,29 +506,40 @@ class Renderer:
     def gbuffer(self, gpu: GpuMesh, camera: Camera, model: np.ndarray | None = None, *,
                 facing_z: float = FACING_Z) -> GBuffer:
         """Render the reference buffers of the front-most surface (culling off, no blending):
-        truth.frag's one RG32F target, depth and face id signed by `facing_z`."""
-        if self._gbuffer_fbo is None:
-            size = (self.width, self.height)
-            self._gbuffer_fbo = self.ctx.framebuffer(color_attachments=[self.ctx.texture(size, 2, dtype="f4")],
-                                                     depth_attachment=self.ctx.depth_texture(size))
+        truth.frag's depth, face id and facing, one RG32F target (RGBA32F for face ids that a
+        float32 channel cannot hold exactly)."""
+        wide = gpu.mesh.face_count >= EXACT_IDS
+        fbo = self._truth_fbo(wide)
         model = np.eye(4) if model is None else model
-        self._draw_gbuffer(self._gbuffer_fbo, [(gpu, model, False, False)], camera, frag="truth.frag",
-                           uniforms={"facing_z": facing_z})
+        self._draw_gbuffer(fbo, [(gpu, model, False, False)], camera, frag="truth.frag",
+                           defines={"WIDE_IDS": int(wide)}, uniforms={"facing_z": facing_z})
         # Only the mesh's screen rectangle comes back; everything outside it is off the object.
         x, y, w, h = footprint(camera, [gpu.screen_extremes(model, camera)], self.width, self.height).rect(2)
         out = GBuffer(np.full((self.height, self.width), np.inf, np.float32),
                       np.full((self.height, self.width), -1, np.int64), np.zeros((self.height, self.width), bool))
         if w == 0 or h == 0:  # wholly off screen
             return out
-        # Depth and the signed face id + 1 (0 off the object, where the clear left it), each
-        # copied once into the frame-sized arrays.
-        truth = self._readback(self._gbuffer_fbo, 2, "f4", 0, (x, y, w, h), copy=False)
-        signed = truth[..., 1]
+        # Each value copied once into the frame-sized arrays; ids + 1 are exact integers, 0 off the object.
+        truth = self._readback(fbo, 4 if wide else 2, "f4", 0, (x, y, w, h), copy=False)
         box = slice(self.height - y - h, self.height - y), slice(x, x + w)
-        out.depth[box] = np.where(signed != 0, truth[..., 0], np.inf)
-        out.face_id[box] = np.rint(np.abs(signed)).astype(np.int64) - 1
-        out.facing[box] = signed > 0
+        if wide:
+            on, out.facing[box] = truth[..., 3] > 0, truth[..., 3] > 1.5
+            ids = truth[..., 1].astype(np.int64) + (truth[..., 2].astype(np.int64) << 24)
+        else:
+            on, out.facing[box] = truth[..., 1] != 0, truth[..., 1] > 0
+            ids = np.abs(truth[..., 1]).astype(np.int64)
+        out.depth[box] = np.where(on, truth[..., 0], np.inf)
+        out.face_id[box] = ids - 1
         return out
+
+    def _truth_fbo(self, wide: bool) -> moderngl.Framebuffer:
+        """gbuffer()'s target, RG32F or (`wide`) RGBA32F, with its depth buffer (made once each)."""
+        if wide not in self._truth_fbos:
+            size = (self.width, self.height)
+            self._truth_fbos[wide] = self.ctx.framebuffer(
+                color_attachments=[self.ctx.texture(size, 4 if wide else 2, dtype="f4")],
+                depth_attachment=self.ctx.depth_texture(size))
+        return self._truth_fbos[wide]
 
     @current
     def visible_edges(self, gpu: GpuMesh, camera: Camera, segments: np.ndarray, *,
@@ -579,7 +592,7 @@ class Renderer:
         for obj in [self.depth, self.fbo,
                     *self._sky_vaos.values(), *self.fbo.color_attachments]:
             obj.release()
-        for fbo in (self._gbuffer_fbo, self._scene_gbuffer, self._lines_fbo, self._depth_fbo):
+        for fbo in (*self._truth_fbos.values(), self._scene_gbuffer, self._lines_fbo, self._depth_fbo):
             if fbo is not None:
                 for attachment in [*fbo.color_attachments, fbo.depth_attachment]:
                     if attachment is not None and attachment is not self.depth:
@@ -591,7 +604,8 @@ class Renderer:
         if self._post is not None:
             self._post.release()
         self.programs.release()
-        self._gbuffer_fbo = self._scene_gbuffer = self._lines_fbo = self._depth_fbo = self._post = None
+        self._truth_fbos.clear()
+        self._scene_gbuffer = self._lines_fbo = self._depth_fbo = self._post = None
         self._mrt_fbo = self._gbuffer_clear = None
 
     def __enter__(self) -> Renderer:
