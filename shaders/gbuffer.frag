@@ -1,17 +1,14 @@
 #version 330
-// Reference pass for evaluation: view-space normal, linear depth and face id of the front-most
-// surface (depth test on, no blending, no discard).
-in vec3 v_world_pos;
-in vec3 v_world_normal;
+// The scene G-buffer in a pass of its own, where a colour pass may discard fragments (alpha
+// skip): view-space normal and linear depth of the front-most surface for the screen-space
+// passes (depth test on, no blending, no discard). Evaluation's reference pass is truth.frag.
 in vec3 v_view_pos;
 in vec3 v_view_normal;
-in vec2 v_uv;
 
 layout(location = 0) out vec4 out_normal;   // xyz view-space unit normal, w = 1 on the object
-layout(location = 1) out vec4 out_depth;    // x linear depth along the view axis, y face id + 1
+layout(location = 1) out vec4 out_depth;    // x linear depth along the view axis (y, z: unused here)
 
 void main() {
-    vec3 n = normalize(v_view_normal);
-    out_normal = vec4(n, 1.0);
-    out_depth = vec4(-v_view_pos.z, float(gl_PrimitiveID + 1), 0.0, 1.0);
+    out_normal = vec4(normalize(v_view_normal), 1.0);
+    out_depth = vec4(-v_view_pos.z, 0.0, 0.0, 1.0);
 }
