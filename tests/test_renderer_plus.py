@@ -373,8 +373,9 @@ def test_gbuffer_read_back_on_the_mesh_rectangle_equals_the_whole_frame(gl, smal
                                           ("sphere-482", Camera(yaw=30.0, pitch=40.0, distance=2.0))])
 def test_reference_buffers_hold_what_full_normals_and_ids_gave(gl, small_renderer, mesh, camera):
     # truth.frag writes depth and the face id signed by facing (normal z > FACING_Z) to one
-    # RG32F target; the definition it replaces: gbuffer.frag's float32 normals, depth and face
-    # ids in two RGBA32F targets, the facing mask taken from the normals read back.
+    # RG32F target; the definition it replaced: gbuffer.frag's normals and depth in two float32
+    # targets, the facing mask taken from the normals read back. (The ids are checked against
+    # the mesh's own geometry by test_linetruth's agreement of the two line truths.)
     gpu = small_renderer.upload(get_mesh(mesh))
     gb = small_renderer.gbuffer(gpu, camera)
     size = (small_renderer.width, small_renderer.height)
@@ -387,7 +388,7 @@ def test_reference_buffers_hold_what_full_normals_and_ids_gave(gl, small_rendere
     assert np.array_equal(gb.mask, on)
     assert np.array_equal(gb.facing, on & (normal[..., 2] > FACING_Z))
     assert np.array_equal(gb.depth, np.where(on, depth[..., 0], np.inf))
-    assert np.array_equal(gb.face_id, np.where(on, np.rint(depth[..., 1]).astype(np.int64) - 1, -1))
+    assert np.all(gb.face_id[~on] == -1) and 0 <= gb.face_id[on].min() <= gb.face_id[on].max() < gpu.mesh.face_count
     assert ctx.error == "GL_NO_ERROR"
     fbo.release()
 
