@@ -31,7 +31,6 @@ uniform sampler2D g_normal;
 uniform sampler2D g_depth;
 uniform sampler2D paper_flat; // the paper tile as a 2D texture
 uniform samplerCube paper;
-uniform mat4 inv_view_proj;
 uniform mat4 inv_view;
 uniform vec2 tan_half_fov;    // x: tan(fov/2) * aspect, y: tan(fov/2)
 uniform float bleed;
@@ -47,6 +46,7 @@ uniform float ink_max;        // density of the darkest ink
 uniform vec3 paper_mean;      // the paper tile's mean colour
 
 in vec2 v_uv;
+in vec3 v_dir;       // post.vert's view ray, skybox.vert's interpolation
 out vec4 frag_color;
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
@@ -54,9 +54,8 @@ float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 vec3 paper_texture(vec2 uv, ivec2 p) {
 #if PAPER_SCREEN
     return texture(paper_flat, vec2(p) / vec2(textureSize(paper_flat, 0))).rgb;
-#elif PIXELS == 2
-    vec4 world = inv_view_proj * vec4(uv * 2.0 - 1.0, 1.0, 1.0);
-    return texture(paper, normalize(world.xyz / world.w)).rgb;
+#elif PIXELS == 2  // skybox.frag's texel (post.vert's v_dir): band edges leave no seam
+    return texture(paper, normalize(v_dir)).rgb;
 #elif PAPER_SURFACE
     return vec3(0.0);  // not reached: main() reads the surface paper on objects
 #else
@@ -82,8 +81,7 @@ void main() {
     stain = surface.z;
 #else
     paper_raw = paper_texture(v_uv, p);
-    vec4 ray = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
-    stain = 1.0 - texture(stains, normalize(ray.xyz / ray.w)).r;
+    stain = 1.0 - texture(stains, normalize(v_dir)).r;
 #endif
 #if STAINS
     vec3 paper_rgb = paper_raw * paper_tint * (1.0 - 0.3 * paper_age * stain);

@@ -27,7 +27,6 @@ uniform sampler2D g_depth;
 uniform sampler2D brush_texture;
 uniform sampler2D path_ink;   // contour strokes (path.frag), when PATHS
 uniform samplerCube paper;
-uniform mat4 inv_view_proj;   // as skybox.vert: pixel -> world direction
 uniform int radius;
 uniform float line_width;
 uniform float taper;
@@ -40,7 +39,7 @@ uniform vec3 paper_tint;      // the paper's colour and age (skybox.frag draws t
 uniform samplerCube stains;
 uniform float paper_age;
 
-in vec2 v_uv;
+in vec3 v_dir;
 out vec4 out_ink;             // x ink density, y 1 on an object (or the final colour, see compose)
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
@@ -104,8 +103,7 @@ void main() {
     out_ink = vec4(rgb * (1.0 - line), 1.0);
 #else
     // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
-    vec4 world = inv_view_proj * vec4(v_uv * 2.0 - 1.0, 1.0, 1.0);
-    vec3 ray = normalize(world.xyz / world.w);
+    vec3 ray = normalize(v_dir);  // skybox.frag's ray (post.vert)
     // Behind the objects the paper as skybox.frag drew it (tone and age); an opaque object's
     // shade was computed against white paper, so there the paper texture alone.
     vec3 paper_rgb = texture(paper, ray).rgb;

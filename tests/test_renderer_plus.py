@@ -432,6 +432,33 @@ def test_reference_buffers_hold_face_ids_past_float32_integers(gl, small_rendere
     assert np.all(gb.facing[gb.mask]) and np.allclose(gb.depth[gb.mask], 2.0, atol=0.2)
 
 
+@pytest.mark.parametrize("mesh, style", [
+    ("cow", Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5, paper_age=0.8)),
+    ("bamboo", preset_style("ink")), ("sphere-482", preset_style("ink", paper_age=0.7, paper_tone="silk")),
+])
+def test_a_frame_does_not_depend_on_the_scissor_bands(gl, ctx, monkeypatch, mesh, style):
+    # The post passes run on bands of rows around the objects (an optimisation); a background
+    # pixel inside a band takes ink.frag's paper, one outside the skybox's. They must be the same
+    # texel, or the band edges show (they did: up to 34 pixels of a 512x384 frame by one level).
+    import toolkit.rendering.region as region
+    from toolkit.camera import framed
+    from toolkit.rendering.renderer import Renderer
+
+    renderer = Renderer(ctx, 512, 384)
+    gpu = renderer.upload(get_mesh(mesh))
+    frames = []
+    for yaw in (0.0, 200.0):
+        camera = framed(Camera(yaw=yaw), gpu.radius, style.frame_fill) if style.frame_fill else Camera(yaw=yaw)
+        banded = renderer.render(gpu, style, camera)
+        with monkeypatch.context() as m:
+            m.setattr(region.Footprint, "bands", lambda self, margin, count=region.BANDS: [(0, 0, self.width, self.height)])
+            whole = renderer.render(gpu, style, camera)
+        frames.append((banded, whole))
+    renderer.release()
+    for banded, whole in frames:
+        assert np.array_equal(banded, whole), f"{(banded != whole).any(axis=-1).sum()} pixels differ"
+
+
 def test_a_prepass_that_cannot_change_the_frame_is_skipped(gl, small_renderer, monkeypatch):
     # Without blending or alpha skip the depth test alone keeps the front-most surface: the
     # pre-pass drew all geometry again for nothing (92 ms a frame on the 1.7M-face airplane).
