@@ -235,8 +235,8 @@ def startup(repeats: int) -> dict[str, float]:
     return {"sumie_render_s": statistics.median(sumie), "sumie_render_ink_s": statistics.median(ink),
             "frame_faithful_s": frames["faithful"], "frame_ink_s": frames["ink"],
             "floor_ratio": (bare_s + frames["faithful"]) / bare_s, "floor_ratio_ink": (bare_s + frames["ink"]) / bare_s,
-            "bare_moderngl_s": statistics.median(bare), "ratio": statistics.median(sumie) / statistics.median(bare),
-            "ratio_ink": statistics.median(ink) / statistics.median(bare),
+            "bare_moderngl_s": bare_s, "ratio": statistics.median(sumie) / bare_s,
+            "ratio_ink": statistics.median(ink) / bare_s,
             "ratio_paired": statistics.median(s / b for s, b in zip(sumie, bare)),
             "ratio_ink_paired": statistics.median(i / b for i, b in zip(ink, bare)), "rounds": repeats}
 

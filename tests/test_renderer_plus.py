@@ -409,7 +409,8 @@ def test_reference_buffers_hold_face_ids_past_float32_integers(gl, small_rendere
     # A float32 channel holds integers exactly below 2^24 (16,777,216): a mesh with more faces
     # (MAX_FACES allows 20M) had its ids rounded, so the line truth saw faces that are not there.
     # 2^24 + 5 faces: degenerate ones (no pixel, but each counts as a primitive), then one
-    # visible triangle facing the eye, whose id must come back exactly. About 0.8 GB, 2 s.
+    # visible triangle facing the eye, whose id must come back exactly. A Mesh built directly:
+    # make_mesh would drop the degenerate faces. About 0.5 GB and 3 s.
     from toolkit.mesh.core import Mesh
     from toolkit.rendering.renderer import EXACT_IDS
 

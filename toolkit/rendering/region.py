@@ -3,7 +3,9 @@
 On llvmpipe a full-screen pass costs per pixel it is scissored to, so the passes are drawn
 over bands of rows, each cut to the objects' projected convex hull grown by the pass's
 reach (16 bands cover 25% fewer pixels than the hull's rectangle for the bunny). Every band
-draws the same full-screen triangle, so a pixel inside gets the value the rectangle gave it.
+draws the same full-screen triangle, so a pixel inside gets the value the rectangle gave it,
+and a background pixel outside the value a band would give it (post.vert's view ray is
+skybox.vert's): the bands change no pixel (tested), only the work.
 """
 
 from __future__ import annotations
