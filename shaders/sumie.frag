@@ -59,8 +59,7 @@ uniform sampler2D brush_texture;
 uniform sampler2D mesh_texture;   // 1x1 white when the mesh has none (listing 8 samples it regardless)
 uniform sampler2D tone_texture;
 uniform float tone_size;          // texels along u
-uniform sampler2D paper_texture;  // PAPER_OBJECT: the paper tile and its stains, laid on the surface
-uniform sampler2D stains_texture;
+uniform sampler2D surface_paper;  // PAPER_OBJECT: paper luminance tiled 2 x 2 (r) and the stains (g), laid on the surface
 
 layout(location = 0) out vec4 frag_color;
 // The screen-space passes' G-buffer, written here when they run (multiple render targets; an
@@ -135,25 +134,24 @@ float wash_density(float intensity) {
 #endif
 
 #if PAPER_OBJECT
-// Paper luminance and stain on the surface, triplanar in object space (1.5 tiles per unit as
-// ink.frag's world paper): it turns with the object, so a turntable's paper does not swim.
-vec2 surface_paper() {
+// Paper luminance and stain on the surface, triplanar in object space (1.5 paper tiles per unit
+// as ink.frag's world paper, the stains at half that frequency): it turns with the object, so a
+// turntable's paper does not swim. One RG tile holds both (texture_set.surface_paper_image):
+// three fetches, not six.
+vec2 paper_and_stain() {
     vec3 w = abs(normalize(v_model_normal));
     w /= (w.x + w.y + w.z);
-    vec3 p = v_model_pos * 1.5;
-    vec3 lum = vec3(0.2126, 0.7152, 0.0722);
-    float paper = w.x * dot(texture(paper_texture, p.yz).rgb, lum) + w.y * dot(texture(paper_texture, p.zx).rgb, lum)
-                + w.z * dot(texture(paper_texture, p.xy).rgb, lum);
-    float stain = w.x * texture(stains_texture, p.yz * 0.5).r + w.y * texture(stains_texture, p.zx * 0.5).r
-                + w.z * texture(stains_texture, p.xy * 0.5).r;
-    return vec2(paper, 1.0 - stain);
+    vec3 p = v_model_pos * 0.75;
+    vec2 both = w.x * texture(surface_paper, p.yz).rg + w.y * texture(surface_paper, p.zx).rg
+              + w.z * texture(surface_paper, p.xy).rg;
+    return vec2(both.x, 1.0 - both.y);
 }
 #endif
 
 void main() {
     gbuffer_normal = vec4(normalize(v_view_normal), 1.0);
 #if PAPER_OBJECT
-    gbuffer_depth = vec4(-v_view_pos.z, surface_paper(), 1.0);
+    gbuffer_depth = vec4(-v_view_pos.z, paper_and_stain(), 1.0);
 #else
     gbuffer_depth = vec4(-v_view_pos.z, 0.0, 0.0, 1.0);
 #endif

@@ -19,7 +19,9 @@ import numpy as np
 
 from toolkit.rendering.gl import LIBGL
 
-GL_TEXTURE_2D, GL_RGB8, GL_RGB, GL_UNSIGNED_BYTE, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x8051, 0x1907, 0x1401, 0x0CF5
+GL_TEXTURE_2D, GL_UNSIGNED_BYTE, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x1401, 0x0CF5
+# (internal format, format) of an 8-bit texture by its components: R8, RG8, RGB8, RGBA8.
+GL_FORMATS = {1: (0x8229, 0x1903), 2: (0x822B, 0x8227), 3: (0x8051, 0x1907), 4: (0x8058, 0x1908)}
 
 
 def halve(level: np.ndarray) -> np.ndarray:
@@ -75,25 +77,36 @@ def _gl_entry_points() -> tuple | None:
 
 
 def _upload_levels(texture: moderngl.Texture, levels: list[np.ndarray]) -> bool:
-    """Define mip levels 1.. of an RGB8 texture; False where raw GL is not reachable or refused."""
+    """Define mip levels 1.. of an 8-bit texture; False where raw GL is not reachable or refused."""
     entry = _gl_entry_points()
     if entry is None:
         return False
     tex_image, pixel_store = entry
     texture.use(texture.ctx.default_texture_unit)  # moderngl's own unit for uploads: no draw's binding moves
     pixel_store(GL_UNPACK_ALIGNMENT, 1)
+    internal, layout = GL_FORMATS[texture.components]
     for i, level in enumerate(levels, start=1):
-        tex_image(GL_TEXTURE_2D, i, GL_RGB8, level.shape[1], level.shape[0], 0, GL_RGB, GL_UNSIGNED_BYTE,
+        tex_image(GL_TEXTURE_2D, i, internal, level.shape[1], level.shape[0], 0, layout, GL_UNSIGNED_BYTE,
                   level.ctypes.data)
     return texture.ctx.error == "GL_NO_ERROR"  # a driver that refused a level builds them itself
 
 
-def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
-    """A repeating, trilinear RGB texture of an (H, W, 3) uint8 image (its first row at v = 0)."""
+def level_shapes(height: int, width: int) -> list[tuple[int, int]]:
+    """(H, W) of levels 0.. of a power-of-two texture, down to 1x1."""
+    shapes = [(height, width)]
+    while shapes[-1] != (1, 1):
+        shapes.append((max(shapes[-1][0] // 2, 1), max(shapes[-1][1] // 2, 1)))
+    return shapes
+
+
+def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray,
+                      levels: list[np.ndarray] | None = None) -> moderngl.Texture:
+    """A repeating, trilinear texture of an (H, W, C) uint8 image, C 1-4 (its first row at v = 0);
+    `levels`: its levels 1.. where they are not the image's halvings (power-of-two sides only)."""
     image = np.ascontiguousarray(image)
-    texture = ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
+    texture = ctx.texture((image.shape[1], image.shape[0]), image.shape[2], image.tobytes())
     pot = is_power_of_two(image.shape[0]) and is_power_of_two(image.shape[1])
-    if not (pot and _upload_levels(texture, mip_chain(image))):
+    if not (pot and _upload_levels(texture, mip_chain(image) if levels is None else levels)):
         texture.build_mipmaps()
     texture.repeat_x = texture.repeat_y = True
     texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)

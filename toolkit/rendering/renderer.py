@@ -28,7 +28,7 @@ from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_texture
 
 WHITE = np.full((1, 1, 3), 255, np.uint8)
-SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "paper_texture": 3, "stains_texture": 4}
+SAMPLER_UNITS = {"brush_texture": 0, "mesh_texture": 1, "tone_texture": 2, "surface_paper": 3}
 HULL_FROM = 4_096  # vertices from which a mesh's screen extremes are its convex hull's, not all
 FACING_Z = 0.7  # view-space normal z above which evaluation counts a surface as facing the camera (faceting's region)
 EXACT_IDS = 1 << 24  # face counts from which a face id + 1 no longer fits a float32 channel exactly
@@ -376,8 +376,7 @@ class Renderer:
         self._set_uniforms(program, style, camera, light, obj.model)
         makers = {"brush_texture": lambda: self.textures.flat(f"brush-{style.brush}"),
                   "mesh_texture": lambda: obj.gpu.texture, "tone_texture": lambda: self.textures.flat("tone"),
-                  "paper_texture": lambda: self.textures.flat("paper"),
-                  "stains_texture": lambda: self.textures.flat("stains")}
+                  "surface_paper": self.textures.surface_paper}
         bind_sampled(program, makers, SAMPLER_UNITS)
         self.ctx.enable(moderngl.DEPTH_TEST)
         if style.alpha:

@@ -13,7 +13,7 @@ import moderngl
 import numpy as np
 
 from toolkit.mesh import textures
-from toolkit.rendering.mipmaps import mipmapped_texture
+from toolkit.rendering.mipmaps import is_power_of_two, level_shapes, mip_chain, mipmapped_texture
 
 
 TextureSource = moderngl.Texture | moderngl.TextureCube | Callable[[], moderngl.Texture | moderngl.TextureCube]
@@ -45,8 +45,43 @@ def fit_texture(image: np.ndarray, limit: int) -> np.ndarray:
     return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
 
 
+def surface_paper_levels(paper: np.ndarray, stains: np.ndarray) -> list[np.ndarray]:
+    """Levels 0.. of sumie.frag's surface tile, (2H, 2W, 2) uint8 at level 0 (top row first):
+    r the paper's Rec. 709 luminance tiled 2 x 2, halved level by level as any texture's; g the
+    stains' red over the whole tile, at each level the stains' own level of that size where they
+    have one, else their nearest larger level (level 0 where the tile is larger) resampled
+    bilinear and wrapping (SciPy's zoom): what the stains texture gives at that scale, where box
+    halvings of a stretched copy would blur its spots. sumie.frag samples the tile at p / 2, the
+    stains at half the paper's frequency: three fetches where two textures took six. Sides that
+    are not powers of two: level 0 alone (the driver makes the rest)."""
+    luminance = np.rint(paper.astype(np.float64) @ [0.2126, 0.7152, 0.0722]).clip(0, 255).astype(np.uint8)
+    tile = np.tile(luminance, (2, 2))[..., None]
+    red = np.ascontiguousarray(stains[..., :1])
+    if not all(is_power_of_two(n) for n in (*tile.shape[:2], *red.shape[:2])):
+        return [np.concatenate([tile, _stretched(red, tile.shape[:2])], axis=-1)]
+    own = [red, *mip_chain(red)]
+    levels = []
+    for r in [tile, *mip_chain(tile)]:
+        shape = r.shape[:2]
+        source = next((lv for lv in reversed(own) if lv.shape[0] >= shape[0] and lv.shape[1] >= shape[1]), own[0])
+        levels.append(np.concatenate([r, _stretched(source, shape)], axis=-1))
+    return levels
+
+
+def _stretched(level: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """An (h, w, 1) uint8 level resampled to `shape` as a repeating bilinear texture samples it
+    at the new texel centres (itself where the shapes match)."""
+    if level.shape[:2] == tuple(shape):
+        return level
+    from scipy import ndimage  # only where the tile is built: a start reads it from the cache
+
+    zoom = (shape[0] / level.shape[0], shape[1] / level.shape[1])
+    out = ndimage.zoom(level[..., 0].astype(np.float64), zoom, order=1, mode="grid-wrap", grid_mode=True)
+    return np.rint(out).clip(0, 255).astype(np.uint8)[..., None]
+
+
 def upload_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
-    """An RGB uint8 image (top row first) as a repeating, mipmapped texture; one larger than the
+    """A uint8 image (H, W, C), top row first, as a repeating, mipmapped texture; one larger than the
     driver's limit is scaled down to it (with a warning), never left black."""
     image = fit_texture(image, int(ctx.info["GL_MAX_TEXTURE_SIZE"]))
     return mipmapped_texture(ctx, image[::-1])
@@ -73,6 +108,32 @@ class TextureSet:
         if (name, "flat") not in self._made:
             self._made[name, "flat"] = upload_texture(self.ctx, self.image(name))
         return self._made[name, "flat"]
+
+    def surface_paper(self) -> moderngl.Texture:
+        """`surface_paper_levels` of the set's paper and stains as one repeating RG texture
+        (made once; the levels are cached, keyed by what made them)."""
+        if ("surface-paper", "flat") not in self._made:
+            from toolkit.cache import array_hash, cached_array, source_hash
+
+            images = [self.image(name) for name in ("paper", "stains")]
+            made_by = (array_hash(*images) if {"paper", "stains"} & set(self._overrides)
+                       else f"seed{self.seed}-{source_hash('mesh/textures')}")
+            levels = cached_array("textures", f"surface-paper-{made_by}-{source_hash('rendering/texture_set')}",
+                                  lambda: np.concatenate([lv.ravel() for lv in surface_paper_levels(*images)]))
+            self._made["surface-paper", "flat"] = self._tile_texture(levels, images[0].shape[:2])
+        return self._made["surface-paper", "flat"]
+
+    def _tile_texture(self, flat: np.ndarray, paper_shape: tuple[int, int]) -> moderngl.Texture:
+        """The surface tile's levels, stored end to end in `flat`, as a mipmapped texture (rows
+        reversed, as upload_texture's: the first row at v = 0)."""
+        h, w = 2 * paper_shape[0], 2 * paper_shape[1]
+        shapes = level_shapes(h, w) if len(flat) > h * w * 2 else [(h, w)]  # level 0 alone: sides not powers of two
+        ends = np.cumsum([a * b * 2 for a, b in shapes])
+        levels = [np.ascontiguousarray(part.reshape(*shape, 2)[::-1]) for part, shape in zip(np.split(flat, ends[:-1]), shapes)]
+        limit = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+        if max(h, w) > limit:  # a huge paper: scaled down as any texture (with a warning), the driver's levels
+            return upload_texture(self.ctx, levels[0][::-1])
+        return mipmapped_texture(self.ctx, levels[0], levels[1:] if len(levels) > 1 else None)
 
     def cube(self, name: str) -> moderngl.TextureCube:
         """`name`'s square tile on all six faces of a bilinear cube map (made once)."""
