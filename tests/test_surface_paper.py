@@ -27,22 +27,35 @@ def _bilinear_wrap(image: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.
 def test_levels_hold_the_paper_luminance_tiled_and_the_stains_at_each_scale():
     paper, stains = textures.built("paper", 0), textures.built("stains", 0)
     levels = surface_paper_levels(paper, stains)
-    luminance = np.rint(paper.astype(float) @ LUMA).astype(np.uint8)
-    assert levels[0].shape == (1024, 1024, 2)
-    assert np.array_equal(levels[0][..., 0], np.tile(luminance, (2, 2)))
-    # r: halved as every texture's levels are (the paper's own levels, tiled)
-    for level, own in zip(levels[1:], mip_chain(luminance[..., None])):
-        assert np.array_equal(level[..., :1], np.tile(own, (2, 2, 1)))
+    assert [level.shape for level in levels] == [(1024 >> k, 1024 >> k, 2) for k in range(11)]
+    assert all(level.dtype == np.uint16 for level in levels)
+    # r: the luminance of the paper's own levels (what a fetch of the paper, dotted, gives), tiled
+    for level, own in zip(levels, [paper, *mip_chain(paper)]):
+        assert np.array_equal(level[..., 0], np.tile(np.rint(own.astype(float) @ LUMA * 257), (2, 2)))
     # g: where the stains have a level of the tile level's size, that level itself ...
     own_stains = [stains[..., :1], *mip_chain(np.ascontiguousarray(stains[..., :1]))]
     for level, own in zip(levels[2:], own_stains):
-        assert np.array_equal(level[..., 1:], own)
+        assert np.array_equal(level[..., 1:], own.astype(np.uint16) * 257)
     # ... where the tile is larger, the stains as a repeating bilinear texture magnifies them
     for level in levels[:2]:
         n = level.shape[0]
         centres = (np.arange(n) + 0.5) / n
-        expected = _bilinear_wrap(stains[..., 0], centres[:, None], centres[None, :])
-        assert np.abs(level[..., 1].astype(float) - expected).max() <= 0.5 + 1e-9  # rounding to uint8 only
+        expected = _bilinear_wrap(stains[..., 0], centres[:, None], centres[None, :]) * 257
+        assert np.abs(level[..., 1].astype(float) - expected).max() <= 0.5 + 1e-6  # rounding to 16 bits only
+
+
+def test_levels_of_a_wide_paper_follow_the_tiles_own_halvings():
+    # A 64 x 16 paper: past its shorter side the tile's levels (2 x 8, 1 x 4, ...) halve the last.
+    rng = np.random.default_rng(5)
+    paper, stains = rng.integers(0, 256, (16, 64, 3), dtype=np.uint8), rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)
+    levels = surface_paper_levels(paper, stains)
+    assert [level.shape[:2] for level in levels] == [(32, 128), (16, 64), (8, 32), (4, 16), (2, 8), (1, 4), (1, 2), (1, 1)]
+    for level, own in zip(levels[:5], [paper, *mip_chain(paper)]):  # while the paper's level tiles to it
+        assert np.array_equal(level[..., 0], np.tile(np.rint(own.astype(float) @ LUMA * 257), (2, 2)))
+    for finer, level in zip(levels[4:], levels[5:]):  # then the mean of each 2 x 2 (or 1 x 2) block
+        h, w = level.shape[:2]
+        means = finer[..., 0].astype(float).reshape(h, finer.shape[0] // h, w, finer.shape[1] // w).mean(axis=(1, 3))
+        assert np.abs(level[..., 0] - means).max() <= 0.5
 
 
 SAMPLER = """
@@ -104,13 +117,13 @@ def _sampled(gl, fbo, textures_: TextureSet, paper: np.ndarray, stains: np.ndarr
 @pytest.mark.parametrize("scale", [0.05, 0.3, 1.0, 3.0, 12.0])
 def test_one_fetch_of_the_tile_gives_the_two_textures_values(gl, target, scale):
     """At every level of detail, from stains magnified 20x (0.05) to paper minified 48x: the
-    luminance as the paper's (its levels rounded once, not per channel: 1/255), the stain within
+    luminance as the paper's (within the old fetch's 8-bit filtering, 1/255), the stain within
     a bilinear copy's error of the stains texture's own (stretched 4x; on frames of four meshes
     the stains moved by 0.004 on average, 0.03 at the 99th percentile, 0.09 at most)."""
     paper, stains = textures.built("paper", 0), textures.built("stains", 0)
     out = _sampled(gl, target, TextureSet(gl, None, 0), paper, stains, scale)
     lum, stain = np.abs(out[..., 2] - out[..., 0]), np.abs(out[..., 3] - out[..., 1])
-    assert lum.max() <= 2.5 / 255
+    assert lum.max() <= 1.5 / 255  # the old fetch filtered 8-bit texels with 8-bit weights on llvmpipe
     assert stain.mean() <= 0.006 and np.percentile(stain, 99) <= 0.04 and stain.max() <= _bound(stains, 4)
 
 
@@ -124,19 +137,19 @@ def test_overridden_paper_and_stains_of_any_size_are_tiled_too(gl, target):
     levels = surface_paper_levels(paper, stains)
     assert len(levels) == 1 and levels[0].shape == (192, 320, 2)
     out = _sampled(gl, target, TextureSet(gl, {"paper": paper, "stains": stains}, 0), paper, stains, 0.05)
-    assert np.abs(out[..., 2] - out[..., 0]).max() <= 2.5 / 255
+    assert np.abs(out[..., 2] - out[..., 0]).max() <= 1.5 / 255
     assert np.abs(out[..., 3] - out[..., 1]).max() <= _bound(stains, 192 / 50)
 
 
 def test_the_tile_is_cached_by_what_made_it(gl, tmp_path, monkeypatch):
     # A second set reads the cached levels: the same texels; another seed or an override is another tile.
     monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
-    read = lambda ts: np.frombuffer(ts.surface_paper().read(alignment=1), np.uint8).reshape(1024, 1024, 2)
+    read = lambda ts: np.frombuffer(ts.surface_paper().read(alignment=1), np.uint16).reshape(1024, 1024, 2)
     first = read(TextureSet(gl, None, 0))
     assert len(list((tmp_path / "textures").glob("surface-paper-*"))) == 1
     assert np.array_equal(read(TextureSet(gl, None, 0)), first)
     assert np.array_equal(first[::-1], surface_paper_levels(textures.built("paper", 0), textures.built("stains", 0))[0])
     assert not np.array_equal(read(TextureSet(gl, None, 3)), first)
     plain = np.full((512, 512, 3), 200, np.uint8)
-    assert np.all(read(TextureSet(gl, {"paper": plain}, 0))[..., 0] == round(200 * LUMA.sum()))
+    assert np.all(read(TextureSet(gl, {"paper": plain}, 0))[..., 0] == round(200 * LUMA.sum() * 257))
     assert len(list((tmp_path / "textures").glob("surface-paper-*"))) == 3

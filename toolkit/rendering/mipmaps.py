@@ -19,9 +19,11 @@ import numpy as np
 
 from toolkit.rendering.gl import LIBGL
 
-GL_TEXTURE_2D, GL_UNSIGNED_BYTE, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x1401, 0x0CF5
-# (internal format, format) of an 8-bit texture by its components: R8, RG8, RGB8, RGBA8.
-GL_FORMATS = {1: (0x8229, 0x1903), 2: (0x822B, 0x8227), 3: (0x8051, 0x1907), 4: (0x8058, 0x1908)}
+GL_TEXTURE_2D, GL_UNPACK_ALIGNMENT = 0x0DE1, 0x0CF5
+GL_LAYOUTS = {1: 0x1903, 2: 0x8227, 3: 0x1907, 4: 0x1908}  # GL_RED, GL_RG, GL_RGB, GL_RGBA by components
+# Normalised integer textures by texel type: moderngl's dtype, GL's type, the internal formats by components.
+TEXEL_TYPES = {np.dtype(np.uint8): ("f1", 0x1401, {1: 0x8229, 2: 0x822B, 3: 0x8051, 4: 0x8058}),   # R8 .. RGBA8
+               np.dtype(np.uint16): ("nu2", 0x1403, {1: 0x822A, 2: 0x822C, 3: 0x8054, 4: 0x805B})}  # R16 .. RGBA16
 
 
 def halve(level: np.ndarray) -> np.ndarray:
@@ -77,17 +79,20 @@ def _gl_entry_points() -> tuple | None:
 
 
 def _upload_levels(texture: moderngl.Texture, levels: list[np.ndarray]) -> bool:
-    """Define mip levels 1.. of an 8-bit texture; False where raw GL is not reachable or refused."""
+    """Define mip levels 1.. of a normalised 8- or 16-bit texture; False where raw GL is not
+    reachable or refused."""
     entry = _gl_entry_points()
     if entry is None:
         return False
     tex_image, pixel_store = entry
     texture.use(texture.ctx.default_texture_unit)  # moderngl's own unit for uploads: no draw's binding moves
     pixel_store(GL_UNPACK_ALIGNMENT, 1)
-    internal, layout = GL_FORMATS[texture.components]
+    if not levels:  # a 1x1 texture: level 0 is its whole chain
+        return True
+    _, texel, internal = TEXEL_TYPES[levels[0].dtype]
     for i, level in enumerate(levels, start=1):
-        tex_image(GL_TEXTURE_2D, i, internal, level.shape[1], level.shape[0], 0, layout, GL_UNSIGNED_BYTE,
-                  level.ctypes.data)
+        tex_image(GL_TEXTURE_2D, i, internal[texture.components], level.shape[1], level.shape[0], 0,
+                  GL_LAYOUTS[texture.components], texel, level.ctypes.data)
     return texture.ctx.error == "GL_NO_ERROR"  # a driver that refused a level builds them itself
 
 
@@ -102,9 +107,11 @@ def level_shapes(height: int, width: int) -> list[tuple[int, int]]:
 def mipmapped_texture(ctx: moderngl.Context, image: np.ndarray,
                       levels: list[np.ndarray] | None = None) -> moderngl.Texture:
     """A repeating, trilinear texture of an (H, W, C) uint8 image, C 1-4 (its first row at v = 0);
-    `levels`: its levels 1.. where they are not the image's halvings (power-of-two sides only)."""
+    `levels`: its levels 1.. where they are not the image's halvings (power-of-two sides only; a
+    uint16 image, normalised, only with them)."""
     image = np.ascontiguousarray(image)
-    texture = ctx.texture((image.shape[1], image.shape[0]), image.shape[2], image.tobytes())
+    texture = ctx.texture((image.shape[1], image.shape[0]), image.shape[2], image.tobytes(),
+                          dtype=TEXEL_TYPES[image.dtype][0])
     pot = is_power_of_two(image.shape[0]) and is_power_of_two(image.shape[1])
     if not (pot and _upload_levels(texture, mip_chain(image) if levels is None else levels)):
         texture.build_mipmaps()

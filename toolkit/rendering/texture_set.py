@@ -46,42 +46,56 @@ def fit_texture(image: np.ndarray, limit: int) -> np.ndarray:
 
 
 def surface_paper_levels(paper: np.ndarray, stains: np.ndarray) -> list[np.ndarray]:
-    """Levels 0.. of sumie.frag's surface tile, (2H, 2W, 2) uint8 at level 0 (top row first):
-    r the paper's Rec. 709 luminance tiled 2 x 2, halved level by level as any texture's; g the
-    stains' red over the whole tile, at each level the stains' own level of that size where they
-    have one, else their nearest larger level (level 0 where the tile is larger) resampled
-    bilinear and wrapping (SciPy's zoom): what the stains texture gives at that scale, where box
-    halvings of a stretched copy would blur its spots. sumie.frag samples the tile at p / 2, the
-    stains at half the paper's frequency: three fetches where two textures took six. Sides that
-    are not powers of two: level 0 alone (the driver makes the rest)."""
-    luminance = np.rint(paper.astype(np.float64) @ [0.2126, 0.7152, 0.0722]).clip(0, 255).astype(np.uint8)
-    tile = np.tile(luminance, (2, 2))[..., None]
+    """Levels 0.. of sumie.frag's surface tile, (2H, 2W, 2) uint16 at level 0 (top row first),
+    which holds what its paper and stains textures gave, for one fetch where they took two: r the
+    Rec. 709 luminance of the paper's own levels (a fetch of the RGB paper dotted with those
+    weights, which filtering commutes with), tiled 2 x 2; g the stains' red over the whole tile,
+    the stains' own level of each level's size where they have one (sumie.frag samples the tile at
+    p / 2, the stains at half the paper's frequency: the tile's level k is the stains' level k - 2),
+    else stretched from their nearest larger level (level 0 where the tile is larger) as a
+    repeating bilinear texture samples it (SciPy's zoom), not box halvings of a stretched copy,
+    which blur its spots. 16 bits: the luminance and the stretched stains unrounded (8 bits
+    moved a third of a frame's object pixels by a level). Sides that are not powers of two:
+    level 0 alone (the driver makes the rest)."""
+    scale = 65535 / 255
+    to_luminance = lambda level: np.rint(level.astype(np.float64) @ [0.2126, 0.7152, 0.0722] * scale)
     red = np.ascontiguousarray(stains[..., :1])
-    if not all(is_power_of_two(n) for n in (*tile.shape[:2], *red.shape[:2])):
-        return [np.concatenate([tile, _stretched(red, tile.shape[:2])], axis=-1)]
+    if not all(is_power_of_two(n) for n in (*paper.shape[:2], *red.shape[:2])):
+        tile = np.tile(to_luminance(paper), (2, 2))
+        return [np.concatenate([tile[..., None], _stretched(red, tile.shape)], axis=-1).astype(np.uint16)]
     own = [red, *mip_chain(red)]
+    papers = [paper, *mip_chain(np.ascontiguousarray(paper))]
     levels = []
-    for r in [tile, *mip_chain(tile)]:
-        shape = r.shape[:2]
+    for k, shape in enumerate(level_shapes(2 * paper.shape[0], 2 * paper.shape[1])):
+        # The tile of the paper's level k while that is the tile's level k; past the paper's
+        # shorter side, the last one halved (the few texels a tile seen from afar spreads over).
+        whole = k < len(papers) and papers[k].shape[0] * 2 == shape[0] and papers[k].shape[1] * 2 == shape[1]
+        tile = np.tile(to_luminance(papers[k]), (2, 2)) if whole else _box(levels[-1][..., 0], shape)
         source = next((lv for lv in reversed(own) if lv.shape[0] >= shape[0] and lv.shape[1] >= shape[1]), own[0])
-        levels.append(np.concatenate([r, _stretched(source, shape)], axis=-1))
+        levels.append(np.concatenate([tile[..., None], _stretched(source, shape)], axis=-1).astype(np.uint16))
     return levels
 
 
+def _box(level: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """A level's means over the blocks that make `shape` (a power-of-two halving)."""
+    h, w = level.shape
+    return np.rint(level.reshape(shape[0], h // shape[0], shape[1], w // shape[1]).mean(axis=(1, 3)))
+
+
 def _stretched(level: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """An (h, w, 1) uint8 level resampled to `shape` as a repeating bilinear texture samples it
-    at the new texel centres (itself where the shapes match)."""
+    """An (h, w, 1) uint8 level at `shape` in 16-bit units: as a repeating bilinear texture
+    samples it at the new texel centres (itself where the shapes match)."""
     if level.shape[:2] == tuple(shape):
-        return level
+        return level.astype(np.float64) * (65535 / 255)
     from scipy import ndimage  # only where the tile is built: a start reads it from the cache
 
     zoom = (shape[0] / level.shape[0], shape[1] / level.shape[1])
     out = ndimage.zoom(level[..., 0].astype(np.float64), zoom, order=1, mode="grid-wrap", grid_mode=True)
-    return np.rint(out).clip(0, 255).astype(np.uint8)[..., None]
+    return np.rint(out * (65535 / 255)).clip(0, 65535)[..., None]
 
 
 def upload_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
-    """A uint8 image (H, W, C), top row first, as a repeating, mipmapped texture; one larger than the
+    """A uint8 (or normalised uint16) image (H, W, C), top row first, as a repeating, mipmapped texture; one larger than the
     driver's limit is scaled down to it (with a warning), never left black."""
     image = fit_texture(image, int(ctx.info["GL_MAX_TEXTURE_SIZE"]))
     return mipmapped_texture(ctx, image[::-1])
