@@ -1,9 +1,9 @@
 """Do renders depend on the GL driver? The same frames on every EGL device, each against llvmpipe's.
 
 The toolkit promises the same numbers for the same config and seed; on another driver a frame
-can still move by rounding (texture filtering, interpolation), and the ink preset's washes hash
-lattice points by fract(sin(x) * 43758.5453), which a GPU's fast sine may change entirely (the
-sixth part's probe, scripts/probe_wash_hash.py, by simulation). This measures it: four frames
+can still move by rounding (texture filtering, interpolation; the ink preset's wash noise hashes
+its lattice points in integers, exact everywhere, since fract(sin(x) * 43758.5453) moved with a
+GPU's fast sine in a simulation). This measures it: four frames
 (faithful, full and ink on the bunny, ink on bamboo; 512x384, framed as `toolkit.render` frames
 each style) on each device, against llvmpipe's frames of the same run when llvmpipe is one of the
 devices, else against the committed references in results/gpu/llvmpipe/ (made on llvmpipe by
