@@ -30,8 +30,8 @@ def test_levels_hold_the_paper_luminance_tiled_and_the_stains_at_each_scale():
     assert [level.shape for level in levels] == [(1024 >> k, 1024 >> k, 2) for k in range(11)]
     assert all(level.dtype == np.uint16 for level in levels)
     # r: the luminance of the paper's own levels (what a fetch of the paper, dotted, gives), tiled
-    for level, own in zip(levels, [paper, *mip_chain(paper)]):
-        assert np.array_equal(level[..., 0], np.tile(np.rint(own.astype(float) @ LUMA * 257), (2, 2)))
+    for level, own in zip(levels, [paper, *mip_chain(paper)]):  # within one 16-bit unit (float32 rounding)
+        assert np.abs(level[..., 0] - np.tile(own.astype(float) @ LUMA * 257, (2, 2))).max() <= 1
     # g: where the stains have a level of the tile level's size, that level itself ...
     own_stains = [stains[..., :1], *mip_chain(np.ascontiguousarray(stains[..., :1]))]
     for level, own in zip(levels[2:], own_stains):
@@ -51,7 +51,7 @@ def test_levels_of_a_wide_paper_follow_the_tiles_own_halvings():
     levels = surface_paper_levels(paper, stains)
     assert [level.shape[:2] for level in levels] == [(32, 128), (16, 64), (8, 32), (4, 16), (2, 8), (1, 4), (1, 2), (1, 1)]
     for level, own in zip(levels[:5], [paper, *mip_chain(paper)]):  # while the paper's level tiles to it
-        assert np.array_equal(level[..., 0], np.tile(np.rint(own.astype(float) @ LUMA * 257), (2, 2)))
+        assert np.abs(level[..., 0] - np.tile(own.astype(float) @ LUMA * 257, (2, 2))).max() <= 1
     for finer, level in zip(levels[4:], levels[5:]):  # then the mean of each 2 x 2 (or 1 x 2) block
         h, w = level.shape[:2]
         means = finer[..., 0].astype(float).reshape(h, finer.shape[0] // h, w, finer.shape[1] // w).mean(axis=(1, 3))
@@ -153,3 +153,15 @@ def test_the_tile_is_cached_by_what_made_it(gl, tmp_path, monkeypatch):
     plain = np.full((512, 512, 3), 200, np.uint8)
     assert np.all(read(TextureSet(gl, {"paper": plain}, 0))[..., 0] == round(200 * LUMA.sum() * 257))
     assert len(list((tmp_path / "textures").glob("surface-paper-*"))) == 3
+
+
+def test_a_paper_whose_tile_would_pass_the_gl_limit_is_scaled_first(gl, tmp_path, monkeypatch):
+    # The tile is twice the paper's size: a paper over half the limit is scaled down (with the
+    # warning any oversized texture gives) before the levels are built, never built whole and
+    # refused. Here with the limit lowered to 256: a 200 x 300 paper becomes 85 x 128.
+    monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
+    monkeypatch.setitem(gl.info, "GL_MAX_TEXTURE_SIZE", 256)
+    paper = np.random.default_rng(6).integers(100, 256, (200, 300, 3), dtype=np.uint8)
+    with pytest.warns(UserWarning, match="exceeds the GL limit of 128"):
+        texture = TextureSet(gl, {"paper": paper}, 0).surface_paper()
+    assert texture.size == (256, 170) and texture.components == 2

@@ -54,48 +54,62 @@ def surface_paper_levels(paper: np.ndarray, stains: np.ndarray) -> list[np.ndarr
     p / 2, the stains at half the paper's frequency: the tile's level k is the stains' level k - 2),
     else stretched from their nearest larger level (level 0 where the tile is larger) as a
     repeating bilinear texture samples it (SciPy's zoom), not box halvings of a stretched copy,
-    which blur its spots. 16 bits: the luminance and the stretched stains unrounded (8 bits
-    moved a third of a frame's object pixels by a level). Sides that are not powers of two:
-    level 0 alone (the driver makes the rest)."""
-    scale = 65535 / 255
-    to_luminance = lambda level: np.rint(level.astype(np.float64) @ [0.2126, 0.7152, 0.0722] * scale)
+    which blur its spots. 16 bits: the luminance and the stretched stains unrounded (in 8 bits the
+    rounded luminance, which the grain's normalisation amplifies, moved 2.5x as many pixels by more
+    than 2 levels). Sides that are not powers of two: level 0 alone (the driver makes the rest)."""
     red = np.ascontiguousarray(stains[..., :1])
     if not all(is_power_of_two(n) for n in (*paper.shape[:2], *red.shape[:2])):
-        tile = np.tile(to_luminance(paper), (2, 2))
-        return [np.concatenate([tile[..., None], _stretched(red, tile.shape)], axis=-1).astype(np.uint16)]
+        return [_tile_level(_luminance16(paper), _stretched(red, (2 * paper.shape[0], 2 * paper.shape[1])))]
     own = [red, *mip_chain(red)]
     papers = [paper, *mip_chain(np.ascontiguousarray(paper))]
-    levels = []
+    levels: list[np.ndarray] = []
     for k, shape in enumerate(level_shapes(2 * paper.shape[0], 2 * paper.shape[1])):
+        source = next((lv for lv in reversed(own) if lv.shape[0] >= shape[0] and lv.shape[1] >= shape[1]), own[0])
+        stain = _stretched(source, shape)
         # The tile of the paper's level k while that is the tile's level k; past the paper's
         # shorter side, the last one halved (the few texels a tile seen from afar spreads over).
-        whole = k < len(papers) and papers[k].shape[0] * 2 == shape[0] and papers[k].shape[1] * 2 == shape[1]
-        tile = np.tile(to_luminance(papers[k]), (2, 2)) if whole else _box(levels[-1][..., 0], shape)
-        source = next((lv for lv in reversed(own) if lv.shape[0] >= shape[0] and lv.shape[1] >= shape[1]), own[0])
-        levels.append(np.concatenate([tile[..., None], _stretched(source, shape)], axis=-1).astype(np.uint16))
+        if k < len(papers) and papers[k].shape[0] * 2 == shape[0] and papers[k].shape[1] * 2 == shape[1]:
+            levels.append(_tile_level(_luminance16(papers[k]), stain))
+        else:
+            levels.append(np.stack([_box(levels[-1][..., 0], shape), stain], axis=-1))
     return levels
 
 
+def _luminance16(level: np.ndarray) -> np.ndarray:
+    """Rec. 709 luminance of an RGB uint8 level, in 16-bit units."""
+    return np.rint(level.astype(np.float32) @ np.array([0.2126, 0.7152, 0.0722], np.float32) * np.float32(65535 / 255)
+                   ).astype(np.uint16)
+
+
+def _tile_level(luminance: np.ndarray, stain: np.ndarray) -> np.ndarray:
+    """(2h, 2w, 2) uint16: the (h, w) luminance tiled 2 x 2 beside the tile's stain channel."""
+    out = np.empty((*stain.shape, 2), np.uint16)
+    out[..., 0] = np.tile(luminance, (2, 2))
+    out[..., 1] = stain
+    return out
+
+
 def _box(level: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """A level's means over the blocks that make `shape` (a power-of-two halving)."""
+    """A uint16 level's means over the blocks that make `shape` (a power-of-two halving)."""
     h, w = level.shape
-    return np.rint(level.reshape(shape[0], h // shape[0], shape[1], w // shape[1]).mean(axis=(1, 3)))
+    return np.rint(level.reshape(shape[0], h // shape[0], shape[1], w // shape[1]).mean(axis=(1, 3))).astype(np.uint16)
 
 
 def _stretched(level: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """An (h, w, 1) uint8 level at `shape` in 16-bit units: as a repeating bilinear texture
+    """An (h, w, 1) uint8 level at `shape`, in 16-bit units: as a repeating bilinear texture
     samples it at the new texel centres (itself where the shapes match)."""
     if level.shape[:2] == tuple(shape):
-        return level.astype(np.float64) * (65535 / 255)
+        return level[..., 0].astype(np.uint16) * np.uint16(257)
     from scipy import ndimage  # only where the tile is built: a start reads it from the cache
 
     zoom = (shape[0] / level.shape[0], shape[1] / level.shape[1])
-    out = ndimage.zoom(level[..., 0].astype(np.float64), zoom, order=1, mode="grid-wrap", grid_mode=True)
-    return np.rint(out * (65535 / 255)).clip(0, 65535)[..., None]
+    out = ndimage.zoom(level[..., 0].astype(np.float32), zoom, output=np.float32, order=1, mode="grid-wrap",
+                       grid_mode=True)
+    return np.rint(out * np.float32(257)).clip(0, 65535).astype(np.uint16)
 
 
 def upload_texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
-    """A uint8 (or normalised uint16) image (H, W, C), top row first, as a repeating, mipmapped texture; one larger than the
+    """A uint8 image (H, W, C), top row first, as a repeating, mipmapped texture; one larger than the
     driver's limit is scaled down to it (with a warning), never left black."""
     image = fit_texture(image, int(ctx.info["GL_MAX_TEXTURE_SIZE"]))
     return mipmapped_texture(ctx, image[::-1])
@@ -125,16 +139,18 @@ class TextureSet:
 
     def surface_paper(self) -> moderngl.Texture:
         """`surface_paper_levels` of the set's paper and stains as one repeating RG texture
-        (made once; the levels are cached, keyed by what made them)."""
+        (made once; the levels are cached, keyed by what made them). A paper whose 2 x 2 tile
+        would pass the driver's size limit is scaled down first, with a warning, as any texture."""
         if ("surface-paper", "flat") not in self._made:
             from toolkit.cache import array_hash, cached_array, source_hash
 
-            images = [self.image(name) for name in ("paper", "stains")]
-            made_by = (array_hash(*images) if {"paper", "stains"} & set(self._overrides)
+            paper = fit_texture(self.image("paper"), int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]) // 2)
+            stains = self.image("stains")
+            made_by = (array_hash(paper, stains) if {"paper", "stains"} & set(self._overrides)
                        else f"seed{self.seed}-{source_hash('mesh/textures')}")
             levels = cached_array("textures", f"surface-paper-{made_by}-{source_hash('rendering/texture_set')}",
-                                  lambda: np.concatenate([lv.ravel() for lv in surface_paper_levels(*images)]))
-            self._made["surface-paper", "flat"] = self._tile_texture(levels, images[0].shape[:2])
+                                  lambda: np.concatenate([lv.ravel() for lv in surface_paper_levels(paper, stains)]))
+            self._made["surface-paper", "flat"] = self._tile_texture(levels, paper.shape[:2])
         return self._made["surface-paper", "flat"]
 
     def _tile_texture(self, flat: np.ndarray, paper_shape: tuple[int, int]) -> moderngl.Texture:
@@ -144,9 +160,6 @@ class TextureSet:
         shapes = level_shapes(h, w) if len(flat) > h * w * 2 else [(h, w)]  # level 0 alone: sides not powers of two
         ends = np.cumsum([a * b * 2 for a, b in shapes])
         levels = [np.ascontiguousarray(part.reshape(*shape, 2)[::-1]) for part, shape in zip(np.split(flat, ends[:-1]), shapes)]
-        limit = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
-        if max(h, w) > limit:  # a huge paper: scaled down as any texture (with a warning), the driver's levels
-            return upload_texture(self.ctx, levels[0][::-1])
         return mipmapped_texture(self.ctx, levels[0], levels[1:] if len(levels) > 1 else None)
 
     def cube(self, name: str) -> moderngl.TextureCube:
