@@ -144,7 +144,7 @@ float wash_density(float intensity) {
 #if PAPER_OBJECT
 // Paper luminance and stain on the surface, triplanar in object space (1.5 paper tiles per unit
 // as ink.frag's world paper, the stains at half that frequency): it turns with the object, so a
-// turntable's paper does not swim. One RG tile holds both (texture_set.surface_paper_image):
+// turntable's paper does not swim. One RG tile holds both (texture_set.surface_paper_levels):
 // three fetches, not six.
 vec2 paper_and_stain() {
     vec3 w = abs(normalize(v_model_normal));
