@@ -58,8 +58,10 @@ print("RESULT " + json.dumps(values))"""
 
 def renders(tree: Path, into: Path) -> tuple[dict[str, np.ndarray], dict[str, dict[str, float]]]:
     """The frames and metric values RENDER makes in `tree`."""
-    proc = subprocess.run([sys.executable, "-c", RENDER, str(into)], check=True, capture_output=True, text=True,
-                          cwd=tree, env=installed_env(tree))
+    proc = subprocess.run([sys.executable, "-c", RENDER, str(into)], capture_output=True, text=True, cwd=tree,
+                          env=installed_env(tree))
+    if proc.returncode:
+        raise SystemExit(f"render_diff: the renders in {tree} failed:\n{proc.stderr[-2000:]}")
     values = json.loads(next(x for x in proc.stdout.splitlines() if x.startswith("RESULT ")).split(" ", 1)[1])
     with np.load(into) as frames:
         return {k: frames[k] for k in frames.files}, values
