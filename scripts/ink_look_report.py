@@ -2,7 +2,8 @@
 ink renders beside reference paintings at the same size (sheet_vs_paintings.jpg).
 
 Usage: .venv/bin/python scripts/ink_look_report.py REFERENCES_DIR
-Reads results/ink_look, results/ink_look_4k and results/ink_look_turntable (scripts/run_ink_look.sh).
+Reads results/ink_look, results/ink_look_4k, results/ink_look_turntable and results/ink_look_seeds
+(scripts/run_ink_look.sh).
 Stroke width variation is measured on the 512-px renders the runs keep (the likeness feature
 scale) and on the paintings by the same function (toolkit.evaluation.likeness.style_features).
 """
@@ -84,6 +85,25 @@ def turntable() -> list[str]:
     return lines
 
 
+def seeds() -> list[str]:
+    """The ink preset's numbers at 1024x768 for seed 0 (results/ink_look) and each run of
+    results/ink_look_seeds: the seed draws the paper, the brushes and the strokes' jitter."""
+    runs = [("0", "ink_look")] + [(p.name.removeprefix("seed"), f"ink_look_seeds/{p.name}")
+                                  for p in sorted((RESULTS / "ink_look_seeds").glob("seed*"))]
+    lines = ["| seed | inside references | likeness median | tone EMD median | edge F1 median | one stroke of each contour, median |",
+             "|---|---|---|---|---|---|"]
+    for seed, run in runs:
+        ink = [r for r in rows(run) if r["part"] == "ink"]
+
+        def median(key: str, ink: list[dict] = ink) -> float:
+            return float(np.median([float(r[key]) for r in ink]))
+
+        lines.append(f"| {seed} | {share([float(r['inside_references']) >= 0.5 for r in ink])} | "
+                     f"{median('painting_likeness'):.3f} | {median('tone_emd_median'):.3f} | {median('edge_f1'):.3f} | "
+                     f"{median('contour_covered_each'):.3f} |")
+    return lines
+
+
 SHEET_SUBJECTS = ("bunny", "cow", "bone", "sphere-482", "cartoon-airplane", "airplane", "bamboo",
                   "meshes/scene_ink_grove.toml", "meshes/scene_ink_pair.toml", "meshes/scene_ink_still_life.toml")
 
@@ -110,6 +130,8 @@ def main(ref_dir: Path) -> None:
         if (RESULTS / run / "metrics.csv").exists():
             text += [f"## {title} (results/{run})", "", *summarise(run, ref_features), ""]
     text += ["## Turntables, 1024x768 (results/ink_look_turntable)", "", *turntable(), ""]
+    if (RESULTS / "ink_look_seeds").is_dir():
+        text += ["## The ink preset over seeds, 1024x768 (results/ink_look, results/ink_look_seeds)", "", *seeds(), ""]
     (RESULTS / "ink_look" / "targets.md").write_text("\n".join(text))
     sheet(ref_dir, RESULTS / "ink_look" / "sheet_vs_paintings.jpg")
     print("\n".join(text))
