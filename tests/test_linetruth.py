@@ -140,3 +140,65 @@ def test_where_parts_cross_is_kept_in_the_cache_by_the_mesh(tmp_path, monkeypatc
     moved = make_mesh("moved", mesh.vertices * np.float32(1.01), mesh.faces)
     lt._build_edge_table(moved, moved.content_hash())
     assert len(calls) == 2
+
+
+def _image_lines_per_pixel(face_id, depth, mesh, camera, *, crease_angle, pixel_angle, depth_jump=lt.DEPTH_JUMP):
+    """image_lines' rules (its docstring) pixel by pixel in float64: the vectorised version's check."""
+    table = lt.edge_table(mesh)
+    normals, to_eye = table.normals, camera.eye()[None, :] - table.centroids
+    towards = np.einsum("ij,ij->i", normals, to_eye)
+    facing = (towards > 0).tolist()
+    nz = np.clip(np.abs(towards) / np.linalg.norm(to_eye, axis=1), 0.1, 1.0)
+    tan = (np.sqrt(1.0 - nz * nz) / nz).tolist()
+    f0, f1, flipped = table.manifold_pairs
+    folds = set(f0[(np.take(towards > 0, f0) != np.take(towards > 0, f1)) ^ flipped].tolist())
+    folds |= set(f1[(np.take(towards > 0, f0) != np.take(towards > 0, f1)) ^ flipped].tolist())
+    adjacent = set(table.adjacent.tolist())
+    n_view, component = (normals @ camera.view()[:3, :3].T).tolist(), table.component.tolist()
+    limit, m = np.cos(np.radians(crease_angle)), len(mesh.faces)
+    ids, d = face_id.tolist(), depth.astype(np.float64).tolist()
+    height, width = face_id.shape
+    contour, crease = np.zeros(face_id.shape, bool), np.zeros(face_id.shape, bool)
+    for y in range(height):
+        for x in range(width):
+            fp = ids[y][x]
+            if fp < 0:
+                continue
+            dp = d[y][x]
+            slope = 2.0 * dp * pixel_angle * tan[fp]
+            for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                qy, qx = y + dy, x + dx
+                if not (0 <= qy < height and 0 <= qx < width):
+                    continue
+                fq = ids[qy][qx]
+                if fq < 0 or d[qy][qx] > dp * (1 + depth_jump) + slope:
+                    contour[y, x] = True
+                    continue
+                if abs(d[qy][qx] - dp) > dp * depth_jump + slope or fq == fp:
+                    continue
+                hidden_fold = fp in folds and min(fp, fq) * m + max(fp, fq) not in adjacent
+                if facing[fp] and (not facing[fq] or hidden_fold):
+                    contour[y, x] = True
+                if dy + dx == 1 and (np.dot(n_view[fp], n_view[fq]) < limit or component[fp] != component[fq]):
+                    crease[y, x] = True
+    return contour, crease & ~contour
+
+
+@pytest.mark.parametrize("name, camera", [("bunny", Camera()), ("cow", Camera(yaw=100.0, pitch=29.0)),
+                                          ("cartoon-airplane", Camera(yaw=-40.0, pitch=40.0)),
+                                          ("bamboo", Camera(distance=0.9))])
+def test_image_lines_follow_their_rules_pixel_by_pixel(gl, small_renderer, name, camera):
+    # The vectorised line truth (float32 depth arithmetic, four shifted views, face rules on
+    # face changes alone) marks exactly the pixels its rules, applied one pixel at a time in
+    # float64, mark; tolerance: 0.2% of the line pixels, for depth comparisons that fall within
+    # float32 rounding of their threshold.
+    mesh = get_mesh(name)
+    gpu = small_renderer.upload(mesh)
+    gb = small_renderer.gbuffer(gpu, camera)
+    gpu.release()
+    kw = dict(crease_angle=60.0, pixel_angle=camera.pixel_angle(small_renderer.height))
+    fast = lt.image_lines(gb.face_id, gb.depth, mesh, camera, **kw)
+    contour, crease = _image_lines_per_pixel(gb.face_id, gb.depth, mesh, camera, **kw)
+    assert contour.sum() > 50
+    for got, want in ((fast.contour, contour), (fast.crease, crease)):
+        assert (got != want).sum() <= 0.002 * max(want.sum(), 1), (name, int((got != want).sum()), int(want.sum()))

@@ -234,7 +234,8 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     table = edge_table(mesh)
     normals = table.normals
     view = camera.view()
-    n_view = normals @ view[:3, :3].T
+    # Columns of the view-space normals: three 1-D gathers per pixel pair cost a third of (N, 3) rows'.
+    nx, ny, nz = (np.ascontiguousarray(c) for c in (normals @ view[:3, :3].T).T)
     to_eye = camera.eye()[None, :] - table.centroids
     towards = np.einsum("ij,ij->i", normals, to_eye)
     facing = towards > 0
@@ -242,42 +243,49 @@ def image_lines(face_id: np.ndarray, depth: np.ndarray, mesh: Mesh, camera: Came
     cos_view = np.abs(towards) / np.maximum(vector_lengths(to_eye), 1e-30)
     # Per face, then gathered per pixel: a face spans many pixels (the same values, 8 ms less).
     nz_face = np.clip(cos_view, 0.1, 1.0)
-    sin_face = np.sqrt(1.0 - nz_face * nz_face)
+    slope_face = (2.0 * pixel_angle * np.sqrt(1.0 - nz_face * nz_face) / nz_face).astype(np.float32)
 
     full = face_id.shape
     box = bounding_slices(face_id >= 0, 1)  # lines lie on the object; its neighbours are in the box
     face_id, depth = face_id[box], depth[box]
     on = face_id >= 0
-    f = np.where(on, face_id, 0)
-    d = np.where(on, depth, 0.0).astype(np.float64)  # off-object pixels are excluded by `on`
-    slope = 2.0 * d * pixel_angle * sin_face[f] / nz_face[f]
-    far_beyond, near_within = d * (1 + depth_jump) + slope, d * depth_jump + slope  # per p, for all four q
+    # float32 like the depth buffer the values come from; int32 ids: half the bytes per pass.
+    f = np.where(on, face_id, 0).astype(np.int32)
+    d = np.where(on, depth, 0).astype(np.float32)  # off-object pixels are excluded by `on`
+    near_within = d * np.float32(depth_jump) + d * slope_face[f]  # per p, for all four q
+    far_beyond = near_within + d
     cos_limit = np.cos(np.radians(crease_angle))
     contour = np.zeros(on.shape, bool)
     crease = np.zeros(on.shape, bool)
     for axis in (0, 1):
-        for shift in (1, -1):
-            # p and its neighbour q as two views of the box; a q beyond the frame (the frame
-            # border is no contour) is simply never paired.
-            p_at, q_at = _pair_slices(on.ndim, axis, shift)
-            p_on, p_f, p_d = on[p_at], f[p_at], d[p_at]
-            q_on, q_f, q_d = on[q_at], f[q_at], d[q_at]
-            far = q_on & (q_d > far_beyond[p_at])
-            continuous = q_on & ~far & (np.abs(q_d - p_d) <= near_within[p_at])
+        # p and its neighbour q as two views of the box; a q beyond the frame (the frame border
+        # is no contour) is simply never paired. The depth step and the face change of a pair
+        # are the same seen from either side: computed once for both shifts.
+        lo, hi = _pair_slices(on.ndim, axis, 1)
+        step = np.abs(d[hi] - d[lo])
+        change = on[lo] & on[hi] & (f[lo] != f[hi])
+        for p_at, q_at in ((lo, hi), (hi, lo)):
+            p_on, p_f = on[p_at], f[p_at]
+            q_on, q_f = on[q_at], f[q_at]
+            far = q_on & (d[q_at] > far_beyond[p_at])
             contour[p_at] |= p_on & (~q_on | far)
             # Face changes on a continuous surface are few (a face spans many pixels): the face
             # rules below run on those pixels alone.
-            at = np.flatnonzero(p_on & continuous & (q_f != p_f))
-            fp, fq = p_f.ravel()[at], q_f.ravel()[at]
+            continuous = step <= near_within[p_at]
+            continuous &= change
+            continuous &= ~far
+            at = np.flatnonzero(continuous)
+            fp, fq = p_f.ravel()[at].astype(np.intp), q_f.ravel()[at].astype(np.intp)
             # A fold: the surface turns away between p and q. Either q's face is seen from behind,
             # or the back-facing faces between them cover no pixel (q's face is no neighbour of
             # p's, and p's face borders a back-facing one).
-            turned = facing[fp] & (facing[fp] != facing[fq])
-            maybe = facing[fp] & ~turned & folds[fp]
+            front = facing[fp]
+            turned = front & ~facing[fq]
+            maybe = front & ~turned & folds[fp]
             turned[maybe] = ~_adjacent(table.adjacent, fp[maybe], fq[maybe], len(facing))
             _mark(contour[p_at], at[turned])
-            if shift == 1:
-                bent = np.einsum("ij,ij->i", rows(n_view, fp), rows(n_view, fq)) < cos_limit
+            if p_at is lo:  # creases on one side only
+                bent = nx[fp] * nx[fq] + ny[fp] * ny[fq] + nz[fp] * nz[fq] < cos_limit
                 _mark(crease[p_at], at[bent | (table.component[fp] != table.component[fq])])
     # Where the box was cut by the growing margin rather than the frame, its edge pixels are
     # off the object: the frame-border rule (`inside`) only ever applies at the real frame.
