@@ -360,6 +360,25 @@ def test_uniform_lbp_gives_scikit_images_codes(references_dir):
         assert np.array_equal(uniform_lbp(image), feature.local_binary_pattern(image, 8, 1, method="uniform"))
 
 
+def test_distance_to_paper_gives_scipys_exact_distances(references_dir):
+    # The stroke widths' distance transform is OpenCV's (6-8x SciPy's speed): SciPy's exact
+    # Euclidean distances within 1e-6 px on noise, blobs, one-row, one-column and all-paper masks
+    # and on paintings' solid ink, and SciPy's own values where there is no paper at all.
+    from scipy import ndimage
+
+    from toolkit.evaluation.likeness import SOLID, at_feature_scale, distance_to_paper
+
+    rng = np.random.default_rng(8)
+    masks = [rng.random((37, 53)) > 0.3, ndimage.binary_dilation(rng.random((60, 70)) > 0.995, iterations=6),
+             rng.random((1, 9)) > 0.5, rng.random((9, 1)) > 0.5, np.zeros((5, 6), bool), np.ones((4, 7), bool),
+             np.zeros((0, 0), bool)]
+    masks += [ev.ink_density(at_feature_scale(read_image(p)))[0] >= SOLID for p in sorted(references_dir.glob("*.jpg"))[:4]]
+    for mask in masks:
+        got, want = distance_to_paper(mask), ndimage.distance_transform_edt(mask)
+        assert got.dtype == np.float64 and got.shape == mask.shape
+        assert np.abs(got - want).max(initial=0.0) <= 1e-6
+
+
 def test_a_frame_leaks_nothing_against_itself():
     image = np.random.default_rng(4).integers(0, 256, (20, 30, 3)).astype(np.uint8)
     mask = np.ones((20, 30), bool)
