@@ -258,7 +258,8 @@ def test_lightness_of_grey_and_single_channel_images_equals_that_of_rgb():
 
 def test_stroke_neighbour_counts_and_faceting_gradient_equal_scipy():
     # strokes' neighbour counts (cv2.filter2D on uint8) and faceting_index's Sobel gradient
-    # (cv2.Sobel) replaced SciPy's convolve and sobel: counts equal, faceting within 1e-12.
+    # (cv2.Sobel, float32) replaced SciPy's convolve and float64 sobel: counts equal, faceting
+    # within 1e-6 (float32 rounding of the grey values and gradients, on noise: the worst case).
     from scipy import ndimage
 
     rng = np.random.default_rng(2)
@@ -276,7 +277,7 @@ def test_stroke_neighbour_counts_and_faceting_gradient_equal_scipy():
     edge[1:] |= on[1:] & (face_id[:-1] >= 0) & (face_id[:-1] != face_id[1:])
     edge[:, 1:] |= on[:, 1:] & (face_id[:, :-1] >= 0) & (face_id[:, :-1] != face_id[:, 1:])
     expected = grad[edge].mean() / grad[on & ~edge].mean()
-    assert ev.faceting_index(image, face_id) == pytest.approx(expected, rel=1e-12)
+    assert ev.faceting_index(image, face_id) == pytest.approx(expected, rel=1e-6)
 
 
 def test_nearest_line_of_each_covered_contour_pixel_is_scipys_feature_transform():
@@ -362,8 +363,11 @@ def test_uniform_lbp_gives_scikit_images_codes(references_dir):
 
 def test_distance_to_paper_gives_scipys_exact_distances(references_dir):
     # The stroke widths' distance transform is OpenCV's (6-8x SciPy's speed): SciPy's exact
-    # Euclidean distances within 1e-6 px on noise, blobs, one-row, one-column and all-paper masks
-    # and on paintings' solid ink, and SciPy's own values where there is no paper at all.
+    # Euclidean distances bit for bit on noise, blobs, one-row, one-column and all-paper masks
+    # and on paintings' solid ink, with OpenCV on one thread (as on a pool thread, where it
+    # runs serially and its float32 values moved in their last bits) or several, and SciPy's
+    # own where there is no paper at all.
+    import cv2
     from scipy import ndimage
 
     from toolkit.evaluation.likeness import SOLID, at_feature_scale, distance_to_paper
@@ -373,10 +377,15 @@ def test_distance_to_paper_gives_scipys_exact_distances(references_dir):
              rng.random((1, 9)) > 0.5, rng.random((9, 1)) > 0.5, np.zeros((5, 6), bool), np.ones((4, 7), bool),
              np.zeros((0, 0), bool)]
     masks += [ev.ink_density(at_feature_scale(read_image(p)))[0] >= SOLID for p in sorted(references_dir.glob("*.jpg"))[:4]]
-    for mask in masks:
-        got, want = distance_to_paper(mask), ndimage.distance_transform_edt(mask)
-        assert got.dtype == np.float64 and got.shape == mask.shape
-        assert np.abs(got - want).max(initial=0.0) <= 1e-6
+    threads = cv2.getNumThreads()
+    try:
+        for count in (1, 2):
+            cv2.setNumThreads(count)
+            for mask in masks:
+                got, want = distance_to_paper(mask), ndimage.distance_transform_edt(mask)
+                assert got.dtype == np.float64 and np.array_equal(got, want)
+    finally:
+        cv2.setNumThreads(threads)
 
 
 def test_a_frame_leaks_nothing_against_itself():

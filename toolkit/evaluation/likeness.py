@@ -61,15 +61,19 @@ def style_features(density: np.ndarray, valid: np.ndarray, grey: np.ndarray) -> 
 
 
 def distance_to_paper(solid: np.ndarray) -> np.ndarray:
-    """(H, W) float64: each solid pixel's Euclidean distance to the nearest pixel that is not.
-    OpenCV's exact transform (Felzenszwalb and Huttenlocher's, float32: SciPy's
-    distance_transform_edt within 1e-6, 6-8x faster); SciPy's where no pixel is paper, for which
-    OpenCV returns 2^64."""
+    """(H, W) float64: each solid pixel's Euclidean distance to the nearest pixel that is not,
+    SciPy's distance_transform_edt's values exactly. By OpenCV's exact transform (Felzenszwalb
+    and Huttenlocher's; 6-8x faster), whose float32 result is within 1e-6 px of sqrt(dx^2 + dy^2)
+    but moves in its last bits with OpenCV's thread count (a pool thread runs it serially):
+    snapped to the integer squared distance it approximates, then its float64 root, as SciPy's.
+    Exact while d^2's rounding stays below 0.5 (distances under ~2,000 px; the features' images
+    are at most FEATURE_SIDE). SciPy's own where no pixel is paper (OpenCV returns 2^64 there)."""
     import cv2
 
     if solid.all():  # empty too
         return ndimage.distance_transform_edt(solid)
-    return cv2.distanceTransform(np.ascontiguousarray(solid).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
+    near = cv2.distanceTransform(np.ascontiguousarray(solid).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return np.sqrt(np.rint(np.square(near, dtype=np.float64)))
 
 
 def _width_variation(width: np.ndarray, skeleton: np.ndarray, *, window: int = 7) -> float:

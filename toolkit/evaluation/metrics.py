@@ -472,9 +472,10 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     box = bounding_slices(on, 2)  # the Sobel gradient of a counted pixel reads 1 px around it
     import cv2
 
-    g, face_id, on = grey(image[box]), face_id[box], on[box]
-    # OpenCV's Sobel: SciPy's kernels and border ('reflect'), float64, within 1e-15, half the time
-    gx, gy = (cv2.Sobel(g, cv2.CV_64F, dx, 1 - dx, ksize=3, borderType=cv2.BORDER_REFLECT) for dx in (0, 1))
+    g, face_id, on = grey32(image[box]), face_id[box], on[box]
+    # OpenCV's Sobel: SciPy's kernels and border ('reflect'); in float32, the index within 1e-7
+    # of float64's (tested), a third less time
+    gx, gy = (cv2.Sobel(g, cv2.CV_32F, dx, 1 - dx, ksize=3, borderType=cv2.BORDER_REFLECT) for dx in (0, 1))
     edge = np.zeros(on.shape, bool)
     # A pixel whose upper or left neighbour (in the frame) lies on another face.
     edge[1:] |= on[1:] & (face_id[:-1] >= 0) & (face_id[:-1] != face_id[1:])
@@ -483,7 +484,8 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     if not edge.any() or not inner.any():
         return 1.0
     # The magnitude only where it is averaged (the same values: hypot of the whole box was 40% of the call)
-    return float(np.hypot(gx[edge], gy[edge]).mean() / max(np.hypot(gx[inner], gy[inner]).mean(), 1e-9))
+    return float(np.hypot(gx[edge], gy[edge]).mean(dtype=np.float64)
+                 / max(np.hypot(gx[inner], gy[inner]).mean(dtype=np.float64), 1e-9))
 
 
 def back_face_leak(image: np.ndarray, front_only: np.ndarray, *, mask: np.ndarray, tolerance: float = 8 / 255) -> float:
@@ -537,3 +539,17 @@ def grey(image: np.ndarray) -> np.ndarray:
     """Luminance (H, W) in [0, 1] of a grey or RGB image."""
     f = as_float(image)
     return color.rgb2gray(f) if f.ndim == 3 else f
+
+
+def grey32(image: np.ndarray) -> np.ndarray:
+    """grey() in float32 (scikit-image's rgb2gray weights): for gradients, where float64 buys
+    nothing. Channel by channel, not a BLAS product, whose last bits may follow its threads."""
+    image = np.asarray(image)
+    scale = np.float32(1 / 255) if image.dtype == np.uint8 else np.float32(1)
+    if image.ndim == 2:
+        return image.astype(np.float32) * scale
+    r, g, b = (image[..., k].astype(np.float32) for k in range(3))
+    return (r * _GREY_FROM_RGB[0] + g * _GREY_FROM_RGB[1] + b * _GREY_FROM_RGB[2]) * scale
+
+
+_GREY_FROM_RGB = np.array([0.2125, 0.7154, 0.0721], np.float32)  # skimage.color.rgb2gray's
