@@ -5,11 +5,12 @@ Per round and version: start-up (`sumie render sphere-482`, faithful and ink, an
 preset on two large meshes, against a bare moderngl process), frame ms (`bench_meshes`,
 1024x768) of faithful, full and ink on the bunny, bamboo and the 855k airplane, the metric total
 of one 1024x768 bunny render, and the CPU parts (process CPU ms of the ink preset's stroke
-geometry and of a frame's tone features). Reported: each version's medians and the median of
-the rounds' head/base ratios.
+geometry, of a frame's tone features, line truth and faceting index). Reported: each version's
+medians and the median of the rounds' head/base ratios.
 
 Usage: .venv/bin/python scripts/ab_speed.py BASE_COMMIT [--rounds 5] [--out results/performance/same_vm]
-       [--parts-only]  (the CPU parts alone: the ink preset's stroke geometry, a frame's tone features)
+       [--parts-only]  (the CPU parts alone: the ink preset's stroke geometry, a frame's tone features,
+                        line truth and faceting index)
        [--startup-only]  (start-up alone: each process STARTS times a round, their medians' ratios)
        [--host-only]  (frames at 64x48, where a frame costs its host work: uniforms, footprint,
                        draw calls; what sets the frame rate on a GPU)
@@ -84,7 +85,8 @@ print("RESULT " + json.dumps(out))"""
 HOST = frames_code(("sphere-482", "bunny", "sphere-58082"), 64, 48, frames=30, warmup=3, label=" at 64x48")
 
 # The CPU parts alone, in process CPU seconds (median of 9 calls): the ink preset's stroke
-# geometry per mesh (and its edge graph's one build) and a bunny frame's tone features, whose
+# geometry per mesh (and its edge graph's one build), a bunny frame's tone features, and the
+# metric call's line truth and faceting index on three meshes, whose
 # changes a frame's or the metric call's wall time (GL and the VM's noise) can hide.
 PARTS = FRONT_END + f"""import json, statistics, time
 import numpy as np
@@ -112,6 +114,15 @@ bunny = renderer.upload(get_mesh("bunny"))
 for label, style in (("faithful", Style()), ("ink", ink)):
     image = renderer.render(bunny, style, Camera())
     out[f"bunny {{label}} tone features CPU"] = cpu_ms(lambda: describe_tone(image))
+from toolkit.evaluation import metrics as ev
+from toolkit.evaluation.linetruth import image_lines
+for name in ("bunny", "bamboo", "sphere-482"):  # the metric call's CPU steps of a 1024x768 view
+    gpu, camera = renderer.upload(get_mesh(name)), Camera()
+    truth = renderer.gbuffer(gpu, camera)
+    out[f"{{name}} line truth CPU"] = cpu_ms(lambda: image_lines(truth.face_id, truth.depth, gpu.mesh, camera,
+                                                               crease_angle=60.0, pixel_angle=camera.pixel_angle(768)))
+    image = renderer.render(gpu, Style(), camera)
+    out[f"{{name}} faceting CPU"] = cpu_ms(lambda: ev.faceting_index(image, truth.face_id, region=truth.facing))
 print("RESULT " + json.dumps(out))"""
 METRICS = FRONT_END + f"""import json, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
@@ -218,7 +229,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "performance" / "same_vm")
     only = parser.add_mutually_exclusive_group()
     only.add_argument("--parts-only", action="store_const", const="parts", dest="only",
-                      help="only the CPU parts (stroke geometry, tone features)")
+                      help="only the CPU parts (stroke geometry, tone features, line truth, faceting)")
     only.add_argument("--startup-only", action="store_const", const="startup", dest="only",
                       help=f"only start-up, each process {STARTS} times a round")
     only.add_argument("--host-only", action="store_const", const="host", dest="only",
