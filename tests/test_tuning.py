@@ -23,6 +23,25 @@ def _tune(out: Path, trials: int, *extra: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, check=False)
 
 
+def _ink_sketch(folder: Path) -> Path:
+    """A small synthetic ink drawing (dark strokes of several widths on light paper): a painting
+    for the tests whose subject is the command's input handling, not the likeness (so they run
+    where ../shared/references is absent, as in a clone placed anywhere)."""
+    import cv2
+    import numpy as np
+
+    from toolkit.images import write_png
+
+    rng = np.random.default_rng(3)
+    image = np.full((300, 400), 236, np.uint8)
+    for width in (2, 4, 7, 12):
+        a, b = rng.integers(20, (380, 280), 2), rng.integers(20, (380, 280), 2)
+        cv2.line(image, tuple(map(int, a)), tuple(map(int, b)), int(rng.integers(10, 90)), width)
+    path = folder / "sketch.png"
+    write_png(path, np.repeat(image[..., None], 3, axis=2))
+    return path
+
+
 def _trials(out: Path) -> list[dict]:
     with (out / "trials.csv").open() as f:
         return list(csv.DictReader(f))
@@ -82,7 +101,7 @@ def test_an_interrupted_tune_resumes_where_it_stopped(tuned, tmp_path):
     (["--width", "256"], "must be >= 512"),
 ])
 def test_bad_tune_input_is_one_line(tmp_path, args, message):
-    base = ["--reference", str(PAINTING)] if "--reference" not in args else []
+    base = ["--reference", str(_ink_sketch(tmp_path))] if "--reference" not in args else []
     proc = subprocess.run([sys.executable, "-m", "toolkit", "tune", "sphere-482", "--trials", "2", "--out",
                            str(tmp_path / "o"), *base, *args], capture_output=True, text=True, check=False)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
@@ -97,8 +116,8 @@ def test_a_folder_of_other_settings_is_refused(tuned):
 def test_a_scene_can_be_tuned(tmp_path):
     scene = Path(__file__).resolve().parents[1] / "meshes" / "scene_bamboo_bunnies.toml"
     out = tmp_path / "scene"
-    proc = subprocess.run([sys.executable, "-m", "toolkit", "tune", str(scene), "--reference", str(PAINTING),
-                           "--trials", "2", "--out", str(out), "--quiet", *SMALL], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-m", "toolkit", "tune", str(scene), "--reference",
+                           str(_ink_sketch(tmp_path)), "--trials", "2", "--out", str(out), "--quiet", *SMALL], capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 0, proc.stderr
     assert len(_trials(out)) == 2 and load_experiment(out / "best.toml").parts[0].meshes == (str(scene),)
