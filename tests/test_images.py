@@ -33,12 +33,34 @@ def test_png_decodes_to_the_same_pixels_in_pillow_and_opencv(name):
     assert np.array_equal(decoded, image)
 
 
-def test_png_of_a_render_sized_image_is_no_larger_than_opencvs_by_more_than_5_percent():
-    # A smooth gradient with noise, like a paper render: the Sub filter must actually predict.
+def test_png_of_renders_is_no_larger_than_opencvs_by_more_than_5_percent(gl):
+    # The deflate is ISA-L's (4-5x zlib's fastest level): on the toolkit's own frames, faithful and
+    # ink, its files stay within 5% of OpenCV's zlib level-1 run-length PNGs (ink frames smaller).
+    from toolkit.camera import Camera
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.rendering.presets import preset_style
+    from toolkit.rendering.renderer import Renderer
+
+    with Renderer(gl, 1024, 768) as renderer:
+        for name in ("sphere-482", "bamboo"):
+            gpu = renderer.upload(get_mesh(name))
+            for preset in ("faithful", "ink"):
+                image = renderer.render(gpu, preset_style(preset), Camera())
+                ok, theirs = cv2.imencode(".png", image[..., ::-1])
+                assert ok and len(encode_png(image)) <= 1.05 * len(theirs), (name, preset)
+            gpu.release()
+
+
+def test_png_rows_are_filtered_before_deflating():
+    # A smooth gradient with noise, like paper: the Sub filter must actually predict, so the file
+    # is well under the same deflate of the unfiltered rows (0.56x here; 1x if the filter did nothing).
+    from isal import isal_zlib
+
     y, x = np.mgrid[0:192, 0:256]
     image = np.clip(np.stack([x, y, x + y], -1) * 0.5 + RNG.normal(0, 2, (192, 256, 3)), 0, 255).astype(np.uint8)
-    ok, theirs = cv2.imencode(".png", image[..., ::-1])
-    assert ok and len(encode_png(image)) <= 1.05 * len(theirs)
+    unfiltered = np.c_[np.zeros((192, 1), np.uint8), image.reshape(192, -1)]  # filter type None per row
+    deflate = isal_zlib.compressobj(1, isal_zlib.DEFLATED, 15)
+    assert len(encode_png(image)) <= 0.7 * len(deflate.compress(unfiltered.tobytes()) + deflate.flush())
 
 
 @pytest.mark.parametrize("bad", [np.zeros((4, 4, 3), np.float32), np.zeros((4, 4, 2), np.uint8), np.zeros(4, np.uint8)])

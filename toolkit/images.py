@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import struct
 import warnings
-import zlib
 from pathlib import Path
 
 import numpy as np
+from isal import isal_zlib  # ISA-L's deflate (zlib's format): 4-5x zlib 1.2's fastest level, files no larger
 
 from toolkit.errors import ToolkitError
 from toolkit.files import atomic_path
@@ -43,8 +43,8 @@ def check_output(path: str | Path) -> Path:
 
 
 def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of a uint8 grey (H, W), RGB or RGBA image: rows with the Sub filter, deflated
-    run-length at level 1 (PNG 1.2 spec, sections 9-11). By hand, not by cv2 or Pillow: importing
+    """PNG bytes of a uint8 grey (H, W), RGB or RGBA image: rows with the Sub filter, deflated by
+    ISA-L at its level 1 (PNG 1.2 spec, sections 9-11). By hand, not by cv2 or Pillow: importing
     cv2 costs a tenth of a render's start-up, and Pillow's adaptive filter encodes 3x slower;
     the files are the size of OpenCV's."""
     if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (3, 4)):
@@ -63,15 +63,17 @@ def encode_png(image: np.ndarray) -> bytes:
 
 
 PARALLEL_FROM = 1 << 20  # bytes from which the two halves of a PNG's data are deflated at once
+LEVEL = 1  # ISA-L's levels are 0-3: 1 gives zlib's level-1 run-length sizes or smaller, 4-5x faster
 
 
 def _zlib_stream(data: np.ndarray) -> bytes:
-    """One zlib stream (RFC 1950) of `data`: run-length deflate at level 1, its two halves
-    compressed at the same time on two threads when large (zlib releases the GIL; 14 -> 8 ms
-    for a 1024x768 frame). By hand because zlib's module deflates on one thread: the first half
-    ends on a byte boundary (a sync flush), so the halves concatenate into one deflate stream."""
+    """One zlib stream (RFC 1950) of `data`, deflated by ISA-L, its two halves compressed at the
+    same time on two threads when large (it releases the GIL; 7.6 -> 5.3 ms for an ink frame at
+    1024x768, 38 ms by zlib's run-length level 1 on one thread). By hand because the module
+    deflates on one thread: the first half ends on a byte boundary (a sync flush), so the halves
+    concatenate into one deflate stream."""
     if len(data) < PARALLEL_FROM:
-        deflate = zlib.compressobj(1, zlib.DEFLATED, 15, 8, zlib.Z_RLE)
+        deflate = isal_zlib.compressobj(LEVEL, isal_zlib.DEFLATED, 15)
         return deflate.compress(data) + deflate.flush()
     import threading
 
@@ -79,21 +81,21 @@ def _zlib_stream(data: np.ndarray) -> bytes:
     first: list[bytes] = []
 
     def deflate_first() -> None:
-        raw = zlib.compressobj(1, zlib.DEFLATED, -15, 8, zlib.Z_RLE)  # raw deflate: no header, no checksum
-        first.append(raw.compress(data[:half]) + raw.flush(zlib.Z_SYNC_FLUSH))
+        raw = isal_zlib.compressobj(LEVEL, isal_zlib.DEFLATED, -15)  # raw deflate: no header, no checksum
+        first.append(raw.compress(data[:half]) + raw.flush(isal_zlib.Z_SYNC_FLUSH))
 
     worker = threading.Thread(target=deflate_first)
     worker.start()
-    raw = zlib.compressobj(1, zlib.DEFLATED, -15, 8, zlib.Z_RLE)
+    raw = isal_zlib.compressobj(LEVEL, isal_zlib.DEFLATED, -15)
     second = raw.compress(data[half:]) + raw.flush()
     worker.join()
-    # Header 0x78 0x01: deflate, 32K window, fastest level, (0x7801 % 31 == 0); Adler-32 of all the data.
-    return b"\x78\x01" + first[0] + second + struct.pack(">I", zlib.adler32(data))
+    # Header 0x78 0x01: deflate, 32K window, the fastest level's flag, (0x7801 % 31 == 0); Adler-32 of all the data.
+    return b"\x78\x01" + first[0] + second + struct.pack(">I", isal_zlib.adler32(data))
 
 
 def _chunk(kind: bytes, body: bytes) -> bytes:
     """One PNG chunk: length, type, body, CRC-32 of type and body."""
-    return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+    return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", isal_zlib.crc32(kind + body))
 
 
 def write_png(path: str | Path, image: np.ndarray) -> None:
