@@ -151,8 +151,8 @@ def _image_lines_per_pixel(face_id, depth, mesh, camera, *, crease_angle, pixel_
     nz = np.clip(np.abs(towards) / np.linalg.norm(to_eye, axis=1), 0.1, 1.0)
     tan = (np.sqrt(1.0 - nz * nz) / nz).tolist()
     f0, f1, flipped = table.manifold_pairs
-    folds = set(f0[(np.take(towards > 0, f0) != np.take(towards > 0, f1)) ^ flipped].tolist())
-    folds |= set(f1[(np.take(towards > 0, f0) != np.take(towards > 0, f1)) ^ flipped].tolist())
+    turn = ((towards[f0] > 0) != (towards[f1] > 0)) ^ flipped  # edges whose two faces turn apart
+    folds = set(f0[turn].tolist()) | set(f1[turn].tolist())
     adjacent = set(table.adjacent.tolist())
     n_view, component = (normals @ camera.view()[:3, :3].T).tolist(), table.component.tolist()
     limit, m = np.cos(np.radians(crease_angle)), len(mesh.faces)

@@ -46,7 +46,7 @@ def encode_png(image: np.ndarray) -> bytes:
     """PNG bytes of a uint8 grey (H, W), RGB or RGBA image: rows with the Sub filter, deflated by
     ISA-L at its level 1 (PNG 1.2 spec, sections 9-11). By hand, not by cv2 or Pillow: importing
     cv2 costs a tenth of a render's start-up, and Pillow's adaptive filter encodes 3x slower;
-    the files are the size of OpenCV's."""
+    the files are within a few percent of OpenCV's (tested on renders: 5%)."""
     if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (3, 4)):
         raise ValueError(f"PNG needs uint8 grey, RGB or RGBA, got {image.dtype} {image.shape}")
     height, width = image.shape[:2]

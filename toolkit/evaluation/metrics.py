@@ -472,9 +472,9 @@ def faceting_index(image: np.ndarray, face_id: np.ndarray, *, region: np.ndarray
     box = bounding_slices(on, 2)  # the Sobel gradient of a counted pixel reads 1 px around it
     import cv2
 
-    g, face_id, on = grey32(image[box]), face_id[box], on[box]
-    # OpenCV's Sobel: SciPy's kernels and border ('reflect'); in float32, the index within 1e-7
-    # of float64's (tested), a third less time
+    g, face_id, on = grey(image[box]).astype(np.float32), face_id[box], on[box]
+    # OpenCV's Sobel: SciPy's kernels and border ('reflect'); in float32, where float64 buys
+    # nothing: the index within 1e-6 of float64's on noise (tested), 5e-8 on renders
     gx, gy = (cv2.Sobel(g, cv2.CV_32F, dx, 1 - dx, ksize=3, borderType=cv2.BORDER_REFLECT) for dx in (0, 1))
     edge = np.zeros(on.shape, bool)
     # A pixel whose upper or left neighbour (in the frame) lies on another face.
@@ -540,16 +540,3 @@ def grey(image: np.ndarray) -> np.ndarray:
     f = as_float(image)
     return color.rgb2gray(f) if f.ndim == 3 else f
 
-
-def grey32(image: np.ndarray) -> np.ndarray:
-    """grey() in float32 (scikit-image's rgb2gray weights): for gradients, where float64 buys
-    nothing. Channel by channel, not a BLAS product, whose last bits may follow its threads."""
-    image = np.asarray(image)
-    scale = np.float32(1 / 255) if image.dtype == np.uint8 else np.float32(1)
-    if image.ndim == 2:
-        return image.astype(np.float32) * scale
-    r, g, b = (image[..., k].astype(np.float32) for k in range(3))
-    return (r * _GREY_FROM_RGB[0] + g * _GREY_FROM_RGB[1] + b * _GREY_FROM_RGB[2]) * scale
-
-
-_GREY_FROM_RGB = np.array([0.2125, 0.7154, 0.0721], np.float32)  # skimage.color.rgb2gray's
