@@ -539,4 +539,3 @@ def grey(image: np.ndarray) -> np.ndarray:
     """Luminance (H, W) in [0, 1] of a grey or RGB image."""
     f = as_float(image)
     return color.rgb2gray(f) if f.ndim == 3 else f
-
