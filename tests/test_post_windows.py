@@ -53,11 +53,12 @@ def line_passes(post, mask: np.ndarray, radius: int):
     return tiles, tile
 
 
-@pytest.mark.parametrize("radius", [1, 3, 5])
-def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window(post, radius):
+@pytest.mark.parametrize("radius,density", [(1, 0.2), (3, 0.2), (5, 0.2), (1, 0.01), (3, 0.006)])
+def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window(post, radius, density):
     # Per pixel: among line pixels at dx in [-radius, radius] of its row, inside the frame, the
-    # smallest |dx| (the left one of two as near), 1e4 if none, and how many there are.
-    mask = np.random.default_rng(radius).random((H, W)) < 0.2
+    # smallest |dx| (the left one of two as near), 1e4 if none, and how many there are. The sparse
+    # masks leave tiles without a line, whose pixels skip the row search (dist_h.frag's loop bound).
+    mask = np.random.default_rng(radius).random((H, W)) < density
     line_passes(post, mask, radius)
     out = read(post.target("h"), 2)
     best, count = np.full((H, W), 1e4, np.float32), np.zeros((H, W), np.float32)
@@ -70,6 +71,8 @@ def test_dist_h_is_the_signed_offset_to_the_nearest_line_pixel_in_its_row_window
         best = np.where(hit & (abs(dx) < np.abs(best)), np.float32(dx), best)
     assert np.array_equal(out[..., 0], best) and np.array_equal(out[..., 1], count)
     assert (best == 1e4).any() and (best < 0).any() and (best > 0).any()  # every case is present
+    if density < 0.1:  # some pixels' windows meet no marked tile: the skipped search is tested
+        assert (~read_class(post, "lines")).any() and read_class(post, "lines").any()
 
 
 @pytest.mark.parametrize("radius,density", [(1, 0.004), (3, 0.01), (5, 0.01)])
