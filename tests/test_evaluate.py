@@ -439,6 +439,28 @@ def test_metrics_computed_on_the_objects_box_equal_the_whole_frame():
         assert got[key] == pytest.approx(wide[key], abs=1e-12), key
 
 
+def test_metrics_of_a_frame_with_nothing_to_crop_are_their_empty_values():
+    # A style that draws no line, a blank image or an object out of view leaves the masks that
+    # the metrics crop to empty: the crop is then the whole frame (an empty crop made OpenCV's
+    # filters and the stroke counts raise), and each metric gives its value for no ink.
+    from toolkit.evaluation import metrics as ev
+    from toolkit.evaluation.likeness import style_features
+    from toolkit.evaluation.references import describe_tone
+
+    blank = np.full((60, 80, 3), 235, np.uint8)
+    none = np.zeros((60, 80), bool)
+    paper = np.zeros((60, 80), np.float32)
+    assert ev.strokes(paper) == {"stroke_count": 0.0, "stroke_length_median": 0.0, "stroke_length_mean": 0.0,
+                                 "endpoints_per_100px": 0.0, "junctions_per_100px": 0.0, "skeleton_px": 0.0}
+    assert not ev.drawn_lines(paper + 0.9, mask=none).any()
+    assert ev.shading_fidelity(blank, blank // 2, mask=none) == {"ssim": 1.0, "psnr_db": 100.0}
+    assert ev.faceting_index(blank, np.full((60, 80), -1)) == 1.0
+    features = style_features(paper, ~none, ev.grey(blank))
+    assert {k: features[k] for k in ("coverage", "stroke_width_median", "width_variation", "edge_softness")} == {
+        "coverage": 0.0, "stroke_width_median": 0.0, "width_variation": 0.0, "edge_softness": 0.0}
+    assert describe_tone(blank)[0]["features"]["edge_softness"] == 0.0
+
+
 def test_within_a_radius_is_the_distance_transform_thresholded():
     # edge_accuracy's dilation by a disc must pick exactly the pixels the distance transform did.
     from toolkit.evaluation import metrics as ev

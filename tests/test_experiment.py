@@ -58,6 +58,20 @@ def test_tiny_config_runs_end_to_end(tiny, tmp_path):
     assert all(0.0 <= float(r["edge_f1"]) <= 1.0 for r in rows)
 
 
+def test_a_style_without_lines_runs_to_its_metrics(tmp_path):
+    # Outlines off in the faithful style: the lines-only render holds no ink, so the stroke and
+    # edge metrics see nothing (this raised IndexError out of the stroke counts, ending the run).
+    path = tmp_path / "nolines.toml"
+    path.write_text('name = "nolines"\npreset = "faithful"\nmeshes = ["sphere-482"]\nrecipes = ["none"]\n'
+                    "[render]\nwidth = 128\nheight = 96\nframes = 1\n"
+                    "[style]\nunlit_outline = 0.0\nlit_outline = 0.0\n")
+    out = tmp_path / "out"
+    run_experiment(load_experiment(path), out, quiet=True)
+    (row,) = _rows(out)
+    assert float(row["stroke_count"]) == 0.0 and float(row["edge_recall"]) == 0.0
+    assert float(row["skeleton_px"]) == 0.0 and 0.0 <= float(row["ssim"]) <= 1.0
+
+
 def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
     experiment = load_experiment(tiny)
     whole, parts = tmp_path / "whole", tmp_path / "parts"

@@ -87,10 +87,11 @@ _Y_FROM_RGB = np.array([0.212671, 0.715160, 0.072169], np.float32)  # scikit-ima
 def bounding_slices(mask: np.ndarray, margin: int) -> tuple[slice, slice]:
     """Row and column slices of `mask`'s bounding box grown by `margin` pixels (clipped to the
     image): metrics whose every input lies in it give the same values on the crop, at the cost
-    of the crop (the object covers a third of a default frame)."""
+    of the crop (the object covers a third of a default frame). The whole image where `mask` is
+    empty: no box then holds what a metric reads, and filters fail on an empty crop."""
     rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
     if not len(rows):
-        return slice(0, 0), slice(0, 0)
+        return slice(None), slice(None)
     return (slice(max(rows[0] - margin, 0), rows[-1] + margin + 1),
             slice(max(cols[0] - margin, 0), cols[-1] + margin + 1))
 
