@@ -183,15 +183,17 @@ def test_edge_graph_normals_and_centroids_equal_their_definitions_exactly():
                               n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30))
 
 
-def test_dense_strokes_are_tessellated_every_half_pixel_on_the_same_outline():
+def test_dense_strokes_are_tessellated_every_min_step_on_the_same_outline():
     # The 855k airplane's contour points lie 0.05 px apart: 87k stroke triangles (path.frag 42 ms
-    # a frame) for the pixels that 9k cover. Points under MIN_STEP_PX along a stroke are skipped.
-    from toolkit.rendering.paths import MIN_STEP_PX, VERTEX_FLOATS, _spaced, _triangles
+    # a frame) for the pixels that 8k cover. Points closer than the step along a stroke are
+    # skipped: 2 px at 768 rows, the same share of a smaller frame down to half a pixel.
+    from toolkit.rendering.paths import VERTEX_FLOATS, _spaced, _triangles, tessellation_step
 
     s = np.array([0.0, 0.1, 0.3, 0.55, 0.6, 1.2, 1.25, 0.0, 0.2])  # two polylines
     first = np.array([1, 0, 0, 0, 0, 0, 0, 1, 0], bool)
     assert _spaced(s, first, 0.5).tolist() == [0, 3, 5, 6, 7, 8]  # ends, and one per half pixel
-    dense, sparse = _triangles(_circle(50.0, 0.05), 0.0, 1.0), _triangles(_circle(50.0, MIN_STEP_PX), 0.0, 1.0)
+    assert [tessellation_step(scale) for scale in (0.125, 0.5, 1.0, 2.8)] == [0.5, 1.0, 2.0, 2.0]
+    dense, sparse = _triangles(_circle(50.0, 0.05), 0.0, 1.0), _triangles(_circle(50.0, tessellation_step(1.0)), 0.0, 1.0)
     assert len(dense[0]) <= 1.05 * len(sparse[0]) and len(dense[0]) < len(_circle(50.0, 0.05).line) / 4
     for vertices, _ in (dense, sparse):
         v = vertices.reshape(-1, 2, VERTEX_FLOATS)

@@ -21,7 +21,8 @@ from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
 
 VERTEX_FLOATS = 10       # pos_px 2, centre_px 2, depth, across, u, t, width, ink
-MIN_STEP_PX = 0.5        # points of a stroke closer than this along it are not tessellated
+STEP_PX = 2.0            # points of a stroke closer than this along it (at REFERENCE_ROWS,
+MIN_STEP_PX = 0.5        # scaled with the frame, at least MIN_STEP_PX) are not tessellated
 
 
 @dataclass(frozen=True)
@@ -242,12 +243,23 @@ def _thin_strokes(thin: ThinParts, to_eye: np.ndarray, to_clip: np.ndarray, size
     return lines.take(index, np.unique(line[index], return_inverse=True)[1].reshape(-1))
 
 
+def tessellation_step(scale: float) -> float:
+    """The arc length in px between a stroke's tessellated points in a frame of `scale` x
+    REFERENCE_ROWS: STEP_PX at REFERENCE_ROWS, the same share of the drawing in a smaller frame,
+    down to MIN_STEP_PX (a 128 x 96 frame's bamboo leaves curve within a few pixels), and no
+    more than STEP_PX in a larger one (measured at 1024 x 768 only)."""
+    return min(STEP_PX, max(MIN_STEP_PX, STEP_PX * scale))
+
+
 def _spaced(s: np.ndarray, first: np.ndarray, step: float) -> np.ndarray:
     """Indices of the points to tessellate: each polyline's ends and the first point in each
     further `step` px of arc length `s`. A dense mesh's contour has points 0.05 px apart (the
-    855k airplane: 92% of its segments under half a pixel), whose triangles cost the rasteriser
-    (path.frag 42 -> 13 ms a frame) and draw the same outline; only the brush's bristles land
-    elsewhere (0.04-0.2% of a 1024x768 frame's pixels move by more than 8 levels)."""
+    855k airplane: 92% of its segments under half a pixel), whose sliver triangles cost the
+    rasteriser more than their pixels (half-pixel steps: path.frag 42 -> 13 ms a frame; 2 px
+    steps: the ink frame 0.93x on the bunny, 0.89x on bamboo) and draw the same outline: a 2 px chord
+    strays from a curve of radius 10 px by 0.05 px. Only the brush's bristles land elsewhere:
+    against half-pixel steps, 0.3-0.7% of a 1024x768 ink frame's pixels move by more than 8
+    levels (scripts/probe_stroke_step.py)."""
     last = np.r_[first[1:], True]
     bucket = np.floor(s / step)
     new = np.r_[True, bucket[1:] != bucket[:-1]]
@@ -260,7 +272,7 @@ def _triangles(lines: Polylines, taper: float, scale: float) -> tuple[np.ndarray
     repeats, position along the stroke, width and ink (VERTEX_FLOATS). Indexed, not six copies
     a segment: a third of the floats to build and upload."""
     s, length = _arc_length(lines.points, lines.line)
-    kept = _spaced(s, _starts(lines.line), MIN_STEP_PX)
+    kept = _spaced(s, _starts(lines.line), tessellation_step(scale))
     lines, s, length = lines.take(kept, lines.line[kept]), s[kept], length[kept]
     p, line = lines.points, lines.line
     t = s / np.maximum(length, 1e-9)
