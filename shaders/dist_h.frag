@@ -23,7 +23,7 @@ void main() {
     // The row window only where a line is near (elsewhere it holds no line pixel: best 1e4, count
     // 0), by the loop's bound, not an `if`: llvmpipe runs an `if`'s body for all lanes even when
     // none takes it, but runs a loop's body once and then only while a lane is still in the loop,
-    // so a vector of pixels far from lines reads 1 texel, not 2 radius + 1 (9.3 -> 5.9 ms a bunny frame).
+    // so a vector of pixels far from lines reads 1 texel, not 2 radius + 1 (9.0 -> 5.3 ms a bunny frame).
     int reach = near > 0.5 ? radius : -1;
     float best = 1e4;
     float count = 0.0;
