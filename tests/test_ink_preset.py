@@ -183,10 +183,11 @@ def test_edge_graph_normals_and_centroids_equal_their_definitions_exactly():
                               n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30))
 
 
-def test_dense_strokes_are_tessellated_every_min_step_on_the_same_outline():
+def test_dense_strokes_are_tessellated_every_step_on_the_same_outline():
     # The 855k airplane's contour points lie 0.05 px apart: 87k stroke triangles (path.frag 42 ms
-    # a frame) for the pixels that 8k cover. Points closer than the step along a stroke are
-    # skipped: 2 px at 768 rows, the same share of a smaller frame down to half a pixel.
+    # a frame) for the pixels that 20k cover at half-pixel steps and 7k at 2 px steps. Points
+    # closer than the step along a stroke are skipped: 2 px at 768 rows, the same share of a
+    # smaller frame down to half a pixel.
     from toolkit.rendering.paths import VERTEX_FLOATS, _spaced, _triangles, tessellation_step
 
     s = np.array([0.0, 0.1, 0.3, 0.55, 0.6, 1.2, 1.25, 0.0, 0.2])  # two polylines

@@ -21,8 +21,8 @@ from toolkit.rendering.style import REFERENCE_ROWS
 from toolkit.rendering.thinparts import ThinParts
 
 VERTEX_FLOATS = 10       # pos_px 2, centre_px 2, depth, across, u, t, width, ink
-STEP_PX = 2.0            # points of a stroke closer than this along it (at REFERENCE_ROWS,
-MIN_STEP_PX = 0.5        # scaled with the frame, at least MIN_STEP_PX) are not tessellated
+STEP_PX = 2.0            # a stroke's tessellated points this far apart along it at REFERENCE_ROWS,
+MIN_STEP_PX = 0.5        # and at least this far in any frame (tessellation_step)
 
 
 @dataclass(frozen=True)
