@@ -36,6 +36,14 @@ def _rows(out: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+def _run(folder: Path, text: str, name: str) -> list[dict]:
+    """The metric rows of the config `text`, run from `folder`/`name`.toml into `folder`/`name`."""
+    path = folder / f"{name}.toml"
+    path.write_text(text)
+    run_experiment(load_experiment(path), folder / name, quiet=True)
+    return _rows(folder / name)
+
+
 def _stable(rows: list[dict]) -> list[dict]:
     return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
 
@@ -61,13 +69,9 @@ def test_tiny_config_runs_end_to_end(tiny, tmp_path):
 def test_a_style_without_lines_runs_to_its_metrics(tmp_path):
     # Outlines off in the faithful style: the lines-only render holds no ink, so the stroke and
     # edge metrics see nothing (this raised IndexError out of the stroke counts, ending the run).
-    path = tmp_path / "nolines.toml"
-    path.write_text('name = "nolines"\npreset = "faithful"\nmeshes = ["sphere-482"]\nrecipes = ["none"]\n'
-                    "[render]\nwidth = 128\nheight = 96\nframes = 1\n"
-                    "[style]\nunlit_outline = 0.0\nlit_outline = 0.0\n")
-    out = tmp_path / "out"
-    run_experiment(load_experiment(path), out, quiet=True)
-    (row,) = _rows(out)
+    (row,) = _run(tmp_path, 'name = "nolines"\npreset = "faithful"\nmeshes = ["sphere-482"]\nrecipes = ["none"]\n'
+                  "[render]\nwidth = 128\nheight = 96\nframes = 1\n[style]\nunlit_outline = 0.0\nlit_outline = 0.0\n",
+                  "nolines")
     assert float(row["stroke_count"]) == 0.0 and float(row["edge_recall"]) == 0.0
     assert float(row["skeleton_px"]) == 0.0 and 0.0 <= float(row["ssim"]) <= 1.0
 
@@ -132,11 +136,7 @@ def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):
         'recipes = ["none", "lowpoly-fix"]', 'recipes = ["none"]')
     rows = {}
     for seed in (0, 0, 7):
-        path = tmp_path / "seeded.toml"
-        path.write_text(f"seed = {seed}\n" + text)
-        out = tmp_path / f"run-{seed}-{len(rows)}"
-        run_experiment(load_experiment(path), out, quiet=True)
-        rows.setdefault(seed, []).append(_stable(_rows(out)))
+        rows.setdefault(seed, []).append(_stable(_run(tmp_path, f"seed = {seed}\n" + text, f"run-{seed}-{len(rows)}")))
     assert rows[0][0] == rows[0][1]  # same config and seed: the same numbers
     assert rows[7][0] != rows[0][0]  # another seed: other paper and brushes, other numbers
 
@@ -145,13 +145,10 @@ def test_face_sweep_records_the_budget_and_draws_the_pareto_chart(tmp_path):
     from toolkit.experiment.cells import lod_budget
     from toolkit.mesh.catalog import get_mesh
 
-    path = tmp_path / "faces.toml"
-    path.write_text('meshes = ["sphere-482"]\n[sweep]\n"preprocess.faces" = [200, 400]\n'
-                    '[render]\nwidth = 96\nheight = 72\nframes = 1\nwarmup = 0\n'
-                    '[evaluation]\nmetrics = ["edges", "shading"]\n')
-    out = tmp_path / "out"
-    run_experiment(load_experiment(path), out, quiet=True)
-    rows = _rows(out)
+    rows = _run(tmp_path, 'meshes = ["sphere-482"]\n[sweep]\n"preprocess.faces" = [200, 400]\n'
+                '[render]\nwidth = 96\nheight = 72\nframes = 1\nwarmup = 0\n'
+                '[evaluation]\nmetrics = ["edges", "shading"]\n', "faces")
+    out = tmp_path / "faces"
     assert [int(r["faces"]) for r in rows] == [200, 400]
     assert {float(r["budget_faces"]) for r in rows} == {float(lod_budget(get_mesh("sphere-482")))}
     assert (out / "charts" / "pareto-sphere-482.png").is_file()
