@@ -146,6 +146,15 @@ def test_a_built_in_command_gets_only_the_built_in_parsers_and_the_rest_all():
     assert (args.mesh, args.width, args.func.__name__) == ("bunny", 64, "cmd_render")
 
 
+@pytest.mark.parametrize("argv", [["run", "c.toml"], ["tune", "bunny", "--reference", "p.png"],
+                                  ["validate-likeness", "--references", "refs"]])
+def test_every_command_that_writes_a_folder_takes_o_as_the_others_do(argv):
+    # A new user's `sumie run c.toml -o DIR` was refused: render, compare, animate ... take -o.
+    from toolkit.cli.main import build_parser
+
+    assert build_parser(argv[0]).parse_args([*argv, "-o", "somewhere"]).out == "somewhere"
+
+
 @pytest.mark.parametrize(("mesh", "preset", "unwanted"), [
     ("sphere-482", "faithful", "skimage scipy cv2 toolkit.cli.run logging"),
     ("sphere-482", "ink", "skimage scipy cv2 toolkit.cli.run logging"),

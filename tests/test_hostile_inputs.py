@@ -1,7 +1,8 @@
 """The hostile-input corpus: every command over broken files, bad arguments and bad configs.
 
 Each case must end with exit status 2 and one line `sumie: error: WHERE: PROBLEM` naming the
-problem, no traceback, nothing written, within a time bound. The files are in
+problem (nothing else on stderr, a library's own messages included), no traceback, nothing
+written, within a time bound. The files are in
 tests/fixtures/hostile/ (each says in its name what is wrong with it).
 """
 
@@ -28,6 +29,8 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("render {H}/index.obj -o {T}/x.png", "line 4: face index out of range (1..3): 9"),
     ("render {H}/no_faces.obj -o {T}/x.png", "no faces"),
     ("render {H}/bad_number.obj -o {T}/x.png", "line 1: expected 3 numbers"),
+    ("render {H}/mtl_missing.obj -o {T}/x.png", "material library 'nothere.mtl' is missing"),
+    ("render {T}/folder.obj -o {T}/x.png", "folder.obj: is a directory, not a mesh file"),
     ("render sphere-482 -o {T}", "is a directory"),
     ("render sphere-482 -o {T}/x.xyz", "unknown image extension '.xyz'"),
     ("render sphere-482 -o /proc/sumie-nowhere/x.png", "cannot write"),
@@ -46,6 +49,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("compare sphere-482 --recipe lod -o {T}/c --width 20000", "not within 16..8192"),
     ("animate sphere-482 -o {T}/x.xyz", "must be .gif or .mp4"),
     ("animate sphere-482 -o {T}/x.gif --frames 1", "argument --frames: must be >= 2"),
+    ("animate sphere-482 -o {T}/x.gif --frames 100000000", "a GIF of 100,000,000 frames at 480x360 holds"),
     ("preprocess sphere-482 {T}/x.xyz --recipe lod", "unknown mesh extension '.xyz'"),
     ("preprocess sphere-482 {T}/x.ply --step resample:faces=1e8", "over the limit of 20,000,000"),
     ("preprocess sphere-482 {T}/x.ply --step subdivide:iterations=12", "over the limit of 20,000,000"),
@@ -66,14 +70,23 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("run {H}/view_fov_500.toml --out {T}/r", "views[0].fov: 500 outside"),
     ("run {H}/view_yaw_nan.toml --out {T}/r", "views[0].yaw: expected a finite number"),
     ("run {H}/sweep_faces_huge.toml --out {T}/r", "preprocess sweeps take faces"),
+    ("run {H}/sweep_wobble_nan.toml --out {T}/r", "config.sweep.style.wobble: value nan out of range"),
+    ("run {H}/sweep_yaw_nan.toml --out {T}/r", "config.sweep.view.yaw: expected a finite number"),
     ("run {T}/million.toml --out {T}/r", "1,000,000 cells exceed the limit of 20,000"),
     ("evaluate {T}/paper.png --border 0.5", "--border: 0.5 not in 0..0.45"),
+    ("evaluate {T}/signature_only.png", "signature_only.png: image is not a readable image"),
+    ("render sphere-482 -o {T}/x.png --texture paper={T}/signature_only.png", "texture is not a readable image"),
+    ("line-truth sphere-482 --crease-angle nan", "--crease-angle: value nan out of range"),
+    ("validate-likeness --references {H} --out {T}/v --width 8", "8x768 not within 16..8192"),
+    ("tune sphere-482 --reference {T}/paper.png --width 20000 --out {T}/t", "20000x768 not within 512..8192"),
 ]
 
 
 @pytest.fixture()
 def scratch(tmp_path: Path) -> Path:
     (tmp_path / "a-file").write_text("not a folder")
+    (tmp_path / "folder.obj").mkdir()
+    (tmp_path / "signature_only.png").write_bytes(bytes.fromhex("89504e470d0a1a0a"))  # a PNG cut after 8 bytes
     cv2.imwrite(str(tmp_path / "paper.png"), np.full((32, 32, 3), 230, np.uint8))
     values = ", ".join(str(i % 100 / 100) for i in range(1_000_000))
     (tmp_path / "million.toml").write_text(f'meshes = ["sphere-482"]\n[sweep]\n"style.wobble" = [{values}]\n')
@@ -85,7 +98,7 @@ def _tree(folder: Path) -> set[str]:
 
 
 @pytest.mark.parametrize("argv, expected", CASES, ids=[c[0].split("{T}")[0][:60] + str(i) for i, c in enumerate(CASES)])
-def test_hostile_input_is_one_error_line(capsys, monkeypatch, scratch, argv, expected):
+def test_hostile_input_is_one_error_line(capfd, monkeypatch, scratch, argv, expected):
     monkeypatch.chdir(scratch)  # a relative results/ folder, if any were made, would land here
     before = _tree(scratch)
     args = argv.format(H=HOSTILE, T=scratch).split()
@@ -95,7 +108,8 @@ def test_hostile_input_is_one_error_line(capsys, monkeypatch, scratch, argv, exp
     except SystemExit as exc:  # argparse's own errors leave through exit()
         code = exc.code
     elapsed = time.perf_counter() - start
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    # capfd: the process's own stderr, so a library's C-level message counts as a line too
+    err = [line for line in capfd.readouterr().err.splitlines() if line.strip()]
     assert code == 2, err
     assert len(err) == 1 and err[0].startswith("sumie: error: "), err
     assert expected in err[0], err[0]
@@ -125,3 +139,14 @@ def test_a_truncated_jpeg_is_scored_with_a_warning(tmp_path):
     (tmp_path / "cut.jpg").write_bytes(data.tobytes()[: int(len(data) * 0.7)])  # headers intact, rows missing
     with pytest.warns(UserWarning, match="truncated JPEG"):
         read_image(tmp_path / "cut.jpg")
+
+
+def test_an_unreadable_gltf_is_one_line_and_no_reader_noise(capfd, tmp_path):
+    """open3d's reader prints its own warning to stdout (the process's, not Python's): the
+    error must still be the only line the user sees."""
+    code = main(["render", str(HOSTILE / "empty.gltf"), "-o", str(tmp_path / "x.png")])
+    out, err = capfd.readouterr()
+    assert code == 2
+    assert [line for line in err.splitlines() if line.strip()] == [
+        f"sumie: error: {HOSTILE / 'empty.gltf'}: mesh is empty or cannot be read"]
+    assert out.strip() == "", out

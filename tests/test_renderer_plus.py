@@ -141,6 +141,28 @@ def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
         assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 5
 
 
+def test_mp4_frames_reach_the_encoder_as_they_come(tmp_path):
+    """A long MP4 takes constant memory: when the next frame is made, the ones before it have
+    been encoded and freed (a gathered list kept them all: 100,000 frames ran out of memory)."""
+    import weakref
+
+    from toolkit.rendering.animation import write_video
+
+    made, most_alive = [], 0
+
+    def frames():
+        nonlocal most_alive
+        for i in range(8):
+            most_alive = max(most_alive, sum(ref() is not None for ref in made))
+            frame = np.full((48, 64, 3), 30 * i, np.uint8)
+            made.append(weakref.ref(frame))
+            yield frame
+            del frame
+
+    assert write_video(tmp_path / "long.mp4", frames(), fps=12) == 8
+    assert most_alive <= 1, most_alive
+
+
 def test_scene_file_renders_and_bad_scene_keys_are_named(tmp_path, capsys):
     from toolkit.cli.main import main
 

@@ -24,7 +24,12 @@ def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise ToolkitError(str(path), f"{what} file not found")
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # its decoders' own messages: a second line
+    try:
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    finally:
+        cv2.utils.logging.setLogLevel(level)
     if image is None:
         raise ToolkitError(str(path), f"{what} is not a readable image")
     if path.suffix.lower() in (".jpg", ".jpeg") and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9"):

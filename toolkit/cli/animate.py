@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterator
 from pathlib import Path
 
 from toolkit.errors import ToolkitError
@@ -13,11 +14,10 @@ def cmd_animate(args: argparse.Namespace) -> None:
 
     from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
     from toolkit.mesh.catalog import get_mesh
-    from toolkit.rendering.animation import frame_params, write_video
+    from toolkit.rendering.animation import check_frames, frame_params, write_video
     from toolkit.rendering.gl import create_context
     from toolkit.rendering.renderer import Renderer, SceneObject
     from toolkit.rendering.scene import framing_radius, load_scene
-
 
     if args.frames < 2:
         raise ToolkitError("--frames", "an animation needs at least 2 frames")
@@ -25,6 +25,7 @@ def cmd_animate(args: argparse.Namespace) -> None:
         raise ToolkitError(args.output, "animation output must be .gif or .mp4")
     base = style_from_args(args)
     camera, light = camera_from_args(args, base)
+    check_frames(Path(args.output), args.frames, args.width, args.height)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, base)
@@ -35,13 +36,15 @@ def cmd_animate(args: argparse.Namespace) -> None:
     gpus = [renderer.upload(get_mesh(p.mesh)) for p in placements]
     camera, light = camera_from_args(args, effects, framing_radius([p.model for p in placements],
                                                                   [g.radius for g in gpus]))
-    frames = []
-    for cam, lit, spin in frame_params(args.mode, args.frames, camera, light):
-        objects = [SceneObject(g, p.style, spin @ p.model) for g, p in zip(gpus, placements)]
-        renderer.draw_scene(objects, cam, lit, effects)
-        frames.append(renderer.read())
-    write_video(Path(args.output), frames, args.fps)
-    print(f"{args.output}: {len(frames)} frames, {args.width}x{args.height}, {args.mode}")
+
+    def frames() -> Iterator[np.ndarray]:
+        for cam, lit, spin in frame_params(args.mode, args.frames, camera, light):
+            objects = [SceneObject(g, p.style, spin @ p.model) for g, p in zip(gpus, placements)]
+            renderer.draw_scene(objects, cam, lit, effects)
+            yield renderer.read()
+
+    count = write_video(Path(args.output), frames(), args.fps)
+    print(f"{args.output}: {count} frames, {args.width}x{args.height}, {args.mode}")
 
 
 def register(sub) -> None:

@@ -52,6 +52,7 @@ def cmd_line_truth(args: argparse.Namespace) -> None:
     """The two line-truth computations side by side on each mesh (the check behind the README)."""
     from toolkit.camera import Camera
     from toolkit.cli.args import check_size
+    from toolkit.rendering.style import check_value
     from toolkit.evaluation.linetruth import agreement
     from toolkit.mesh.catalog import ENTRIES, get_mesh
     from toolkit.rendering.gl import create_context
@@ -59,6 +60,10 @@ def cmd_line_truth(args: argparse.Namespace) -> None:
     from toolkit.report.tables import markdown_table
 
     check_size(args.width, args.height)
+    try:  # the style's range: the truth is traced at a style's crease angle
+        check_value("crease_angle", args.crease_angle)
+    except ToolkitError as exc:
+        raise ToolkitError("--crease-angle", exc.problem) from None
     renderer = Renderer(create_context(), args.width, args.height)
     rows = [{"mesh": name, **agreement(renderer, get_mesh(name), Camera(), crease_angle=args.crease_angle)}
             for name in (args.meshes or list(ENTRIES))]

@@ -31,7 +31,7 @@ def register(sub) -> None:
     p = sub.add_parser("run", help="run an experiment config")
     p.add_argument("config")
     p.add_argument("--set", action="append", default=[], metavar="DOTTED.KEY=VALUE")
-    p.add_argument("--out")
+    p.add_argument("-o", "--out")
     add_engine(p)
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--limit", type=count(0), help="run at most this many unfinished cells, then stop")

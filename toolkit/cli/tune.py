@@ -26,9 +26,10 @@ def cmd_tune(args: argparse.Namespace) -> None:
     fixed = {key.strip(): parse_value(key.strip(), text) for key, _, text in (p.partition("=") for p in args.set)}
     settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
                             args.frames, args.seed, args.min_edge_f1, args.preset)
+    experiment = tune_experiment(settings)  # checks the settings: nothing is written for bad ones
     out = Path(args.out or Path("results") / f"tune_{settings.name}")
     out.mkdir(parents=True, exist_ok=True)
-    engine, experiment = engine_from_args(args), tune_experiment(settings)
+    engine = engine_from_args(args)
     start = time.perf_counter()
     with run_lock(out), open_engine(engine, experiment) as session, \
             tqdm(total=settings.trials, unit="trial", file=sys.stderr, disable=True if args.quiet else None) as bar:
@@ -61,7 +62,7 @@ def register(sub) -> None:
     p.add_argument("--height", type=count(16), default=768)
     p.add_argument("--frames", type=count(1), default=5, help="timed frames per trial")
     p.add_argument("--seed", type=count(0), default=0)
-    p.add_argument("--out", help="default: results/tune_<mesh>-<reference>")
+    p.add_argument("-o", "--out", help="default: results/tune_<mesh>-<reference>")
     p.add_argument("--quiet", action="store_true")
     add_engine(p)
     p.set_defaults(func=cmd_tune)

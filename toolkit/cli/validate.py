@@ -9,9 +9,11 @@ from toolkit.errors import ToolkitError
 
 
 def cmd_validate(args: argparse.Namespace) -> None:
+    from toolkit.cli.args import check_size
     from toolkit.evaluation.references import load_profile
     from toolkit.evaluation.validation import reference_rows, render_rows, write_outputs
 
+    check_size(args.width, args.height)  # before the references are read, not after
     folder = Path(args.references)
     profile = load_profile(str(folder))
     if len(profile["images"]) < 5:
@@ -24,9 +26,11 @@ def cmd_validate(args: argparse.Namespace) -> None:
 
 
 def register(sub) -> None:
+    from toolkit.cli.args import count
+
     p = sub.add_parser("validate-likeness", help="leave-one-out and render-vs-painting AUC of painting_likeness")
     p.add_argument("--references", required=True, help="folder of reference paintings")
-    p.add_argument("--out", required=True)
-    p.add_argument("--width", type=int, default=1024)
-    p.add_argument("--height", type=int, default=768)
+    p.add_argument("-o", "--out", required=True)
+    p.add_argument("--width", type=count(1), default=1024)
+    p.add_argument("--height", type=count(1), default=768)
     p.set_defaults(func=cmd_validate)

@@ -276,15 +276,15 @@ def _check_sweep(sweep: dict, where: str) -> dict[str, tuple]:
         group, name = key.split(".", 1)
         for v in values:
             if group == "style":
-                _check_style({name: v}, f"{where}.{key}")
+                _check_style({name: v}, f"{where}.{group}")
             elif group == "view":
                 if name not in VIEW_KEYS:
                     raise _fail(f"{where}.{key}", f"view keys are {', '.join(sorted(VIEW_KEYS))}")
-                _check_view({name: v}, f"{where}.{key}")
+                _check_view({name: v}, f"{where}.{group}")
             elif group == "light":
                 if name not in LIGHT_KEYS:
                     raise _fail(f"{where}.{key}", f"light keys are {', '.join(sorted(LIGHT_KEYS))}")
-                _check_light({name: v}, f"{where}.{key}")
+                _check_light({name: v}, f"{where}.{group}")
             elif group == "preprocess" and (name != "faces" or not isinstance(v, int) or isinstance(v, bool)
                                             or not 20 <= v <= max_faces()):
                 raise _fail(f"{where}.{key}", f"preprocess sweeps take faces = [int in 20..{max_faces():,}, ...] "

@@ -72,7 +72,8 @@ def search_space(keys: tuple[str, ...]) -> dict[str, Any]:
 def tune_experiment(settings: TuneSettings) -> Experiment:
     """The experiment every trial is a cell of: the mesh, the target paintings, tone and edges."""
     if not 512 <= settings.width <= 8192 or not 16 <= settings.height <= 8192:
-        raise ToolkitError("--width/--height", "tuning renders at least 512 px wide (the likeness feature scale)")
+        raise ToolkitError("--width/--height", f"{settings.width}x{settings.height} not within 512..8192 x 16..8192 "
+                           "(tuning renders at least 512 px wide: the likeness feature scale)")
     return experiment_from_table({
         "name": f"tune_{settings.name}", "seed": settings.seed, "meshes": [settings.mesh], "preset": settings.preset,
         "style": settings.fixed, "render": {"width": settings.width, "height": settings.height, "frames": settings.frames, "warmup": 1},

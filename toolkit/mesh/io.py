@@ -16,14 +16,15 @@ PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
 OPEN3D_SUFFIXES = {".gltf", ".glb"}
 
 
-def _texture_path(mesh_path: Path, name: str) -> Path:
-    """Resolve a texture file named by a mesh, refusing any path that leaves the mesh's folder."""
+def _texture_path(mesh_path: Path, name: str, what: str = "texture") -> Path:
+    """Resolve a file named by a mesh (`what`: a texture or a material library), refusing any
+    path that leaves the mesh's folder."""
     folder = mesh_path.parent.resolve()
     candidate = (folder / name).resolve()
     if folder not in candidate.parents:
-        raise ToolkitError(str(mesh_path), f"texture path '{name}' leaves the mesh's folder")
+        raise ToolkitError(str(mesh_path), f"{what} path '{name}' leaves the mesh's folder")
     if not candidate.is_file():
-        raise ToolkitError(str(mesh_path), f"texture '{name}' is missing")
+        raise ToolkitError(str(mesh_path), f"{what} '{name}' is missing")
     return candidate
 
 
@@ -85,7 +86,7 @@ def _load_obj(path: Path) -> Mesh:
     data = read_obj(path)
     if not len(data.corners):
         raise ToolkitError(str(path), "mesh is empty (no faces)")
-    names = [n for lib in data.mtllibs for n in map_kd_names(_texture_path(path, lib))]
+    names = [n for lib in data.mtllibs for n in map_kd_names(_texture_path(path, lib, "material library"))]
     textures = [_texture_path(path, n) for n in names]
     faces = data.corners[:, :, 0]
     attributes, normals_from = [], "computed"
@@ -131,7 +132,9 @@ def smoothing_group_normals(positions: np.ndarray, faces: np.ndarray, groups: np
 def _load_open3d(path: Path) -> Mesh:
     import open3d as o3d
 
-    tm = o3d.io.read_triangle_mesh(str(path))
+    # Its reader's own warnings (printed to stdout) would be a second line beside the one error.
+    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        tm = o3d.io.read_triangle_mesh(str(path))
     if len(tm.vertices) == 0 or len(tm.triangles) == 0:
         raise ToolkitError(str(path), "mesh is empty or cannot be read")
     normals = np.asarray(tm.vertex_normals) if tm.has_vertex_normals() else None
@@ -144,6 +147,8 @@ def load_mesh(path: str | Path) -> Mesh:
     path = Path(path)
     if not path.exists():
         raise ToolkitError(str(path), "file not found")
+    if path.is_dir():
+        raise ToolkitError(str(path), "is a directory, not a mesh file")
     if not path.is_file() or path.stat().st_size == 0:
         raise ToolkitError(str(path), "file is empty")
     suffix = path.suffix.lower()

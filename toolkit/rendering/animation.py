@@ -4,7 +4,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+import os
+from collections.abc import Iterable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -33,8 +34,26 @@ def frame_params(mode: str, n: int, camera: Camera, light: Light) -> Iterator[tu
             yield camera, Light(tuple(map(float, p))), np.eye(4)
 
 
-def write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
-    """GIF or MP4 by extension, written to a temporary name and renamed."""
+GIF_MEMORY_SHARE = 0.5  # of physical memory that a GIF's frames may hold while it is encoded
+
+
+def check_frames(path: Path, frames: int, width: int, height: int) -> None:
+    """Refuse, before any frame is drawn, a GIF whose frames cannot fit in memory: its encoder
+    takes them all at once (imageio stacks the list into one array beside it, two copies). An
+    MP4's frames are streamed to the encoder, any number of them in constant memory."""
+    if path.suffix.lower() != ".gif" or not hasattr(os, "sysconf"):
+        return
+    per_frame = 2 * width * height * 3
+    allowed = int(GIF_MEMORY_SHARE * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")) // per_frame
+    if frames > allowed:
+        raise ToolkitError("--frames", f"a GIF of {frames:,} frames at {width}x{height} holds "
+                           f"{frames * per_frame / 2**30:.1f} GiB while it is encoded: at most {allowed:,} frames "
+                           "at this size here (an .mp4 streams its frames)")
+
+
+def write_video(path: Path, frames: Iterable[np.ndarray], fps: int) -> int:
+    """GIF or MP4 by extension, written to a temporary name and renamed; the number of frames.
+    MP4 frames go to the encoder as they come; a GIF's are gathered first (check_frames)."""
     import imageio.v2 as imageio
 
     suffix = path.suffix.lower()
@@ -42,6 +61,12 @@ def write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
         raise ToolkitError(str(path), "animation output must be .gif or .mp4")
     with atomic_path(path) as tmp:
         if suffix == ".gif":
+            frames = list(frames)
             imageio.mimsave(tmp, frames, duration=1000 / fps, loop=0)
-        else:
-            imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8, codec="libx264", quality=7)
+            return len(frames)
+        count = 0
+        with imageio.get_writer(tmp, fps=fps, macro_block_size=8, codec="libx264", quality=7) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+                count += 1
+        return count
