@@ -48,6 +48,13 @@ def test_a_few_degenerate_faces_are_dropped_with_warning():
     (np.array([[0, 0, 0], [1, 0, 0], [np.nan, 1, 0]]), np.array([[0, 1, 2]]), "NaN"),
     (np.eye(3), np.array([[0, 1, 7]]), "out of range"),
     (np.array([[0, 0, 0], [1, 1, 1], [2, 2, 2]]), np.array([[0, 1, 2]]), "all faces are degenerate"),
+    # Arrays of the wrong shape or kind were "no vertices"/"no triangle faces", or a ValueError
+    (np.zeros((3, 2)), np.array([[0, 1, 2]]), r"vertices must be an \(N, 3\) array of positions, got shape \(3, 2\)"),
+    (np.eye(4)[:, :3], np.array([[0, 1, 2, 3]]), r"faces must be an \(M, 3\) array .* got shape \(1, 4\)"),
+    (np.eye(3), np.array([[0, 1, 1.5]]), "face indices must be integers, got float64 1.5"),
+    (np.eye(3), np.array([[True, False, True]]), "face indices must be integers, got bool"),
+    ([[0, 0, 0], [1, 0, 0, 3], [0, 1, 0]], [[0, 1, 2]], "numeric arrays of equal rows"),
+    ([["a", "b", "c"]] * 3, [[0, 1, 2]], "numeric arrays"),
 ])
 def test_bad_arrays_raise_one_clear_error(vertices, faces, message):
     with pytest.raises(ToolkitError, match=message):

@@ -99,3 +99,36 @@ def test_api_evaluate_and_preprocess(gl):
     assert 0.0 <= scores["painting_likeness"] <= 1.0 and 0.0 < scores["coverage"] < 1.0
     mesh, reports = toolkit.preprocess("sphere-482", recipe="lowpoly-fix")
     assert mesh.face_count == 15360 and [r.op for r in reports] == ["repair", "lowpoly_shading"]
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"seed": -1}, "seed: expected an int in 0..2\\^32-1, got -1"),  # was a ValueError from NumPy
+    ({"camera": 5}, "camera: expected a Camera or a dict"),  # was a TypeError
+    ({"camera": {"zoom": 2}}, "camera.zoom: unknown camera key"),
+])
+def test_api_render_refuses_bad_arguments_with_one_error(kwargs, message):
+    import toolkit
+
+    with pytest.raises(toolkit.ToolkitError, match=message):
+        toolkit.render("sphere-482", width=64, height=48, **kwargs)
+
+
+def test_api_evaluate_reads_array_images_as_image_files_are_read(gl, tmp_path):
+    """RGBA loses its alpha (as cv2 reads an RGBA file), uint16 is scaled, not clipped white;
+    empty and NaN images are one error (they were a ValueError, a ZeroDivisionError, and a
+    silent score of a black frame)."""
+    import toolkit
+    from toolkit.images import read_rgb, write_png
+
+    rgb = toolkit.render("cow", width=160, height=120).image
+    rgba = np.dstack([rgb, np.full(rgb.shape[:2], 128, np.uint8)])
+    write_png(tmp_path / "rgba.png", rgba)
+    assert np.array_equal(read_rgb(tmp_path / "rgba.png"), rgb)  # the file path's reading, the reference
+    scores = toolkit.evaluate(rgb)
+    assert toolkit.evaluate(rgba) == scores == toolkit.evaluate(tmp_path / "rgba.png")
+    assert toolkit.evaluate(rgb.astype(np.uint16) * 257) == scores
+    for bad, message in ((np.zeros((0, 0, 3), np.uint8), "empty"), (np.full((48, 64, 3), np.nan), "NaN"),
+                         (np.zeros((48, 64, 2), np.uint8), "got shape \\(48, 64, 2\\)"),
+                         (np.zeros((48, 64, 3), np.int32), "expected uint8, uint16 or float")):
+        with pytest.raises(toolkit.ToolkitError, match=message):
+            toolkit.evaluate(bad)

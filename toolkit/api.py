@@ -61,7 +61,7 @@ def as_mesh(mesh: Any) -> Mesh:
     if isinstance(mesh, (str, Path)):
         return get_mesh(str(mesh))
     if isinstance(mesh, tuple) and len(mesh) == 2:
-        return normalise(make_mesh("arrays", np.asarray(mesh[0]), np.asarray(mesh[1]), where="(vertices, faces)"))
+        return normalise(make_mesh("arrays", mesh[0], mesh[1], where="(vertices, faces)"))
     module = type(mesh).__module__
     if module.startswith("trimesh"):
         return normalise(make_mesh("trimesh", np.asarray(mesh.vertices), np.asarray(mesh.faces),
@@ -88,7 +88,42 @@ def _style(style: Style | dict | None, preset: str) -> Style:
 def _camera(camera: Camera | dict | None) -> Camera:
     if camera is None:
         return Camera()
-    return camera if isinstance(camera, Camera) else Camera(**camera)
+    if isinstance(camera, Camera):
+        return camera
+    keys = ("yaw", "pitch", "distance", "fov")
+    if not isinstance(camera, dict):
+        raise ToolkitError("camera", f"expected a Camera or a dict of {', '.join(keys)}; got {camera!r}")
+    unknown = sorted(set(camera) - set(keys))
+    if unknown:
+        raise ToolkitError(f"camera.{unknown[0]}", f"unknown camera key (known: {', '.join(keys)})")
+    return Camera(**camera)
+
+
+def _check_seed(seed: Any) -> None:
+    """The seed range a config accepts (the texture generators take unsigned 32-bit seeds)."""
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2 ** 32:
+        raise ToolkitError("seed", f"expected an int in 0..2^32-1, got {seed!r}")
+
+
+def _pixels(image: Any) -> np.ndarray:
+    """An array image as uint8 grey or RGB: RGBA's alpha dropped (as an image file's is read),
+    uint16 scaled by 257, floats taken in [0, 1]; empty, NaN or other shapes refused."""
+    pixels = np.asarray(image)
+    if pixels.ndim == 3 and pixels.shape[2] == 4:
+        pixels = pixels[..., :3]
+    if not (pixels.ndim == 2 or (pixels.ndim == 3 and pixels.shape[2] == 3)):
+        raise ToolkitError("image", f"expected (H, W), (H, W, 3) or (H, W, 4) pixels, got shape {pixels.shape}")
+    if pixels.size == 0:
+        raise ToolkitError("image", f"empty ({pixels.shape[1]}x{pixels.shape[0]} pixels)")
+    if pixels.dtype == np.uint8:
+        return pixels
+    if pixels.dtype == np.uint16:
+        return np.rint(pixels / 257.0).astype(np.uint8)
+    if pixels.dtype.kind != "f":
+        raise ToolkitError("image", f"expected uint8, uint16 or float pixels, got {pixels.dtype}")
+    if not np.isfinite(pixels).all():
+        raise ToolkitError("image", "pixels are NaN or infinite")
+    return (np.clip(pixels, 0.0, 1.0) * 255).round().astype(np.uint8)
 
 
 def _renderer(width: int, height: int, seed: int):
@@ -138,6 +173,7 @@ def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dic
     >>> toolkit.renderer("sphere-482", width=64, height=48).image.shape
     (48, 64, 3)
     """
+    _check_seed(seed)
     m, st, cam = as_mesh(mesh), _style(style, preset), _camera(camera)
     renderer = _renderer(width, height, seed)
     gpu = renderer.upload(m)
@@ -171,7 +207,8 @@ def evaluate(image: np.ndarray | RenderResult | str | Path, *, references: str |
 
     Parameters
     ----------
-    image : (H, W, 3) uint8 or float in [0, 1], a RenderResult, or an image file
+    image : (H, W), (H, W, 3) or (H, W, 4) uint8, uint16 or float in [0, 1] (alpha is dropped),
+        a RenderResult, or an image file
     references : folder of reference paintings, optional (default: the shipped profile)
 
     Returns
@@ -183,10 +220,7 @@ def evaluate(image: np.ndarray | RenderResult | str | Path, *, references: str |
 
     if isinstance(image, (str, Path)):
         image = read_image(Path(image))
-    pixels = np.asarray(image)
-    if pixels.dtype != np.uint8:
-        pixels = (np.clip(pixels, 0.0, 1.0) * 255).round().astype(np.uint8)
-    desc = describe(pixels)
+    desc = describe(_pixels(image))
     flat = {k: v for k, v in desc.items() if k not in ("hist", "features")}
     return {**flat, **desc["features"], **score(desc, load_profile(str(references) if references else None))}
 

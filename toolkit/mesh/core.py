@@ -164,12 +164,22 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
               normals: np.ndarray | None = None, normals_from: str = "supplied", where: str | None = None) -> Mesh:
     """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
     label = where or name
-    vertices = np.asarray(vertices, dtype=np.float32)
-    faces = np.asarray(faces)
-    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) == 0:
+    try:
+        vertices, faces = np.asarray(vertices, dtype=np.float32), np.asarray(faces)
+    except (TypeError, ValueError) as exc:  # ragged rows or text
+        raise ToolkitError(label, f"vertices and faces must be numeric arrays of equal rows ({str(exc).split('.')[0]})") from None
+    if vertices.size == 0:
         raise ToolkitError(label, "mesh has no vertices")
-    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        raise ToolkitError(label, f"vertices must be an (N, 3) array of positions, got shape {vertices.shape}")
+    if faces.size == 0:
         raise ToolkitError(label, "mesh has no triangle faces")
+    if faces.ndim != 2 or faces.shape[1] != 3:
+        raise ToolkitError(label, f"faces must be an (M, 3) array of vertex indices (triangles), got shape {faces.shape}")
+    if faces.dtype.kind not in "iu":
+        fractional = np.flatnonzero(faces != np.round(faces)) if faces.dtype.kind == "f" else [0]
+        if len(fractional):
+            raise ToolkitError(label, f"face indices must be integers, got {faces.dtype} {faces.flat[fractional[0]]!s}")
     if len(faces) > max_faces():
         raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {max_faces():,}); decimate it "
                            "first or raise SUMIE_MAX_FACES")
