@@ -105,6 +105,7 @@ def test_report_rebuilds_from_metrics_csv_alone(tiny, tmp_path):
 @pytest.mark.parametrize("text, message", [
     ('meshes = ["bunny"]\nbogus = 1', "bogus: unknown key"),
     ('meshes = ["no-such"]', "unknown catalogue mesh 'no-such'"),
+    ('meshes = ["no/such.obj"]', "config.meshes: mesh file 'no/such.obj' not found (paths are relative"),
     ('meshes = ["bunny"]\nrecipes = ["nope"]', "unknown recipe 'nope'"),
     ('meshes = ["bunny"]\n[style]\nwobble = 2.0', "config.style.wobble: value 2.0 out of range"),
     ('meshes = ["bunny"]\n[render]\nwidth = "big"', "render.width: expected int"),
@@ -129,6 +130,21 @@ def test_cli_run_reports_bad_config_in_one_line(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bogus" in err[0]
+
+
+def test_a_mesh_that_fails_in_its_cell_is_named_with_the_cell_and_the_rest_is_kept(tmp_path, capsys):
+    # The error's place was the cell's hash alone ("5088f8522b03096a: nan.obj: ..."): which cell?
+    from toolkit.cli.main import main
+
+    (tmp_path / "nan.obj").write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "mixed.toml").write_text(f'meshes = ["sphere-482", "{tmp_path / "nan.obj"}"]\n[render]\nwidth = 64\n'
+                                         'height = 48\nframes = 1\nwarmup = 0\n[evaluation]\nmetrics = ["tone"]\n')
+    assert main(["run", str(tmp_path / "mixed.toml"), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    nan = re.escape(str(tmp_path / "nan.obj"))
+    assert len(err) == 1 and re.fullmatch(rf"sumie: error: cell [0-9a-f]{{16}} \({nan}, main\): "
+                                          rf"{nan}: line 2: vertex position is NaN or infinite", err[0]), err
+    assert len(list((tmp_path / "out" / "cells").glob("*.json"))) == 1  # sphere-482's, for the resume
 
 
 def test_seed_varies_the_paper_and_repeats_exactly(tmp_path):

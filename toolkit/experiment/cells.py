@@ -93,8 +93,9 @@ def evaluate_cell(experiment: Experiment, cell: Cell, renderer, gpu, image, styl
 
 
 def cell_result(experiment: Experiment, cell: Cell) -> dict:
-    """One cell's row, or {"key", "error"} for a problem with its input."""
+    """One cell's row, or {"key", "where", "error"} for a problem with its input; `where` names
+    the cell as the engines' errors do (its key alone told a user nothing)."""
     try:
         return run_cell(experiment, cell)
     except ToolkitError as exc:
-        return {"key": cell.key, "error": str(exc)}
+        return {"key": cell.key, "where": f"cell {cell.key} ({cell.mesh}, {cell.part})", "error": str(exc)}

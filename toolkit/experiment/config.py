@@ -364,6 +364,9 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
             raise _fail(f"{where}.meshes", f"expected catalogue names or paths (strings), got {m!r}")
         if m not in ENTRIES and not Path(m).suffix:
             raise _fail(f"{where}.meshes", f"unknown catalogue mesh {m!r}")
+        if m not in ENTRIES and not Path(m).is_file():  # here, not when its cell's key is made mid-run
+            raise _fail(f"{where}.meshes", f"mesh file {m!r} not found (paths are relative to the folder the "
+                        f"run starts in: {Path.cwd()})")
     recipes = merged.get("recipes", ["none"])
     for r in recipes:
         if r != "none" and r not in RECIPES:

@@ -111,7 +111,7 @@ def collect(results, out: Path, progress=None) -> list[str]:
     retried = []
     for row in results:
         if "error" in row:
-            raise ToolkitError(row["key"], row["error"])
+            raise ToolkitError(row["where"], row["error"])
         if row.pop("_retries", 0):
             retried.append(row["key"])
         thumbnail = row.pop("thumbnail", None)
