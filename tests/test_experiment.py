@@ -86,6 +86,43 @@ def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
     assert _stable(_rows(parts)) == _stable(_rows(whole))
 
 
+def test_a_cell_file_that_holds_no_row_of_its_cell_is_run_again(tiny, tmp_path):
+    # A cut-short or hand-edited cell file was a JSONDecodeError (or AttributeError) traceback
+    # on every later resume of the run.
+    experiment = load_experiment(tiny)
+    out = tmp_path / "out"
+    run_experiment(experiment, out, quiet=True)
+    whole = _stable(_rows(out))
+    first, second = sorted((out / "cells").glob("*.json"))[:2]
+    first.write_text('{"broken')
+    second.write_text("[1, 2]")
+    with pytest.warns(UserWarning) as caught:
+        run_experiment(experiment, out, quiet=True)
+    assert sorted(str(w.message).split(":")[0] for w in caught) == sorted(map(str, (first, second)))
+    assert "unreadable" in str(caught[0].message) + str(caught[1].message)
+    assert "not this cell's row" in str(caught[0].message) + str(caught[1].message)
+    assert _stable(_rows(out)) == whole
+
+
+@pytest.mark.parametrize("text, message", [
+    ("key,part\n", "not a metrics table: no mesh, recipe column"),
+    ("key,part,mesh,recipe\n", "has no rows"),
+    ("key,part,mesh,recipe,frame_ms\nab12,main,bunny\n", "line 2: not as many values as columns"),
+    ("key,part,mesh,recipe\nab12,main,bunny,none,9\n", "line 2: not as many values as columns"),
+    (b"\xff\xfe\x00", "not a metrics table ('utf-8' codec"),
+])
+def test_report_of_a_file_that_is_no_metrics_table_is_one_error(tmp_path, capsys, text, message):
+    # Each was a traceback from deep in the tables (ValueError, KeyError, UnicodeDecodeError).
+    from toolkit.cli.main import main
+
+    (tmp_path / "config.toml").write_text('meshes = ["sphere-482"]\n')
+    path = tmp_path / "metrics.csv"
+    path.write_bytes(text) if isinstance(text, bytes) else path.write_text(text)
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"sumie: error: {path}: {message}"), err
+
+
 def test_two_workers_equal_one(tiny, tmp_path):
     experiment = load_experiment(tiny)
     run_experiment(experiment, tmp_path / "w1", quiet=True)

@@ -14,6 +14,7 @@ import resource
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -24,11 +25,31 @@ from toolkit.experiment.config import Cell, Experiment, expand
 from toolkit.experiment.engines import Engine, open_engine
 from toolkit.experiment.worker import _WORKER
 from toolkit.files import run_lock, write_text_atomic
+from toolkit.report.build import LEAD_COLUMNS
 
 
 def cell_file(out: Path, key: str) -> Path:
     """Where the finished cell with this key keeps its row (resuming skips cells that have one)."""
     return out / "cells" / f"{key}.json"
+
+
+def finished_row(out: Path, key: str) -> dict | None:
+    """The row the finished cell `key` kept, or None when it has none. A file that holds no row
+    of this cell (cut short by a full disk, or edited by hand: it is written atomically) is
+    warned about and the cell runs again, as resuming promises."""
+    path = cell_file(out, key)
+    if not path.is_file():
+        return None
+    try:
+        row = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        problem = f"unreadable ({exc})"
+    else:
+        if isinstance(row, dict) and row.get("key") == key:
+            return row
+        problem = "not this cell's row"
+    warnings.warn(f"{path}: {problem}: the cell runs again", stacklevel=2)
+    return None
 
 
 def _write_json(path: Path, data: Any) -> None:
@@ -54,7 +75,8 @@ def run_experiment(experiment: Experiment, out: Path, *, engine: Engine | None =
 def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, engine: Engine, quiet: bool,
                 limit: int | None) -> list[dict]:
     write_text_atomic(out / "config.toml", experiment.source)
-    unfinished = [c for c in cells if not cell_file(out, c.key).is_file()]
+    done = {c.key: finished_row(out, c.key) for c in cells}
+    unfinished = [c for c in cells if done[c.key] is None]
     todo = unfinished if limit is None else unfinished[:limit]
     start, stage = time.perf_counter(), {"cells_run": len(todo), "cells_total": len(cells)}
     # tqdm: elapsed and ETA on a terminal; silent in a log file (disable=None) or with --quiet.
@@ -67,7 +89,8 @@ def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, engine:
                 gl_workers = session.gl_renderers()
     stage["run_s"] = time.perf_counter() - start
     stage["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process
-    rows = [json.loads(cell_file(out, c.key).read_text()) for c in cells if cell_file(out, c.key).is_file()]
+    done.update((c.key, finished_row(out, c.key)) for c in todo)
+    rows = [done[c.key] for c in cells if done[c.key] is not None]
     if experiment.report.turntable and len(rows) == len(cells):
         from toolkit.experiment.temporal import turntable_metrics
 
@@ -90,7 +113,7 @@ def write_metrics_csv(path: Path, rows: list[dict]) -> None:
     import csv
     import io
 
-    lead = ["key", "part", "mesh", "recipe"]
+    lead = list(LEAD_COLUMNS)
     tail = ["vertices", "faces", "preprocess_s", "hausdorff_max_pct", "frame_ms", "eval_s"]
     seen = sorted({k for row in rows for k in row})
     sweeps = [k for k in seen if k.startswith("sweep:")]

@@ -132,16 +132,15 @@ def _signature(settings: TuneSettings) -> str:
 def trial_rows(session, experiment: Experiment, cells: list[Cell], out: Path, progress=None) -> list[dict]:
     """Rows of trial cells through an engine session; each finished cell is kept in `out`/cells
     (a resumed tune reuses it) with its thumbnail in `out`/renders."""
-    import json
+    from toolkit.experiment.runner import collect, finished_row
 
-    from toolkit.experiment.runner import cell_file, collect
-
-    todo = [c for c in cells if not cell_file(out, c.key).is_file()]
+    done = {c.key: finished_row(out, c.key) for c in cells}
+    todo = [c for c in cells if done[c.key] is None]
     if todo:
         collect(session.rows(todo), out, progress)
     if progress is not None:
         progress.update(len(cells) - len(todo))
-    return [json.loads(cell_file(out, c.key).read_text()) for c in cells]
+    return [done[c.key] or finished_row(out, c.key) for c in cells]
 
 
 def _tell(study, trial, row: dict, min_f1: float) -> None:

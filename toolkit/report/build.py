@@ -33,11 +33,30 @@ Produced by `sumie run {config}`; rebuild the tables and charts with `sumie repo
 """
 
 
+LEAD_COLUMNS = ("key", "part", "mesh", "recipe")  # metrics.csv's first columns, in every row
+
+
 def read_metrics(path: Path) -> list[dict]:
+    """metrics.csv's rows, numbers as floats; a file that is no such table (cut short, edited,
+    another file of that name) is one ToolkitError, not a failure deep in the tables."""
     if not path.is_file():
         raise ToolkitError(str(path), "metrics.csv not found (run the experiment first)")
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows, columns = list(reader), reader.fieldnames or []
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ToolkitError(str(path), f"not a metrics table ({exc})") from None
+    missing = [c for c in LEAD_COLUMNS if c not in columns]
+    if missing:
+        raise ToolkitError(str(path), f"not a metrics table: no {', '.join(missing)} column (run the experiment "
+                           "again to rewrite it from its cells)")
+    if not rows:
+        raise ToolkitError(str(path), "has no rows (run the experiment first)")
+    ragged = next((line for line, row in enumerate(rows, 2) if None in row or None in row.values()), None)
+    if ragged is not None:
+        raise ToolkitError(str(path), f"line {ragged}: not as many values as columns (the file was cut short or "
+                           "edited; run the experiment again to rewrite it from its cells)")
     for row in rows:
         for k, v in row.items():
             try:
