@@ -79,6 +79,9 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("line-truth sphere-482 --crease-angle nan", "--crease-angle: value nan out of range"),
     ("validate-likeness --references {H} --out {T}/v --width 8", "8x768 not within 16..8192"),
     ("tune sphere-482 --reference {T}/paper.png --width 20000 --out {T}/t", "20000x768 not within 512..8192"),
+    ("tune sphere-482 --reference {T}/paper.png -o {T}/t", "paper.png: 32x32 px: too small for a reference painting"),
+    ("tune sphere-482 --reference {T}/blank -o {T}/t", "blank.png: no ink on it (coverage 0)"),
+    ("profile-references {T}/blank -o {T}/p.json", "blank.png: no ink on it (coverage 0)"),
 ]
 
 
@@ -88,6 +91,8 @@ def scratch(tmp_path: Path) -> Path:
     (tmp_path / "folder.obj").mkdir()
     (tmp_path / "signature_only.png").write_bytes(bytes.fromhex("89504e470d0a1a0a"))  # a PNG cut after 8 bytes
     cv2.imwrite(str(tmp_path / "paper.png"), np.full((32, 32, 3), 230, np.uint8))
+    (tmp_path / "blank").mkdir()
+    cv2.imwrite(str(tmp_path / "blank" / "blank.png"), np.full((128, 128, 3), 230, np.uint8))
     values = ", ".join(str(i % 100 / 100) for i in range(1_000_000))
     (tmp_path / "million.toml").write_text(f'meshes = ["sphere-482"]\n[sweep]\n"style.wobble" = [{values}]\n')
     return tmp_path

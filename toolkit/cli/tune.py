@@ -14,6 +14,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
 
     from toolkit.cli.args import engine_from_args
     from toolkit.errors import ToolkitError
+    from toolkit.evaluation.references import target_features
     from toolkit.experiment.engines import open_engine
     from toolkit.experiment.runner import write_manifest
     from toolkit.experiment.tuning import TuneSettings, run_tune, tune_experiment, write_outputs
@@ -27,6 +28,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
     settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
                             args.frames, args.seed, args.min_edge_f1, args.preset)
     experiment = tune_experiment(settings)  # checks the settings: nothing is written for bad ones
+    target_features(args.reference)  # ... nor for a reference that describes no painting
     out = Path(args.out or Path("results") / f"tune_{settings.name}")
     out.mkdir(parents=True, exist_ok=True)
     engine = engine_from_args(args)

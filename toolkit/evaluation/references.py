@@ -23,6 +23,7 @@ IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
 
 
 BORDER = 0.03   # trimmed from each side of a painting photograph (mounting, scroll edges)
+MIN_PAINTING_SIDE = 64  # px of a reference's shorter side: a smaller image holds no strokes to measure
 
 
 def read_image(path: Path) -> np.ndarray:
@@ -30,6 +31,23 @@ def read_image(path: Path) -> np.ndarray:
     from toolkit.images import read_rgb
 
     return lk.at_feature_scale(read_rgb(path))
+
+
+def painting_tone(path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
+    """describe_tone of a reference painting's file, refusing an image that describes no
+    painting: too small to hold strokes, or without ink (a blank or uniform image made a
+    profile that scored a blank render as a painting)."""
+    from toolkit.images import read_rgb
+
+    image = read_rgb(path)
+    h, w = image.shape[:2]
+    if min(h, w) < MIN_PAINTING_SIDE:
+        raise ToolkitError(str(path), f"{w}x{h} px: too small for a reference painting "
+                           f"(at least {MIN_PAINTING_SIDE} px a side)")
+    tone, density, valid = describe_tone(lk.at_feature_scale(image), border=BORDER)
+    if tone["coverage"] == 0:
+        raise ToolkitError(str(path), "no ink on it (coverage 0): a blank or uniform image is no reference painting")
+    return tone, density, valid
 
 
 def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -45,7 +63,11 @@ def describe_tone(image: np.ndarray, *, border: float = 0.0) -> tuple[dict, np.n
 
 def describe(image: np.ndarray, *, border: float = 0.0) -> dict:
     """Tone histogram, coverage, style features and stroke statistics of one image."""
-    tone, density, valid = describe_tone(image, border=border)
+    return _with_strokes(*describe_tone(image, border=border))
+
+
+def _with_strokes(tone: dict, density: np.ndarray, valid: np.ndarray) -> dict:
+    """A describe_tone result with the stroke statistics of its ink."""
     return {**tone, **ev.strokes(density, mask=valid)}
 
 
@@ -58,7 +80,7 @@ def build_profile(folder: Path) -> dict:
     return {"bins": ev.TONE_BINS, "max_side": lk.FEATURE_SIDE, "border": BORDER, "code": profile_code(),
             "manifest_sha256": hashlib.sha256(manifest.read_bytes()).hexdigest() if manifest.is_file() else None,
             "command": f"sumie profile-references {folder} -o toolkit/data/reference_profile.json",
-            "images": {p.name: describe(read_image(p), border=BORDER) for p in files}}
+            "images": {p.name: _with_strokes(*painting_tone(p)) for p in files}}
 
 
 def profile_code() -> str:
@@ -98,7 +120,7 @@ def target_features(path: str | Path) -> dict[str, dict[str, float]]:
         raise ToolkitError(str(path), "target painting not found (an image .jpg/.png, or a folder of them)")
     if not files:
         raise ToolkitError(str(path), "no target paintings (.jpg/.png) in the folder")
-    return {p.name: describe_tone(read_image(p), border=BORDER)[0]["features"] for p in files}
+    return {p.name: painting_tone(p)[0]["features"] for p in files}
 
 
 def leave_one_out(profile: dict) -> np.ndarray:
