@@ -63,10 +63,14 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
         if base is None:
             raise ToolkitError(f"{path}: preset", f"expected a preset name, got {data['preset']!r}")
     base = base or Style()
-    effects = _style(base, data.get("effects", {}), f"{path}: effects")
+    effects = _style(base, _table(data.get("effects", {}), f"{path}: effects"), f"{path}: effects")
+    placed = data.get("object", [])
+    if not isinstance(placed, list):
+        raise ToolkitError(f"{path}: object", f"expected [[object]] tables, got {placed!r}")
     objects = []
-    for i, obj in enumerate(data.get("object", [])):
+    for i, obj in enumerate(placed):
         where = f"{path}: object[{i}]"
+        obj = _table(obj, where)
         bad = set(obj) - {"mesh", "position", "yaw", "scale", "style"}
         if bad:
             raise ToolkitError(f"{where}.{sorted(bad)[0]}", "unknown key (known: mesh, position, yaw, scale, style)")
@@ -74,7 +78,9 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
             raise ToolkitError(where, "needs a mesh")
         if not isinstance(obj["mesh"], str):
             raise ToolkitError(f"{where}.mesh", f"expected a catalogue name or path, got {obj['mesh']!r}")
-        style = _style(effects, obj.get("style", {}), f"{where}.style")
+        if table is None:  # read here: its mesh files are here too (a cluster worker gets the meshes sent)
+            _check_mesh(obj["mesh"], f"{where}.mesh")
+        style = _style(effects, _table(obj.get("style", {}), f"{where}.style"), f"{where}.style")
         position = obj.get("position", [0.0, 0.0, 0.0])
         if not (isinstance(position, list) and len(position) == 3 and all(_finite(x) for x in position)):
             raise ToolkitError(f"{where}.position", f"expected [x, y, z], three finite numbers, got {position!r}")
@@ -105,6 +111,24 @@ def framing_radius(models: list[np.ndarray], radii: list[float]) -> float:
 def is_scene(name: str) -> bool:
     """Whether a mesh argument names a scene file rather than a mesh."""
     return name.lower().endswith(".toml")
+
+
+def _table(value: Any, where: str) -> dict:
+    """`value` when it is a TOML table, else the error naming where it should have been one."""
+    if not isinstance(value, dict):
+        raise ToolkitError(where, f"expected a table, got {value!r}")
+    return value
+
+
+def _check_mesh(name: str, where: str) -> None:
+    """A placed mesh is a catalogue name or an existing mesh file, never another scene."""
+    from toolkit.mesh.catalog import ENTRIES
+
+    if is_scene(name):
+        raise ToolkitError(where, f"{name!r} is a scene: a scene places meshes, not scenes")
+    if name not in ENTRIES and not Path(name).is_file():
+        raise ToolkitError(where, f"{name!r} is no catalogue mesh and no mesh file (paths are relative to the folder "
+                           f"the command runs in: {Path.cwd()})")
 
 
 def _finite(value: Any) -> bool:
