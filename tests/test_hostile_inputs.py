@@ -34,6 +34,11 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("render sphere-482 -o {T}", "is a directory"),
     ("render sphere-482 -o {T}/x.xyz", "unknown image extension '.xyz'"),
     ("render sphere-482 -o /proc/sumie-nowhere/x.png", "cannot write"),
+    ("render sphere-482 -o {T}/a-file/x.png", "cannot write: {T}/a-file is a file, not a folder"),
+    ("bench sphere-482 --frames 1 --record {T}/a-file/b.json", "cannot write: {T}/a-file is a file, not a folder"),
+    ("bench sphere-482 --frames 1 --record {T}", "is a directory, not a file to write"),
+    ("compare sphere-482 --recipe lod -o {T}/a-file", "a-file/sheet.png: cannot write: {T}/a-file is a file"),
+    ("evaluate {T}", "is a directory: give its image files"),
     ("render sphere-482 -o {T}/x.png --yaw nan", "--yaw: expected a finite number"),
     ("render sphere-482 -o {T}/x.png --distance inf", "--distance: expected a finite number"),
     ("render sphere-482 -o {T}/x.png --distance 0", "--distance: 0 outside"),
@@ -121,7 +126,7 @@ def test_hostile_input_is_one_error_line(capfd, monkeypatch, scratch, argv, expe
     err = [line for line in capfd.readouterr().err.splitlines() if line.strip()]
     assert code == 2, err
     assert len(err) == 1 and err[0].startswith("sumie: error: "), err
-    assert expected in err[0], err[0]
+    assert expected.format(T=scratch) in err[0], err[0]
     assert "Traceback" not in err[0]
     assert _tree(scratch) == before  # nothing written, not even a temporary or an empty folder
     assert elapsed < SECONDS

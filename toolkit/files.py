@@ -21,9 +21,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """A uniquely named temporary sibling of `path` (same suffix, so format-sniffing writers
     work; unique, so concurrent writers never share it) renamed onto `path` when the block
     succeeds and removed when it fails. File-system failures are one ToolkitError naming `path`."""
-    path = Path(path)
-    if path.is_dir():
-        raise ToolkitError(str(path), "is a directory, not a file to write")
+    path = check_writable(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
@@ -42,6 +40,18 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             tmp.unlink(missing_ok=True)
         except OSError:  # the folder became unwritable: the error above is the one to report
             pass
+
+
+def check_writable(path: str | Path) -> Path:
+    """`path` as a file to write: not a folder, and no file where one of its folders must be
+    (mkdir's "File exists" named neither); callers check before their work, not after it."""
+    path = Path(path)
+    if path.is_dir():
+        raise ToolkitError(str(path), "is a directory, not a file to write")
+    blocked = next((p for p in reversed(path.parents) if p.exists() and not p.is_dir()), None)
+    if blocked is not None:
+        raise ToolkitError(str(path), f"cannot write: {blocked} is a file, not a folder")
+    return path
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:

@@ -10,7 +10,7 @@ import numpy as np
 from isal import isal_zlib  # ISA-L's deflate (zlib's format): 4-5x zlib 1.2's fastest level, files within 2-3%
 
 from toolkit.errors import ToolkitError
-from toolkit.files import atomic_path
+from toolkit.files import atomic_path, check_writable
 
 WRITABLE = {".png", ".jpg", ".jpeg"}
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -42,6 +42,7 @@ def check_output(path: str | Path) -> Path:
     path = Path(path)
     if path.is_dir():
         raise ToolkitError(str(path), "is a directory, not an image file to write")
+    check_writable(path)
     if path.suffix.lower() not in WRITABLE:
         raise ToolkitError(str(path), f"unknown image extension '{path.suffix}' (use {', '.join(sorted(WRITABLE))})")
     return path

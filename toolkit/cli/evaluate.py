@@ -15,12 +15,15 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
     if not 0.0 <= args.border < 0.45:
         raise ToolkitError("--border", f"{args.border:g} not in 0..0.45 (a fraction trimmed from each side)")
+    for name in args.images:  # all of them before the profile is read or any is scored
+        if Path(name).is_dir():
+            raise ToolkitError(name, "is a directory: give its image files (e.g. DIR/*.png)")
+        if not Path(name).is_file():
+            raise ToolkitError(name, "image not found")
     profile = load_profile(args.references)
     rows = {}
     for name in args.images:
         path = Path(name)
-        if not path.is_file():
-            raise ToolkitError(name, "image not found")
         desc = describe(read_image(path), border=args.border)
         scores = score(desc, profile, exclude=path.name if args.references and path.name in profile["images"] else None)
         rows[name] = {**{k: v for k, v in desc.items() if k not in ("hist", "features")}, **desc["features"], **scores}

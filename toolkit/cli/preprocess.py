@@ -85,7 +85,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from toolkit.cli.args import check_size
     from toolkit.evaluation.measure import measure_render
     from toolkit.evaluation.references import load_profile
-    from toolkit.files import write_text_atomic
+    from toolkit.files import check_writable, write_text_atomic
     from toolkit.images import write_png
     from toolkit.mesh.catalog import get_mesh
     from toolkit.preprocessing.recipes import run_steps
@@ -97,6 +97,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from toolkit.report.tables import markdown_table
 
     check_size(args.width, args.height)
+    check_writable(Path(args.output) / "sheet.png")  # the folder can hold files, before the work
     style = style_from_pairs(args.set, preset_style(args.preset))
     mesh = get_mesh(args.mesh)
     result, reports = run_steps(mesh, steps_from_args(args))

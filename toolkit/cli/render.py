@@ -60,6 +60,10 @@ def cmd_bench(args: argparse.Namespace) -> None:
 
     style = style_from_args(args)
     camera, light = camera_from_args(args, style)
+    if args.record:
+        from toolkit.files import check_writable
+
+        check_writable(args.record)  # before the frames are timed, not after
     rows = bench_meshes(args.meshes, style, camera, light, args.width, args.height,
                         frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture),
                         passes=args.passes)
