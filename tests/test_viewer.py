@@ -168,3 +168,24 @@ def test_view_without_a_display_is_one_clear_error(monkeypatch, capsys):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["view", "sphere-482"]) == 2
     assert "no display" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["view", str(HERE / "fixtures" / "hostile" / "nan.obj")], "vertex position is NaN"),
+    (["view", "sphere-482", "--recipe", "nope"], "unknown recipe"),
+])
+def test_view_of_a_bad_mesh_or_recipe_is_one_line_before_a_window_opens(display, argv, message):
+    # The window opened first (moderngl_window's INFO lines on stderr), then the mesh failed.
+    done = subprocess.run([sys.executable, "-m", "toolkit", *argv], env={**os.environ, "DISPLAY": display},
+                          capture_output=True, text=True, timeout=120)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and message in lines[0], done.stderr
+
+
+def test_a_window_start_logs_nothing_at_the_default_verbosity(display, tmp_path):
+    out = tmp_path / "shot.png"
+    done = subprocess.run([sys.executable, "-m", "toolkit", "view", "sphere-482", "--width", "64", "--height", "48",
+                           "--screenshot", str(out), "--after", "2"], env={**os.environ, "DISPLAY": display},
+                          capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0 and out.is_file(), done.stderr
+    assert "moderngl_window" not in done.stderr + done.stdout, done.stderr

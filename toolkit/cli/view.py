@@ -14,9 +14,15 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise ToolkitError("--screenshot/--after", "give both or neither")
     if args.after is not None and args.after < 1:
         raise ToolkitError("--after", "must be >= 1")
+    from toolkit.mesh.catalog import get_mesh
+    from toolkit.preprocessing.recipes import recipe_steps
+
     args.style = style_from_args(args)
     args.camera, args.light = camera_from_args(args, args.style)
     args.textures = texture_overrides(args.texture)
+    if args.recipe is not None:
+        recipe_steps(args.recipe)
+    args.loaded = get_mesh(args.mesh)  # a bad mesh or recipe fails here, before a window opens
     try:  # the optional extra: imported only when a window is asked for
         from toolkit.viewer.app import run_viewer
     except ImportError:

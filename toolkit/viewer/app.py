@@ -8,6 +8,7 @@ extra: imports moderngl-window and imgui at once; only `sumie view` imports this
 from __future__ import annotations
 
 import argparse
+import logging
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -21,6 +22,7 @@ from toolkit.camera import framed
 from toolkit.errors import ToolkitError
 from toolkit.images import write_png
 from toolkit.mesh.catalog import ENTRIES, get_mesh
+from toolkit.mesh.core import Mesh
 from toolkit.preprocessing.recipes import RECIPES, recipe_steps, run_steps
 from toolkit.rendering.renderer import Renderer, SceneObject
 from toolkit.rendering.shaders import SHADER_DIR
@@ -53,6 +55,7 @@ class SumieViewer(mglw.WindowConfig):
     resizable = False
     vsync = False
     aspect_ratio = None
+    log_level = logging.WARNING  # moderngl_window's INFO lines (GL vendor, platform ...) at every start
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -65,7 +68,7 @@ class SumieViewer(mglw.WindowConfig):
         self.mesh_name, self.recipe = options.mesh, options.recipe or "none"
         self.show_after = options.recipe is not None
         self.gpu = None
-        self._load()
+        self._load(getattr(options, "loaded", None))
         self.frame_ms = 0.0
         self.shader_error: str | None = None
         self.status = ""
@@ -74,8 +77,9 @@ class SumieViewer(mglw.WindowConfig):
         self.show_panel = not options.no_panel
 
     # ---- scene ---------------------------------------------------------------------------
-    def _load(self) -> None:
-        mesh = get_mesh(self.mesh_name)
+    def _load(self, mesh: Mesh | None = None) -> None:
+        """Upload the chosen mesh (`mesh` when it was loaded already), after its recipe when shown."""
+        mesh = mesh if mesh is not None else get_mesh(self.mesh_name)
         if self.show_after and self.recipe != "none":
             mesh, _ = run_steps(mesh, recipe_steps(self.recipe))
         if self.gpu is not None:
