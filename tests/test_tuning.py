@@ -135,3 +135,17 @@ def test_tuning_towards_every_reference_leaves_no_other_painting_to_generalise_t
         assert _generalises({}) == "no other paintings (the targets are every reference)"
         assert _generalises({"a": {"start": 0.1, "best": 0.3}, "b": {"start": 0.2, "best": 0.1}}) == \
             "1 of 2 (median likeness 0.150 -> 0.200)"
+
+
+@pytest.mark.parametrize("journal", ["garbage{\n", '{"op_code": 99}\n'])
+def test_a_study_journal_that_is_no_study_is_one_error_naming_it(tmp_path, journal):
+    # Resuming over a journal edited or not written by Optuna was a JSONDecodeError (or Optuna's
+    # "Should not reach" AssertionError) traceback.
+    from toolkit.errors import ToolkitError
+    from toolkit.experiment.tuning import TuneSettings, open_study
+
+    (tmp_path / "study.journal").write_text(journal)
+    settings = TuneSettings("sphere-482", str(_ink_sketch(tmp_path)), 2, ("wobble",), {})
+    with pytest.raises(ToolkitError, match="not a readable study journal") as info:
+        open_study(settings, tmp_path)
+    assert str(tmp_path / "study.journal") in str(info.value)

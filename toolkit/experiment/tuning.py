@@ -109,9 +109,14 @@ def open_study(settings: TuneSettings, out: Path):
     from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
-    study = optuna.create_study(study_name=settings.name, storage=storage, directions=["minimize", "minimize"],
-                                load_if_exists=True)
+    journal = out / "study.journal"
+    try:  # the storage replays the journal as it is made
+        storage = JournalStorage(JournalFileBackend(str(journal)))
+        study = optuna.create_study(study_name=settings.name, storage=storage, directions=["minimize", "minimize"],
+                                    load_if_exists=True)
+    except (ValueError, KeyError, AssertionError) as exc:  # a line no JSON record, or none Optuna knows (it asserts)
+        raise ToolkitError(str(journal), f"not a readable study journal ({type(exc).__name__}: {exc}); move it "
+                           "away to start the study again (finished trials in cells/ are reused)") from None
     signature = _signature(settings)
     if study.user_attrs.get("settings", signature) != signature:
         raise ToolkitError(str(out), "holds a study of other settings (mesh, reference, keys, size, seed); "
