@@ -56,12 +56,17 @@ def test_array_hash_tells_values_shapes_and_order_apart():
 def test_a_large_meshs_screen_hull_is_cached_and_equals_qhulls(gl, tmp_path, monkeypatch):
     # Above HULL_FROM vertices a mesh's screen extremes are its 3D hull's vertices; SciPy's
     # import and Qhull cost 0.7 s of every ink start of the 855k airplane, so the hull is kept.
+    import scipy.spatial
+
     from toolkit.mesh.catalog import get_mesh
-    from toolkit.rendering.region import hull_points
+    from toolkit.rendering.region import hull_and_facets
     from toolkit.rendering.renderer import HULL_FROM, Renderer
 
     mesh = get_mesh("sphere-58082")  # from the session's catalogue cache
     monkeypatch.setenv("SUMIE_CACHE", str(tmp_path))
+    runs = []
+    monkeypatch.setattr(scipy.spatial, "ConvexHull", lambda points, _hull=scipy.spatial.ConvexHull: runs.append(
+        len(points)) or _hull(points))
     assert mesh.vertex_count > HULL_FROM
     with Renderer(gl, 64, 48) as renderer:
         fresh = renderer.upload(mesh)
@@ -75,6 +80,8 @@ def test_a_large_meshs_screen_hull_is_cached_and_equals_qhulls(gl, tmp_path, mon
         assert np.array_equal(cached.silhouette.corners, triangles) and len(triangles) > len(built)
         fresh.release()
         cached.release()
-    expected = hull_points(mesh.vertices.astype(np.float64))
+    # One Qhull run made both (a second over the hull's points doubled a dense mesh's first frame)
+    assert runs == [mesh.vertex_count]
+    expected, _ = hull_and_facets(mesh.vertices.astype(np.float64))
     assert np.array_equal(built[:, :3], expected) and np.all(built[:, 3] == 1)
     assert 3 < len(expected) < mesh.vertex_count

@@ -117,7 +117,7 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Interior angle at each face corner (M, 3), radians."""
-    tri = vertices[faces].astype(np.float64)
+    tri = rows(vertices, faces).astype(np.float64)
     angles = np.zeros(faces.shape)
     for k in range(3):
         a = tri[:, (k + 1) % 3] - tri[:, k]
@@ -135,9 +135,11 @@ def angle_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarra
     where a pymeshlab MeshSet round trip per call would cost more than the computation.
     """
     face_n, angles = face_normals(vertices, faces), corner_angles(vertices, faces)
-    normals = np.zeros((len(vertices), 3))
-    for k in range(3):
-        np.add.at(normals, faces[:, k], face_n * angles[:, k, None])
+    # Sums by bincount in np.add.at's order (corner 0 of every face, then 1, 2): the same values,
+    # where np.add.at took 0.9 s of a 5M-face mesh's load.
+    at, weights = faces.T.reshape(-1), angles.T.reshape(-1)
+    normals = np.stack([np.bincount(at, np.tile(face_n[:, c], 3) * weights, minlength=len(vertices))
+                        for c in range(3)], axis=1)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     fallback = np.array([0.0, 0.0, 1.0])
     normals = np.where(length > 1e-20, normals / np.maximum(length, 1e-30), fallback)
@@ -146,7 +148,7 @@ def angle_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarra
 
 def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Remove zero-area and repeated-index faces; warn when some were dropped, fail when all."""
-    tri = vertices[faces].astype(np.float64)
+    tri = rows(vertices, faces).astype(np.float64)
     area2 = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     scale = max(float(np.ptp(vertices, axis=0).max()), 1e-30)
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])

@@ -112,28 +112,38 @@ def _hull_extents(hull: np.ndarray, y_lo: np.ndarray, y_hi: np.ndarray) -> tuple
     return lows, highs
 
 
-def hull_points(vertices: np.ndarray) -> np.ndarray:
+def hull_and_facets(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     """(K, 3) points whose projection bounds that of `vertices` (N, 3) from any eye: their convex
     hull's vertices (a perspective division is quasi-linear, so its extremes over a mesh lie on
-    them; SciPy's Qhull), or their bounding box's corners where the hull is degenerate (flat)."""
+    them), with the hull's F triangles as `Silhouette` reads them, (10, F): rows 0-3 their outward
+    planes (normal, offset: n.x + offset > 0 outside), 4-6 their corners (rows of the K points),
+    7-9 their neighbouring triangles (indices as floats; one array for the cache, a contiguous row
+    per quantity). One Qhull run (SciPy's) for both: a second over the hull's own points cost as
+    much again where every vertex is on the hull (23 s more for a 2.5M-vertex sphere). A flat
+    mesh (a degenerate hull): its bounding box's corners, and no triangles."""
     from scipy.spatial import ConvexHull, QhullError
 
     try:
-        return vertices[ConvexHull(vertices).vertices]
+        hull = ConvexHull(vertices)
     except (QhullError, ValueError):
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-        return np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
+        return np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)]), None
+    row = np.full(len(vertices), -1, np.intp)
+    row[hull.vertices] = np.arange(len(hull.vertices))
+    return vertices[hull.vertices], _facets(hull, row)
 
 
 def hull_facets(points: np.ndarray) -> np.ndarray:
-    """(10, F) for the F triangles of the convex hull of `points` (K, 3; a mesh's hull points,
-    `hull_points`): rows 0-3 their outward planes (normal, offset: n.x + offset > 0 outside),
-    4-6 their corners, 7-9 their neighbouring triangles (indices, as floats): what `Silhouette`
-    reads, one array for the cache, a contiguous row per quantity (SciPy's Qhull)."""
+    """`hull_and_facets`' triangles of the hull of `points` (K, 3), corners as rows of `points`
+    itself: for points not all on their hull (a small mesh's every vertex)."""
     from scipy.spatial import ConvexHull
 
-    hull = ConvexHull(points)
-    return np.ascontiguousarray(np.hstack([hull.equations, hull.simplices, hull.neighbors]).T, np.float64)
+    return _facets(ConvexHull(points), np.arange(len(points)))
+
+
+def _facets(hull, row: np.ndarray) -> np.ndarray:
+    """A SciPy hull's planes, corners (`row` of each input point) and neighbours, one row each."""
+    return np.ascontiguousarray(np.hstack([hull.equations, row[hull.simplices], hull.neighbors]).T, np.float64)
 
 
 class Silhouette:
@@ -144,7 +154,7 @@ class Silhouette:
     on it, and its screen hull cost 12 ms a frame from all of them."""
 
     def __init__(self, facets: np.ndarray) -> None:
-        # `hull_facets`' rows: each step below is one pass over contiguous values.
+        # `hull_and_facets`' rows: each step below is one pass over contiguous values.
         self.normal, self.offset = facets[0:3], facets[3]
         self.corners = facets[4:7].T.astype(np.intp)  # (F, 3)
         self.neighbours = facets[7:10].astype(np.intp)

@@ -22,7 +22,7 @@ from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import PostPasses
-from toolkit.rendering.region import Silhouette, footprint, hull_facets, hull_points
+from toolkit.rendering.region import Silhouette, footprint, hull_and_facets, hull_facets
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_texture
@@ -60,15 +60,14 @@ class GpuMesh:
     @functools.cached_property
     def extremes(self) -> np.ndarray:
         """(K, 4) homogeneous model-space points whose projection bounds the mesh's on screen
-        (`region.hull_points`). A mesh of up to HULL_FROM vertices gives all of them (projecting
+        (`region.hull_and_facets`). A mesh of up to HULL_FROM vertices gives all of them (projecting
         a few thousand costs less than SciPy's import for the hull at a start); a larger one its
         convex hull's, kept in the cache, keyed by its vertices and the code (SciPy's import and
         Qhull took 0.7 s of every ink start of the 855k airplane): the bunny's 1,640 of 28,088
         vertices, whose projection and screen hull were 2.2 ms of every frame (the same bands)."""
         vertices = self.mesh.vertices
         if len(vertices) > HULL_FROM:
-            key = f"{array_hash(vertices)}-{source_hash('rendering/region')}"
-            vertices = cached_array("hulls", key, lambda: hull_points(self.mesh.vertices.astype(np.float64)))
+            vertices = cached_array("hulls", self._hull_key, lambda: self._hull[0])
         return np.c_[vertices.astype(np.float64), np.ones(len(vertices))]
 
     @functools.cached_property
@@ -78,8 +77,21 @@ class GpuMesh:
         the hull is; None otherwise (projecting them all costs less)."""
         if len(self.extremes) <= SILHOUETTE_FROM:
             return None
-        key = f"{array_hash(self.extremes)}-{source_hash('rendering/region')}"
-        return Silhouette(cached_array("hull-facets", key, lambda: hull_facets(self.extremes[:, :3])))
+        # Corners as rows of the extremes: the hull's points (its one Qhull run's triangles) or,
+        # for a mesh of up to HULL_FROM vertices, every vertex.
+        hull_run = len(self.mesh.vertices) > HULL_FROM
+        make = (lambda: self._hull[1]) if hull_run else (lambda: hull_facets(self.extremes[:, :3]))
+        return Silhouette(cached_array("hull-facets", self._hull_key, make))
+
+    @functools.cached_property
+    def _hull_key(self) -> str:
+        """What made the hull: the mesh's vertices and the code (the cache's key of both arrays)."""
+        return f"{array_hash(self.mesh.vertices)}-{source_hash('rendering/region')}"
+
+    @functools.cached_property
+    def _hull(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """The hull's points and triangles from one Qhull run, made on a cache miss of either."""
+        return hull_and_facets(self.mesh.vertices.astype(np.float64))
 
     def screen_extremes(self, model: np.ndarray, camera: Camera) -> np.ndarray:
         """(K, 3) world points whose projection bounds the mesh's seen by `camera` (for
