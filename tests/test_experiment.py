@@ -123,6 +123,17 @@ def test_report_of_a_file_that_is_no_metrics_table_is_one_error(tmp_path, capsys
     assert len(err) == 1 and err[0].startswith(f"sumie: error: {path}: {message}"), err
 
 
+def test_a_run_limited_to_no_cell_finishes_with_no_tables(tiny, tmp_path, capsys):
+    # `--limit 0` in a new folder ended with "metrics.csv: has no rows" (a traceback before the
+    # report read its table): nothing is finished, so there is nothing to tabulate yet.
+    from toolkit.cli.main import main
+
+    assert main(["run", str(tiny), "-o", str(tmp_path / "out"), "--limit", "0", "--quiet"]) == 0
+    assert "0/" in capsys.readouterr().out and not (tmp_path / "out" / "summary.md").exists()
+    assert main(["run", str(tiny), "-o", str(tmp_path / "out"), "--quiet"]) == 0  # and it resumes to the end
+    assert (tmp_path / "out" / "summary.md").is_file()
+
+
 def test_two_workers_equal_one(tiny, tmp_path):
     experiment = load_experiment(tiny)
     run_experiment(experiment, tmp_path / "w1", quiet=True)

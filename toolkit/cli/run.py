@@ -14,7 +14,8 @@ def cmd_run(args: argparse.Namespace) -> None:
     experiment = load_experiment(args.config, args.set)
     out = Path(args.out or Path("results") / experiment.name)
     rows = run_experiment(experiment, out, engine=engine_from_args(args), quiet=args.quiet, limit=args.limit)
-    print(f"{out}: {len(rows)}/{sum(p.cell_count() for p in experiment.parts)} cells; metrics.csv, summary.md, charts/, sheets/")
+    made = "metrics.csv, summary.md, charts/, sheets/" if rows else "no cell finished yet, so no tables"
+    print(f"{out}: {len(rows)}/{sum(p.cell_count() for p in experiment.parts)} cells; {made}")
 
 
 def cmd_report(args: argparse.Namespace) -> None:

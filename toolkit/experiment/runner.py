@@ -97,7 +97,8 @@ def _run_locked(experiment: Experiment, cells: list[Cell], out: Path, *, engine:
         _write_json(out / "temporal.json", turntable_metrics(experiment))
     write_metrics_csv(out / "metrics.csv", rows)
     write_manifest(experiment, out, stage, engine, gl_workers)
-    report_for(experiment, out)
+    if rows:  # no finished cell (`--limit 0` in a new folder): no tables to make yet
+        report_for(experiment, out)
     return rows
 
 
