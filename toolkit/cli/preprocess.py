@@ -100,11 +100,12 @@ def cmd_compare(args: argparse.Namespace) -> None:
     check_writable(Path(args.output) / "sheet.png")  # the folder can hold files, before the work
     style = style_from_pairs(args.set, preset_style(args.preset))
     mesh = get_mesh(args.mesh)
+    truth_mesh = get_mesh(args.truth) if args.truth else mesh  # a bad truth fails before the recipe runs
     result, reports = run_steps(mesh, steps_from_args(args))
     camera, light = Camera(), Light()
     renderer = Renderer(create_context(), args.width, args.height)
     out = Path(args.output)
-    truth = renderer.upload(get_mesh(args.truth) if args.truth else mesh)
+    truth = renderer.upload(truth_mesh)
     profile = load_profile(None)
     images, rows = [], []
     for label, m in (("before", mesh), ("after", result)):
