@@ -170,6 +170,14 @@ def test_bad_configs_fail_naming_file_and_key(tmp_path, text, message):
     assert str(path) in str(info.value)
 
 
+def test_a_config_saved_with_a_byte_order_mark_loads(tmp_path):
+    # Windows editors write one; tomllib read it as an invalid statement at line 1.
+    marked, plain = tmp_path / "bom.toml", tmp_path / "plain.toml"
+    marked.write_bytes(b"\xef\xbb\xbf" + TINY.encode())
+    plain.write_text(TINY)
+    assert load_experiment(marked).parts == load_experiment(plain).parts
+
+
 def test_cli_run_reports_bad_config_in_one_line(tmp_path, capsys):
     from toolkit.cli.main import main
 

@@ -81,6 +81,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("run {H}/view_yaw_nan.toml --out {T}/r", "views[0].yaw: expected a finite number"),
     ("run {H}/sweep_faces_huge.toml --out {T}/r", "preprocess sweeps take faces"),
     ("run {H}/sweep_wobble_nan.toml --out {T}/r", "config.sweep.style.wobble: value nan out of range"),
+    ("run {H}/latin1.toml --out {T}/r", "latin1.toml: not UTF-8, as TOML must be (byte 11"),
     ("run {H}/sweep_yaw_nan.toml --out {T}/r", "config.sweep.view.yaw: expected a finite number"),
     ("run {T}/million.toml --out {T}/r", "1,000,000 cells exceed the limit of 20,000"),
     ("evaluate {T}/paper.png --border 0.5", "--border: 0.5 not in 0..0.45"),

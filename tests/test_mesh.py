@@ -18,6 +18,14 @@ def test_quads_are_triangulated(tmp_path):
     assert mesh.vertex_count == 4
 
 
+def test_an_obj_with_a_byte_order_mark_and_crlf_lines_loads_whole(tmp_path):
+    # Its first line read as "\ufeffv": one vertex short, then "face index out of range".
+    p = tmp_path / "windows.obj"
+    p.write_bytes(b"\xef\xbb\xbfv 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nv 0 0 1\r\nf 1 2 3\r\nf 1 3 4\r\n\tf 1 4 2\r\n")
+    mesh = load_mesh(p)
+    assert (mesh.position_count, mesh.face_count) == (4, 3)
+
+
 def test_normalised_to_unit_box(tmp_path):
     p = tmp_path / "tri.obj"
     p.write_text("v 10 10 10\nv 14 10 10\nv 10 12 10\nf 1 2 3\n")

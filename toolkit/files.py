@@ -110,7 +110,9 @@ def read_toml(path: Path, kind: str) -> dict:
         raise ToolkitError(str(path), f"{kind} file not found")
     import tomllib  # here: a render that reads no TOML does not import it (start-up)
 
-    try:
-        return tomllib.loads(path.read_text())
+    try:  # TOML is UTF-8; a byte-order mark (Windows editors write one) is skipped
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except UnicodeDecodeError as exc:
+        raise ToolkitError(str(path), f"not UTF-8, as TOML must be (byte {exc.start}: {exc.reason})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ToolkitError(str(path), f"invalid TOML ({exc})") from None

@@ -38,7 +38,8 @@ def _lines(path: Path):
     """(line number, tokens) without comments, joining backslash continuations."""
     pending: list[str] = []
     start = 0
-    for number, raw in enumerate(path.read_text(errors="replace").splitlines(), 1):
+    # UTF-8 whatever the locale, a byte-order mark skipped (exporters on Windows write one)
+    for number, raw in enumerate(path.read_text(encoding="utf-8-sig", errors="replace").splitlines(), 1):
         text = raw.split("#", 1)[0].rstrip()
         if not pending:
             start = number
