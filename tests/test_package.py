@@ -105,12 +105,30 @@ def test_api_evaluate_and_preprocess(gl):
     ({"seed": -1}, "seed: expected an int in 0..2\\^32-1, got -1"),  # was a ValueError from NumPy
     ({"camera": 5}, "camera: expected a Camera or a dict"),  # was a TypeError
     ({"camera": {"zoom": 2}}, "camera.zoom: unknown camera key"),
+    # These were a ValueError, TypeErrors, or a light of the string's characters
+    ({"style": "ink"}, "style: expected a Style or a dict of style keys, got 'ink' \\(a preset is named by preset"),
+    ({"width": 64.5}, "width: expected an int of pixels, got 64.5"),
+    ({"height": "48"}, "height: expected an int of pixels, got '48'"),
+    ({"light": "1,2,3"}, "light: expected an \\(x, y, z\\) position, got '1,2,3'"),
+    ({"light": 5}, "light: expected an \\(x, y, z\\) position, got 5"),
 ])
 def test_api_render_refuses_bad_arguments_with_one_error(kwargs, message):
     import toolkit
 
     with pytest.raises(toolkit.ToolkitError, match=message):
-        toolkit.render("sphere-482", width=64, height=48, **kwargs)
+        toolkit.render("sphere-482", **{"width": 64, "height": 48, **kwargs})
+
+
+def test_api_preprocess_takes_one_step_as_its_string_and_run_names_a_config_that_is_no_path(gl):
+    # A step given as a string was parsed character by character ("step d: unknown operation");
+    # a dict given as the config was a TypeError from pathlib.
+    import toolkit
+
+    one, _ = toolkit.preprocess("sphere-482", steps="decimate:faces=100")
+    listed, _ = toolkit.preprocess("sphere-482", steps=["decimate:faces=100"])
+    assert one.face_count == listed.face_count == 100
+    with pytest.raises(toolkit.ToolkitError, match="config: expected the path of a config .toml, got a dict"):
+        toolkit.run({"meshes": ["sphere-482"]})
 
 
 def test_api_evaluate_reads_array_images_as_image_files_are_read(gl, tmp_path):

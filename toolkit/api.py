@@ -6,6 +6,7 @@ for many frames) is the same implementation, so both give the same pixels.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -80,6 +81,9 @@ def _style(style: Style | dict | None, preset: str) -> Style:
 
     if isinstance(style, Style):
         return style
+    if style is not None and not isinstance(style, dict):
+        raise ToolkitError("style", f"expected a Style or a dict of style keys, got {style!r} "
+                           "(a preset is named by preset=...)")
     table = dict(style or {})
     style_from_dict(table)  # one error naming an unknown or bad key
     return preset_style(preset, **table)
@@ -174,6 +178,12 @@ def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dic
     (48, 64, 3)
     """
     _check_seed(seed)
+    for name, value in (("width", width), ("height", height)):
+        if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+            raise ToolkitError(name, f"expected an int of pixels, got {value!r}")
+    width, height = int(width), int(height)
+    if light is not None and (isinstance(light, str) or not hasattr(light, "__len__") or len(light) != 3):
+        raise ToolkitError("light", f"expected an (x, y, z) position, got {light!r}")
     m, st, cam = as_mesh(mesh), _style(style, preset), _camera(camera)
     renderer = _renderer(width, height, seed)
     gpu = renderer.upload(m)
@@ -187,7 +197,8 @@ def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dic
 
 
 def preprocess(mesh: Any, recipe: str | None = None, steps: list[str] | None = None):
-    """Run a recipe (``"lowpoly-fix"``, ``"lod"``) or steps (``["decimate:faces=5000"]``).
+    """Run a recipe (``"lowpoly-fix"``, ``"lod"``) or steps (``["decimate:faces=5000"]``; one
+    step may be given as its string).
 
     Returns
     -------
@@ -198,6 +209,8 @@ def preprocess(mesh: Any, recipe: str | None = None, steps: list[str] | None = N
 
     if (recipe is None) == (steps is None):
         raise ToolkitError("preprocess", "give a recipe or steps, not both or neither")
+    if isinstance(steps, str):  # one step, not its characters
+        steps = [steps]
     chosen = recipe_steps(recipe) if recipe is not None else [parse_step(s) for s in steps]
     return run_steps(as_mesh(mesh), chosen)
 
@@ -233,6 +246,8 @@ def run(config: str | Path, out: str | Path | None = None, *, overrides: list[st
     from toolkit.experiment.engines import Engine
     from toolkit.experiment.runner import run_experiment
 
+    if not isinstance(config, (str, Path)):
+        raise ToolkitError("config", f"expected the path of a config .toml, got a {type(config).__name__}")
     experiment = load_experiment(config, list(overrides or []))
     return run_experiment(experiment, Path(out or Path("results") / experiment.name),
                           engine=Engine(engine, workers, address), quiet=True)
