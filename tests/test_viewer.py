@@ -188,4 +188,4 @@ def test_a_window_start_logs_nothing_at_the_default_verbosity(display, tmp_path)
                            "--screenshot", str(out), "--after", "2"], env={**os.environ, "DISPLAY": display},
                           capture_output=True, text=True, timeout=180)
     assert done.returncode == 0 and out.is_file(), done.stderr
-    assert "moderngl_window" not in done.stderr + done.stdout, done.stderr
+    assert " - INFO - " not in done.stderr + done.stdout, done.stderr  # its log lines' level field
