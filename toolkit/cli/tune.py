@@ -14,7 +14,6 @@ def cmd_tune(args: argparse.Namespace) -> None:
 
     from toolkit.cli.args import engine_from_args
     from toolkit.errors import ToolkitError
-    from toolkit.evaluation.references import target_features
     from toolkit.experiment.engines import open_engine
     from toolkit.experiment.runner import write_manifest
     from toolkit.experiment.tuning import TuneSettings, run_tune, tune_experiment, write_outputs
@@ -28,14 +27,15 @@ def cmd_tune(args: argparse.Namespace) -> None:
     settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
                             args.frames, args.seed, args.min_edge_f1, args.preset)
     experiment = tune_experiment(settings)  # checks the settings: nothing is written for bad ones
-    target_features(args.reference)  # ... nor for a reference that describes no painting
     out = Path(args.out or Path("results") / f"tune_{settings.name}")
-    out.mkdir(parents=True, exist_ok=True)
     engine = engine_from_args(args)
     start = time.perf_counter()
-    with run_lock(out), open_engine(engine, experiment) as session, \
-            tqdm(total=settings.trials, unit="trial", file=sys.stderr, disable=True if args.quiet else None) as bar:
-        study, min_f1 = run_tune(settings, experiment, out, session, bar)
+    # The session reads the target paintings: one that describes no painting fails before `out` is made.
+    with open_engine(engine, experiment) as session:
+        out.mkdir(parents=True, exist_ok=True)
+        with run_lock(out), tqdm(total=settings.trials, unit="trial", file=sys.stderr,
+                                 disable=True if args.quiet else None) as bar:
+            study, min_f1 = run_tune(settings, experiment, out, session, bar)
         gl_workers = session.gl_renderers()
     write_manifest(experiment, out, {"trials": settings.trials, "run_s": time.perf_counter() - start}, engine,
                    gl_workers)

@@ -17,7 +17,7 @@ from typing import Any, Protocol
 from toolkit.errors import ToolkitError
 from toolkit.experiment.cells import cell_result
 from toolkit.experiment.config import Cell, Experiment
-from toolkit.experiment.worker import evaluation_profile
+from toolkit.experiment.worker import evaluation_profile, install_inputs, profile_for
 from toolkit.rendering.gl import EGL_DEVICE_ENV
 
 ENGINES = ("local", "dask")
@@ -66,6 +66,7 @@ class InProcess:
 
     def __init__(self, experiment: Experiment) -> None:
         self.experiment = experiment
+        profile_for(experiment)  # read once, for every cell: a bad target painting fails here, before any
 
     def rows(self, cells: list[Cell]) -> Iterator[dict]:
         return (cell_result(self.experiment, cell) for cell in cells)
@@ -107,7 +108,10 @@ class ProcessPool:
         from concurrent.futures import ProcessPoolExecutor
 
         self.experiment, self.size = experiment, workers
-        self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"))
+        # The profile made here, once, as a cluster's client sends it: not by every worker (and a bad
+        # target painting fails here, before any cell).
+        self.pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=install_inputs,
+                                        initargs=({}, evaluation_profile(experiment), experiment))
 
     def rows(self, cells: list[Cell]) -> Iterator[dict]:
         from concurrent.futures import FIRST_COMPLETED, wait
