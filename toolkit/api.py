@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.camera import Camera, Light, framed
+from toolkit.camera import VIEW_KEYS, Camera, Light, framed
 from toolkit.errors import ToolkitError
 from toolkit.mesh.core import Mesh, make_mesh, normalise
+from toolkit.mesh.textures import check_seed
 from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
 from toolkit.rendering.style import Style, style_from_dict
 
@@ -94,19 +95,12 @@ def _camera(camera: Camera | dict | None) -> Camera:
         return Camera()
     if isinstance(camera, Camera):
         return camera
-    keys = ("yaw", "pitch", "distance", "fov")
     if not isinstance(camera, dict):
-        raise ToolkitError("camera", f"expected a Camera or a dict of {', '.join(keys)}; got {camera!r}")
-    unknown = sorted(set(camera) - set(keys))
+        raise ToolkitError("camera", f"expected a Camera or a dict of {', '.join(sorted(VIEW_KEYS))}; got {camera!r}")
+    unknown = sorted(set(camera) - VIEW_KEYS)
     if unknown:
-        raise ToolkitError(f"camera.{unknown[0]}", f"unknown camera key (known: {', '.join(keys)})")
+        raise ToolkitError(f"camera.{unknown[0]}", f"unknown camera key (known: {', '.join(sorted(VIEW_KEYS))})")
     return Camera(**camera)
-
-
-def _check_seed(seed: Any) -> None:
-    """The seed range a config accepts (the texture generators take unsigned 32-bit seeds)."""
-    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2 ** 32:
-        raise ToolkitError("seed", f"expected an int in 0..2^32-1, got {seed!r}")
 
 
 def _pixels(image: Any) -> np.ndarray:
@@ -177,7 +171,7 @@ def render(mesh: Any, *, style: Style | dict | None = None, camera: Camera | dic
     >>> toolkit.renderer("sphere-482", width=64, height=48).image.shape
     (48, 64, 3)
     """
-    _check_seed(seed)
+    check_seed(seed)
     for name, value in (("width", width), ("height", height)):
         if not isinstance(value, numbers.Integral) or isinstance(value, bool):
             raise ToolkitError(name, f"expected an int of pixels, got {value!r}")

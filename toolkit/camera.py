@@ -12,6 +12,7 @@ from toolkit.errors import ToolkitError
 
 FOV_RANGE = (1.0, 170.0)
 DISTANCE_RANGE = (0.06, 45.0)  # beyond the near plane, inside the far plane
+VIEW_KEYS = frozenset({"yaw", "pitch", "distance", "fov"})  # what a view table or camera dict sets (near, far fixed)
 
 
 @dataclass(frozen=True)

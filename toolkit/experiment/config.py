@@ -18,11 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.camera import UNIT_RADIUS, Camera, Light, framed, framed_view, rotation_y
+from toolkit.camera import UNIT_RADIUS, VIEW_KEYS, Camera, Light, framed, framed_view, rotation_y
 from toolkit.errors import ToolkitError
 from toolkit.evaluation.measure import METRIC_GROUPS
 from toolkit.files import read_toml
 from toolkit.mesh.core import max_faces
+from toolkit.mesh.textures import check_seed
 from toolkit.preprocessing.operations import Step
 from toolkit.preprocessing.recipes import RECIPES
 from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
@@ -32,7 +33,6 @@ from toolkit.rendering.style import STYLE_FIELDS, Style, check_value
 SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")  # experiment and part names become folder/file names
 MAX_CELLS = 20_000  # a run larger than this is refused before it starts (SUMIE_MAX_CELLS raises it)
-VIEW_KEYS = {"yaw", "pitch", "distance", "fov"}
 LIGHT_KEYS = {"position", "azimuth"}
 
 
@@ -460,9 +460,7 @@ def _experiment(data: dict, path: Path) -> Experiment:
     report = _dataclass_from(ReportConfig, data.get("report", {}), "report")
     if not 0 <= report.thumbnail <= 8192:
         raise _fail("report.thumbnail", f"{report.thumbnail} px not in 0..8192 (0 = no thumbnails)")
-    seed = data.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2 ** 32:
-        raise _fail("seed", f"expected an int in 0..2^32-1, got {seed!r}")
+    seed = check_seed(data.get("seed", 0))
     name = _check_name(data.get("name", path.stem), "name")
     _check_cell_count(sum(p.cell_count() for p in parts), "config")
     import tomli_w

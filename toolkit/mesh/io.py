@@ -16,7 +16,7 @@ PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
 OPEN3D_SUFFIXES = {".gltf", ".glb"}
 
 
-def _texture_path(mesh_path: Path, name: str, what: str = "texture") -> Path:
+def _named_file(mesh_path: Path, name: str, what: str = "texture") -> Path:
     """Resolve a file named by a mesh (`what`: a texture or a material library), refusing any
     path that leaves the mesh's folder."""
     folder = mesh_path.parent.resolve()
@@ -86,8 +86,8 @@ def _load_obj(path: Path) -> Mesh:
     data = read_obj(path)
     if not len(data.corners):
         raise ToolkitError(str(path), "mesh is empty (no faces)")
-    names = [n for lib in data.mtllibs for n in map_kd_names(_texture_path(path, lib, "material library"))]
-    textures = [_texture_path(path, n) for n in names]
+    names = [n for lib in data.mtllibs for n in map_kd_names(_named_file(path, lib, "material library"))]
+    textures = [_named_file(path, n) for n in names]
     faces = data.corners[:, :, 0]
     attributes, normals_from = [], "computed"
     uv_index, normal_index = data.corners[:, :, 1].reshape(-1), data.corners[:, :, 2].reshape(-1)

@@ -8,10 +8,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from toolkit.errors import ToolkitError
 from toolkit.images import read_rgb
+
+
+def check_seed(seed: Any) -> int:
+    """`seed` as the generators take it (NumPy's seeds: an unsigned 32-bit int), else one error."""
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2 ** 32:
+        raise ToolkitError("seed", f"expected an int in 0..2^32-1, got {seed!r}")
+    return seed
 
 
 def _periodic_noise(rng: np.random.Generator, size: int, sigma: float) -> np.ndarray:
