@@ -17,11 +17,8 @@
 #ifndef COMPOSE
 #error COMPOSE must be defined (1 no ink pass follows: write the final colour, lines over the faithful image)
 #endif
-#ifndef STAINS
-#error STAINS must be defined (1 age stains by paper_age; 0 none, no fetch)
-#endif
 uniform sampler2D dist_h;     // from dist_h.frag
-uniform sampler2D colour;     // the faithful pass (paper skybox included)
+uniform sampler2D colour;     // the colour pass (over the paper skybox where lines alone are composed)
 uniform sampler2D g_normal;
 uniform sampler2D g_depth;
 uniform sampler2D brush_texture;
@@ -35,9 +32,6 @@ uniform float atmosphere;
 uniform float brush_length;   // pixels per brush-texture repeat along the line
 uniform vec3 light_dir_view;  // unit direction to the light, view space
 uniform vec2 depth_range;     // nearest and farthest object depth, for atmosphere
-uniform vec3 paper_tint;      // the paper's colour and age (skybox.frag draws the background with them)
-uniform samplerCube stains;
-uniform float paper_age;
 
 in vec3 v_dir;
 out vec4 out_ink;             // x ink density, y 1 on an object (or the final colour, see compose)
@@ -103,18 +97,12 @@ void main() {
     out_ink = vec4(rgb * (1.0 - line), 1.0);
 #else
     // Ink relative to the paper under it; the 1% dead zone absorbs 8-bit rounding of the paper.
-    vec3 ray = normalize(v_dir);  // skybox.frag's ray (post.vert)
-    // Behind the objects the paper as skybox.frag drew it (tone and age); an opaque object's
-    // shade was computed against white paper, so there the paper texture alone.
-    vec3 paper_rgb = texture(paper, ray).rgb;
-    if (on_object < 0.5) {
-#if STAINS
-        paper_rgb *= paper_tint * (1.0 - 0.3 * paper_age * (1.0 - texture(stains, ray).r));
-#else
-        paper_rgb *= paper_tint;
-#endif
-    }
-    float ink = clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
+    // An opaque object's shade was computed against white paper, so the paper texture alone;
+    // behind the objects there is paper alone, no ink (the renderer draws none in the bands:
+    // ink.frag lays it there).
+    vec3 paper_rgb = texture(paper, normalize(v_dir)).rgb;  // skybox.frag's ray (post.vert)
+    float ink = on_object < 0.5 ? 0.0
+              : clamp((1.0 - luminance(rgb) / max(luminance(paper_rgb), 1e-3) - 0.01) / 0.99, 0.0, 1.0);
     out_ink = vec4(1.0 - (1.0 - ink) * (1.0 - line), on_object, 0.0, 1.0);
 #if PIXEL_CLASS  // for ink.frag's two draws, as edges.frag writes it
     gl_FragDepth = on_object > 0.5 ? 0.25 : 0.75;

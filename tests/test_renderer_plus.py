@@ -455,19 +455,24 @@ def test_reference_buffers_hold_face_ids_past_float32_integers(gl, small_rendere
     assert np.all(gb.facing[gb.mask]) and np.allclose(gb.depth[gb.mask], 2.0, atol=0.2)
 
 
-@pytest.mark.parametrize("mesh, style", [
-    ("cow", Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5, paper_age=0.8)),
-    ("bamboo", preset_style("ink")), ("sphere-482", preset_style("ink", paper_age=0.7, paper_tone="silk")),
+DARK_PAPER = np.random.default_rng(5).integers(4, 16, (64, 64, 3), dtype=np.uint8)
+
+
+@pytest.mark.parametrize("mesh, style, paper", [
+    ("cow", Style(depth_prepass=True, screen_edges=True, bleed=2.0, granulation=0.5, paper_age=0.8), None),
+    ("bamboo", preset_style("ink"), None), ("sphere-482", preset_style("ink", paper_age=0.7, paper_tone="silk"), None),
+    ("cow", preset_style("ink"), DARK_PAPER),
 ])
-def test_a_frame_does_not_depend_on_the_scissor_bands(gl, ctx, monkeypatch, mesh, style):
+def test_a_frame_does_not_depend_on_the_scissor_bands(gl, ctx, monkeypatch, mesh, style, paper):
     # The post passes run on bands of rows around the objects (an optimisation); a background
     # pixel inside a band takes ink.frag's paper, one outside the skybox's. They must be the same
-    # texel, or the band edges show (they did: up to 34 pixels of a 512x384 frame by one level).
+    # texel, or the band edges show (they did: up to 34 pixels of a 512x384 frame by one level;
+    # on a dark paper strokes.frag read the skybox's 8-bit rounding as ink, past its 1% dead zone).
     import toolkit.rendering.region as region
     from toolkit.camera import framed
     from toolkit.rendering.renderer import Renderer
 
-    renderer = Renderer(ctx, 512, 384)
+    renderer = Renderer(ctx, 512, 384, texture_set=None if paper is None else {"paper": paper})
     gpu = renderer.upload(get_mesh(mesh))
     frames = []
     for yaw in (0.0, 200.0):
@@ -668,13 +673,17 @@ class SamplesPassed:
         self.samples[name] = query.samples
 
 
-@pytest.mark.parametrize("style,under_objects", [
-    (Style(), False), (Style(alpha_skip=0.05), False), (preset_style("ink"), False),
-    (Style(alpha=True), True), (Style(alpha_skip=0.05, depth_prepass=True), True)])
-def test_paper_is_shaded_under_the_objects_only_where_they_can_show_it(gl, small_renderer, style, under_objects):
+@pytest.mark.parametrize("style,where", [
+    (Style(), "background"), (Style(alpha_skip=0.05), "background"), (preset_style("ink"), "outside the bands"),
+    (Style(screen_edges=True, bleed=2.0), "outside the bands"), (Style(screen_edges=True), "background"),
+    (Style(alpha=True), "every pixel"), (Style(alpha_skip=0.05, depth_prepass=True), "every pixel")])
+def test_paper_is_shaded_under_the_objects_only_where_they_can_show_it(gl, small_renderer, style, where):
     # Where nothing blends and no pass wrote depth before the colour pass, the paper is drawn after
-    # the objects, on the pixels they left (their depth still cleared): the same image (the faithful
-    # frames bit for bit, tested elsewhere) without shading paper under them.
+    # the objects, on the pixels they left (their depth still cleared), and where ink.frag follows
+    # only outside its bands (it writes every pixel of them): the same image (the faithful frames
+    # bit for bit, tested elsewhere; the bands below) without shading paper that is drawn over.
+    from toolkit.rendering.region import footprint
+
     r = small_renderer
     gpu = r.upload(get_mesh("bunny"))
     r.timer = SamplesPassed(gl)
@@ -682,7 +691,29 @@ def test_paper_is_shaded_under_the_objects_only_where_they_can_show_it(gl, small
         r.render(gpu, style, Camera())
     finally:
         samples, r.timer = r.timer.samples["paper (skybox)"], None
-    depth = np.frombuffer(r.depth.read(), np.float32)
-    background = int((depth == 1.0).sum())
-    assert 0 < background < 0.9 * depth.size
-    assert samples == (depth.size if under_objects else background)
+    depth = np.frombuffer(r.depth.read(), np.float32).reshape(r.height, r.width)
+    background = depth == 1.0
+    assert 0 < background.sum() < 0.9 * depth.size
+    banded = np.zeros_like(background)
+    if r._post is not None:
+        for x, y, w, h in footprint(Camera(), [gpu.extremes[:, :3]], r.width, r.height).bands(r._post.margin(style)):
+            banded[y:y + h, x:x + w] = True
+    want = {"every pixel": depth.size, "background": background.sum(), "outside the bands": (background & ~banded).sum()}
+    assert samples == want[where]
+    assert where != "outside the bands" or 0 < samples < 0.9 * background.sum()
+    gpu.release()
+
+
+def test_outside_the_bands_is_every_other_pixel_once():
+    from toolkit.rendering.region import Footprint, outside
+
+    w, h = 1024, 768
+    cases = [[], [(0, 0, w, h)], [(0, 0, 0, 0)], [(10, 700, 50, 68), (3, 0, 1021, 20), (0, 20, 40, 30)]]
+    cases += [Footprint(points, w, h).bands(margin) for (_, points), margin in zip(_point_sets(), range(0, 99, 4))]
+    for bands in cases:
+        count = np.zeros((h, w), int)
+        rest = outside(bands, w, h)
+        assert all(bw > 0 and bh > 0 and 0 <= x and x + bw <= w and 0 <= y and y + bh <= h for x, y, bw, bh in rest)
+        for x, y, bw, bh in bands + rest:
+            count[y:y + bh, x:x + bw] += 1
+        assert (count == 1).all(), bands

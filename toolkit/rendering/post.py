@@ -225,23 +225,32 @@ class PostPasses:
         self.ctx.blend_equation = moderngl.FUNC_ADD
         self.ctx.disable(moderngl.BLEND)
 
+    def footprint(self, style: Style, camera: Camera, extremes: list[np.ndarray]) -> Footprint:
+        """Where the passes may change pixels: the objects' footprint, or with the paper fixed to
+        the screen every pixel (the background changes too)."""
+        w, h = self.size
+        return Footprint(None, w, h) if style.paper_space == "screen" else footprint(camera, extremes, w, h)
+
+    def margin(self, style: Style) -> int:
+        """Pixels past the objects that the passes may change: the widest line and the bleed."""
+        line_width = style.line_width * self.size[1] / REFERENCE_ROWS
+        widest = line_width * (1 + style.stroke_jitter if style.contour_strokes else 1.0)  # jitter widens strokes
+        return int(math.ceil(widest + 2 * style.bleed)) + 4
+
     def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
-            radii: list[float], extremes: list[np.ndarray], *,
+            radii: list[float], seen: Footprint, *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
             brush: moderngl.Texture, paths: tuple[np.ndarray, np.ndarray] | None = None,
             paper_on_surface: bool = False) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
-        The passes are scissored to the objects' screen rectangle (plus line and bleed margins):
-        outside it the image is the faithful one (ink.frag writes over it in place; strokes.frag,
-        composing lines alone, into a copy of it).
+        The passes are scissored to `seen.bands(margin(style))`: outside them the image is the
+        faithful one (ink.frag writes over it in place, every pixel of the bands, so the renderer
+        leaves the paper out of them; strokes.frag, composing lines alone, into a copy of it).
         """
         w, h = self.size
         line_width = style.line_width * h / REFERENCE_ROWS
-        widest = line_width * (1 + style.stroke_jitter if style.contour_strokes else 1.0)  # jitter widens strokes
-        margin = int(math.ceil(widest + 2 * style.bleed)) + 4
-        # With the paper fixed to the screen the background changes too: every pixel.
-        seen = Footprint(None, w, h) if style.paper_space == "screen" else footprint(camera, extremes, w, h)
+        margin = self.margin(style)
         bands = seen.bands(margin)
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself, reading
         # the colour pass's image, so into a copy of it. ink.frag never reads that image: it writes
@@ -304,13 +313,13 @@ class PostPasses:
             "inv_view_proj": inv_view_proj, "radius": radius, "line_width": line_width,
             "taper": style.taper, "pressure": style.pressure, "atmosphere": style.atmosphere,
             "brush_length": BRUSH_LENGTH_PX, "light_dir_view": tuple(map(float, light_view)),
-            "depth_range": depth_range, "paper_tint": style.paper_tint, "paper_age": style.paper_age},
-            {"stains": stains, "dist_h": lambda: self.target("h").color_attachments[0],
+            "depth_range": depth_range},
+            {"dist_h": lambda: self.target("h").color_attachments[0],
              "path_ink": lambda: self.target("path").color_attachments[0],
              "colour": colour_fbo.color_attachments[0], "g_normal": g_normal,
              "g_depth": g_depth, "brush_texture": brush, "paper": paper},
             {"STROKE_BRUSH": style.stroke_brush, "PATHS": paths is not None, "COMPOSE": compose,
-             "STAINS": style.paper_age > 0, "PIXEL_CLASS": not compose and not style.screen_edges}, draws)
+             "PIXEL_CLASS": not compose and not style.screen_edges}, draws)
         if compose:
             return self._unscissored(self.target("out"))
         self._pass("ink.frag", self.classed(colour_fbo, "objects"), bands, {

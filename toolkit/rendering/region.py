@@ -81,6 +81,17 @@ class Footprint:
         return out or [rect]
 
 
+def outside(bands: list[Rect], width: int, height: int) -> list[Rect]:
+    """Rectangles that together hold every pixel of the width x height screen outside `bands`
+    (bands of rows, as `Footprint.bands` gives: no two share a row), and no pixel inside."""
+    out, row = [], 0
+    for x, y, w, h in sorted((b for b in bands if b[2] > 0 and b[3] > 0), key=lambda b: b[1]):
+        out += [(0, row, width, y - row)] * (y > row)
+        out += [(0, y, x, h)] * (x > 0) + [(x + w, y, width - x - w, h)] * (x + w < width)
+        row = y + h
+    return out + [(0, row, width, height - row)] * (height > row)
+
+
 def footprint(camera: Camera, extremes: list[np.ndarray], width: int, height: int) -> Footprint:
     """The footprint of objects whose extreme points (world space: each mesh's hull vertices,
     `GpuMesh.extremes`) are `extremes`, seen by `camera`."""

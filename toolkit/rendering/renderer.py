@@ -22,7 +22,7 @@ from toolkit.mesh.core import Mesh
 from toolkit.rendering.gl import make_current, mat4_bytes
 from toolkit.rendering.passes import PassTimer
 from toolkit.rendering.post import PostPasses
-from toolkit.rendering.region import Silhouette, footprint, hull_and_facets, hull_facets
+from toolkit.rendering.region import Rect, Silhouette, footprint, hull_and_facets, hull_facets, outside
 from toolkit.rendering.shaders import SHADER_DIR, ProgramCache
 from toolkit.rendering.style import Style
 from toolkit.rendering.texture_set import TextureSet, bind_sampled, upload_texture
@@ -258,9 +258,11 @@ class Renderer:
         ibo = self.ctx.buffer(mesh.faces.astype(np.int32).tobytes())
         return GpuMesh(mesh, vbo, ibo)
 
-    def _draw_paper(self, camera: Camera, style: Style, *, behind: bool = False) -> None:
+    def _draw_paper(self, camera: Camera, style: Style, *, behind: bool = False,
+                    within: list[Rect] | None = None) -> None:
         """The paper skybox over every pixel, or with `behind` only where no object was drawn (its
-        depth 1.0 against the cleared depth: the early depth test skips the objects' pixels)."""
+        depth 1.0 against the cleared depth: the early depth test skips the objects' pixels);
+        with `within` only inside those rectangles."""
         stains = int(style.paper_age > 0)
         program = self.programs.get("skybox.vert", "skybox.frag", {"STAINS": stains})
         program["inv_view_proj"].write(mat4_bytes(camera.ray_matrix(self.width / self.height)))
@@ -278,7 +280,10 @@ class Renderer:
             self.fbo.depth_mask = False
         if stains not in self._sky_vaos:
             self._sky_vaos[stains] = self.ctx.vertex_array(program, [])
-        self._sky_vaos[stains].render(moderngl.TRIANGLES, vertices=3)
+        for scissor in [None] if within is None else within:
+            self.fbo.scissor = scissor
+            self._sky_vaos[stains].render(moderngl.TRIANGLES, vertices=3)
+        self.fbo.scissor = None
         if behind:
             self.ctx.depth_func = "<"
             self.fbo.depth_mask = True
@@ -425,6 +430,12 @@ class Renderer:
         # (a discarded fragment leaves the cleared depth, so the paper shows there as before):
         # the same image, without shading paper under the objects (a third of the bunny's skybox).
         paper_last = not (prepass or own_pass or any(o.style.alpha for o in objects))
+        seen = None
+        if effects.post_effects:
+            if self._post is None:
+                self._post = PostPasses(self.ctx, self.programs, self.width, self.height, self.textures)
+                self._post.timed = self.timed
+            seen = self._post.footprint(effects, camera, [o.gpu.screen_extremes(o.model, camera) for o in objects])
         self.fbo.use()
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
@@ -439,20 +450,20 @@ class Renderer:
                 self._colour_pass(obj, camera, light)
         self.ctx.depth_func = "<"
         if paper_last:
+            # ink.frag writes every pixel of its bands, reading no paper drawn there (strokes.frag
+            # gives paper no ink wherever it lies): the paper outside them alone, the same image.
+            within = (outside(seen.bands(self._post.margin(effects)), self.width, self.height)
+                      if effects.post_effects and effects.ink_effects else None)
             self.fbo.use()
             with self.timed("paper (skybox)"):
-                self._draw_paper(camera, effects, behind=True)
+                self._draw_paper(camera, effects, behind=True, within=within)
         self._result = self.fbo
         if effects.post_effects:
-            if self._post is None:
-                self._post = PostPasses(self.ctx, self.programs, self.width, self.height, self.textures)
-                self._post.timed = self.timed
             normal, depth = self._scene_gbuffer_fbo().color_attachments
             paths = self._stroke_vertices(objects, camera, light, effects) if effects.contour_strokes else None
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
-                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects],
-                [o.gpu.screen_extremes(o.model, camera) for o in objects], colour_fbo=self.fbo,
+                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], seen, colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
                 brush=self.textures.flat(f"brush-{effects.brush}"), paths=paths,
                 paper_on_surface=effects.paper_space == "object" and not own_pass)
