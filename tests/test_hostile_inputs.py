@@ -8,6 +8,7 @@ tests/fixtures/hostile/ (each says in its name what is wrong with it).
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -147,14 +148,23 @@ def test_valid_mtl_forms_are_accepted(tmp_path):
     assert mesh.texture is not None and mesh.texture.shape == (8, 8, 3)
 
 
-def test_a_truncated_jpeg_is_scored_with_a_warning(tmp_path):
+def test_a_truncated_jpeg_is_scored_with_a_warning_and_no_decoder_line(capfd, tmp_path):
+    """Our warning is the one line: libjpeg prints its own ("Premature end of JPEG file") to the
+    process's stderr, past OpenCV's log level."""
     from toolkit.evaluation.references import read_image
 
     noise = np.random.default_rng(0).integers(0, 255, (256, 256, 3), dtype=np.uint8)
     ok, data = cv2.imencode(".jpg", noise)
     (tmp_path / "cut.jpg").write_bytes(data.tobytes()[: int(len(data) * 0.7)])  # headers intact, rows missing
+    capfd.readouterr()
     with pytest.warns(UserWarning, match="truncated JPEG"):
-        read_image(tmp_path / "cut.jpg")
+        cut = read_image(tmp_path / "cut.jpg")
+    assert capfd.readouterr().err == ""
+    whole = cv2.imdecode(data, cv2.IMREAD_COLOR)[:, :, ::-1]
+    assert cut.shape == whole.shape and np.array_equal(cut[:64], whole[:64])  # the rows it has
+    assert (cut[-16:] == cut[-1, -1]).all()  # and grey for the rest, as libjpeg ends a file cut short
+    print("after", file=sys.stderr)  # the process's stderr works again
+    assert capfd.readouterr().err == "after\n"
 
 
 def test_an_unreadable_gltf_is_one_line_and_no_reader_noise(capfd, tmp_path):

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import struct
+import sys
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -18,23 +22,41 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
     """An image file as (H, W, 3) uint8 RGB. Missing or undecodable: one ToolkitError; a JPEG
-    cut short (no end-of-image marker, which OpenCV decodes grey to the bottom): a warning."""
+    cut short (no end-of-image marker, which OpenCV decodes grey to the bottom): a warning, the
+    only line (libjpeg's own is kept off the process's stderr)."""
     import cv2
 
     path = Path(path)
     if not path.is_file():
         raise ToolkitError(str(path), f"{what} file not found")
+    cut = path.suffix.lower() in (".jpg", ".jpeg") and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9")
     level = cv2.utils.logging.getLogLevel()
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # its decoders' own messages: a second line
     try:
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        with _stderr_silenced() if cut else contextlib.nullcontext():
+            image = cv2.imread(str(path), cv2.IMREAD_COLOR)  # from a file: libjpeg ends a cut one with grey rows
     finally:
         cv2.utils.logging.setLogLevel(level)
     if image is None:
         raise ToolkitError(str(path), f"{what} is not a readable image")
-    if path.suffix.lower() in (".jpg", ".jpeg") and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9"):
+    if cut:
         warnings.warn(f"{path}: truncated JPEG (no end marker): the missing rows decode as grey", stacklevel=2)
     return np.ascontiguousarray(image[:, :, ::-1])
+
+
+@contextlib.contextmanager
+def _stderr_silenced() -> Iterator[None]:
+    """The process's stderr (file descriptor 2) sent to the null device: libjpeg prints its
+    warnings there itself, past Python and OpenCV's log level (only around one decode)."""
+    sys.stderr.flush()
+    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 def check_output(path: str | Path) -> Path:
