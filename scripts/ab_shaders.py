@@ -95,12 +95,17 @@ def main() -> None:
                  "| mesh | measure | base ms | head ms | head/base |", "|---|---|---:|---:|---:|"]
         for mesh in args.meshes:
             lines += compare(renderers, mesh, style, args.rounds)
+    emit(lines, args.out)
+
+
+def emit(lines: list[str], out: str | None) -> None:
+    """Print a Markdown table's lines, and write them to `out` (atomically) when given."""
     text = "\n".join(lines) + "\n"
     print(text)
-    if args.out:
+    if out:
         from toolkit.files import write_text_atomic
 
-        write_text_atomic(Path(args.out), text)
+        write_text_atomic(Path(out), text)
 
 
 if __name__ == "__main__":

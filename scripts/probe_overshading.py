@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ab_shaders import emit
 from toolkit.camera import Camera, Light
 from toolkit.mesh.catalog import get_mesh
 from toolkit.rendering.bench import pass_breakdown
@@ -92,12 +93,7 @@ def main() -> None:
                 gpu.release()
         for renderer in renderers.values():
             renderer.release()
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if args.out:
-        from toolkit.files import write_text_atomic
-
-        write_text_atomic(Path(args.out), text)
+    emit(lines, args.out)
 
 
 if __name__ == "__main__":
