@@ -129,6 +129,9 @@ def test_cli_preprocess_and_compare_write_their_outputs(tmp_path, capsys):
     out = tmp_path / "cow.ply"
     assert main(["preprocess", "cow", str(out), "--step", "decimate:ratio=0.5"]) == 0
     assert "| decimate |" in capsys.readouterr().out and out.is_file()
+    also = tmp_path / "cow-o.ply"  # -o, as every other command takes its output, writes the same mesh
+    assert main(["preprocess", "cow", "-o", str(also), "--step", "decimate:ratio=0.5"]) == 0
+    assert f"{also}:" in capsys.readouterr().out and also.read_bytes() == out.read_bytes()
     assert main(["compare", "sphere-482", "--recipe", "lowpoly-fix", "--truth", "sphere-58082", "-o", str(tmp_path / "cmp"),
                  "--width", "128", "--height", "96", "--frames", "2"]) == 0
     table = (tmp_path / "cmp" / "compare.md").read_text()

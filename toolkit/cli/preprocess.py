@@ -70,12 +70,22 @@ def cmd_preprocess(args: argparse.Namespace) -> None:
     from toolkit.mesh.core import denormalise
     from toolkit.preprocessing.recipes import run_steps
 
-    check_mesh_output(Path(args.output))
+    output = _output(args)
+    check_mesh_output(output)
     mesh = get_mesh(args.input)
     result, reports = run_steps(mesh, steps_from_args(args), use_cache=not args.no_cache)
-    write_mesh(Path(args.output), denormalise(result, mesh.frame))  # the input's coordinates, not the unit box
+    write_mesh(output, denormalise(result, mesh.frame))  # the input's coordinates, not the unit box
     print(format_report(reports))
-    print(f"{args.output}: {result.position_count} vertices, {result.face_count} faces")
+    print(f"{output}: {result.position_count} vertices, {result.face_count} faces")
+
+
+def _output(args: argparse.Namespace) -> Path:
+    """The mesh file to write: `preprocess IN OUT`, or `-o OUT` as every other command takes it."""
+    if args.output and args.output_option:
+        raise ToolkitError("output", f"given twice ({args.output} and -o {args.output_option}): give one")
+    if not (args.output or args.output_option):
+        raise ToolkitError("output", "give the mesh file to write: sumie preprocess IN OUT (or -o OUT)")
+    return Path(args.output or args.output_option)
 
 
 def cmd_compare(args: argparse.Namespace) -> None:
@@ -138,7 +148,8 @@ def register(sub) -> None:
 
     p = sub.add_parser("preprocess", help="run preprocessing steps on a mesh and write it")
     p.add_argument("input")
-    p.add_argument("output")
+    p.add_argument("output", nargs="?", help="the mesh file to write (or -o)")
+    p.add_argument("-o", "--output", dest="output_option", metavar="OUTPUT", help="the same as OUTPUT")
     p.add_argument("--recipe")
     p.add_argument("--step", action="append", default=[], metavar="OP:KEY=VALUE,...")
     p.add_argument("--no-cache", action="store_true")

@@ -161,13 +161,24 @@ def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.n
     return faces[keep]
 
 
+def _non_finite(given, vertices: np.ndarray) -> str:
+    """What is wrong with positions that are not finite in float32 (the GPU's): NaN or infinite
+    as given, or finite numbers past float32's range (about 3.4e38), which became infinite."""
+    rows = int((~np.isfinite(vertices)).any(axis=1).sum())
+    if np.isfinite(np.asarray(given, dtype=np.float64)).all():
+        return f"{rows} vertex position(s) beyond float32's range (|x| > 3.4e38): rescale the mesh"
+    return f"{rows} vertex position(s) are NaN or infinite"
+
+
 def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.ndarray | None = None,
               texture: np.ndarray | None = None, source: str = "",
               normals: np.ndarray | None = None, normals_from: str = "supplied", where: str | None = None) -> Mesh:
     """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
     label = where or name
+    given = vertices
     try:
-        vertices, faces = np.asarray(vertices, dtype=np.float32), np.asarray(faces)
+        with np.errstate(over="ignore"):  # a position past float32's range: one error below, no numpy warning
+            vertices, faces = np.asarray(vertices, dtype=np.float32), np.asarray(faces)
     except (TypeError, ValueError) as exc:  # ragged rows or text
         raise ToolkitError(label, f"vertices and faces must be numeric arrays of equal rows ({str(exc).split('.')[0]})") from None
     if vertices.size == 0:
@@ -186,7 +197,7 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
         raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {max_faces():,}); decimate it "
                            "first or raise SUMIE_MAX_FACES")
     if not np.isfinite(vertices).all():
-        raise ToolkitError(label, f"{int((~np.isfinite(vertices)).any(axis=1).sum())} vertex position(s) are NaN or infinite")
+        raise ToolkitError(label, _non_finite(given, vertices))
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise ToolkitError(label, f"face index out of range (0..{len(vertices) - 1}): found {int(faces.min())}..{int(faces.max())}")
     faces = _drop_degenerate(label, vertices, faces.astype(np.int32))
