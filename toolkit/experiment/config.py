@@ -12,6 +12,7 @@ import math
 import os
 import re
 import tomllib
+from collections.abc import Iterator
 from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -397,7 +398,9 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
         preset_style(preset, **style)
     except ToolkitError as exc:
         raise _fail(f"{where}.style", exc.problem) from None
-    return Part(name, tuple(meshes), tuple(recipes), style, sweep, tuple(views), light, zipped, preset)
+    part = Part(name, tuple(meshes), tuple(recipes), style, sweep, tuple(views), light, zipped, preset)
+    _check_distinct(part, where)
+    return part
 
 
 def load_experiment(path: str | Path, overrides: list[str] | None = None) -> Experiment:
@@ -437,6 +440,22 @@ def _apply_override(data: dict, text: str, where: str) -> None:
     node[parts[-1]] = parsed
 
 
+MAX_TOLERANCE_PX = 100  # pixels; BSDS uses 0.75% of the diagonal: 10 px at 1024x768, 33 px at 3840x2160
+
+
+def _check_evaluation(evaluation: EvaluationConfig) -> None:
+    """The evaluation settings' values, at load: a bad one failed in every cell, after its render."""
+    for m in evaluation.metrics:
+        if m not in METRIC_GROUPS:
+            raise _fail("evaluation.metrics", f"unknown metric group {m!r} (known: {', '.join(METRIC_GROUPS)})")
+    tolerance, threshold = evaluation.tolerance_px, evaluation.line_threshold
+    if not (math.isfinite(tolerance) and 0 <= tolerance <= MAX_TOLERANCE_PX):
+        raise _fail("evaluation.tolerance_px", f"{tolerance} px not in 0..{MAX_TOLERANCE_PX} "
+                    "(how far a drawn line may lie from the true one)")
+    if not (math.isfinite(threshold) and 0 < threshold <= 1):
+        raise _fail("evaluation.line_threshold", f"{threshold} not in (0, 1] (the ink density that counts as a line)")
+
+
 def _experiment(data: dict, path: Path) -> Experiment:
     allowed = {"name", "seed", "meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light", "part",
                "render", "evaluation", "report"}
@@ -451,12 +470,10 @@ def _experiment(data: dict, path: Path) -> Experiment:
     if len(set(names)) != len(names):
         raise _fail("part", "part names must be unique")
     render = _dataclass_from(RenderConfig, data.get("render", {}), "render")
-    if not (16 <= render.width <= 8192 and 16 <= render.height <= 8192 and render.frames >= 1):
-        raise _fail("render", "width/height must be in 16..8192 and frames >= 1")
+    if not (16 <= render.width <= 8192 and 16 <= render.height <= 8192 and render.frames >= 1 and render.warmup >= 0):
+        raise _fail("render", "width/height must be in 16..8192, frames >= 1 and warmup >= 0")
     evaluation = _dataclass_from(EvaluationConfig, data.get("evaluation", {}), "evaluation")
-    for m in evaluation.metrics:
-        if m not in METRIC_GROUPS:
-            raise _fail("evaluation.metrics", f"unknown metric group {m!r} (known: {', '.join(METRIC_GROUPS)})")
+    _check_evaluation(evaluation)
     report = _dataclass_from(ReportConfig, data.get("report", {}), "report")
     if not 0 <= report.thumbnail <= 8192:
         raise _fail("report.thumbnail", f"{report.thumbnail} px not in 0..8192 (0 = no thumbnails)")
@@ -472,15 +489,30 @@ def expand(experiment: Experiment) -> list[Cell]:
     """Every cell with its key, in a fixed order: parts, meshes, recipes, sweep points, views."""
     run = experiment.fingerprint()
     meshes = {m: subject_fingerprint(m) for part in experiment.parts for m in part.meshes}
-    cells = []
-    for part in experiment.parts:
-        for mesh in part.meshes:
-            for recipe in part.recipes:
-                for point in part.points():
-                    for view in part.views:
-                        cell = _cell(part, mesh, recipe, point, view)
-                        cells.append(replace(cell, key=cell_key(cell, meshes[mesh], run)))
-    return cells
+    return [replace(cell, key=cell_key(cell, meshes[cell.mesh], run)) for part in experiment.parts
+            for cell in _cells_of(part)]
+
+
+def _cells_of(part: Part) -> Iterator[Cell]:
+    """A part's cells (keys unset) in a fixed order: meshes, recipes, sweep points, views."""
+    for mesh in part.meshes:
+        for recipe in part.recipes:
+            for point in part.points():
+                for view in part.views:
+                    yield _cell(part, mesh, recipe, point, view)
+
+
+def _check_distinct(part: Part, where: str) -> None:
+    """No cell twice: a mesh, recipe, view or sweep value listed twice ran the same cell twice and
+    counted its row twice in every table, median and chart."""
+    seen = set()
+    for cell in _cells_of(part):
+        settings = cell_key(cell, "", "")  # the key without the mesh's content and the run's: the settings alone
+        if settings in seen:
+            shown = " / ".join([cell.mesh, cell.recipe, *(f"{k} = {v}" for k, v in cell.point.items()),
+                                f"view {cell.view}" if cell.view else "the default view"])
+            raise _fail(where, f"the same cell twice ({shown}): a mesh, recipe, view, sweep value or zip row is listed twice")
+        seen.add(settings)
 
 
 def _cell(part: Part, mesh: str, recipe: str, point: dict, view: dict) -> Cell:
