@@ -59,6 +59,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("compare sphere-482 --recipe lod -o {T}/c --width 20000", "not within 16..8192"),
     ("compare sphere-482 --recipe lod --truth {H}/nan.obj -o {T}/c", "nan.obj: line 3: vertex position is NaN"),
     ("animate sphere-482 -o {T}/x.xyz", "must be .gif or .mp4"),
+    ("animate sphere-482 -o {T}/x.mp4 --width 33 --height 17", "an MP4 (H.264, 4:2:0 colour) needs even sides, got 33x17"),
     ("animate sphere-482 -o {T}/x.gif --frames 1", "argument --frames: must be >= 2"),
     ("animate sphere-482 -o {T}/x.gif --frames 100000000", "a GIF of 100,000,000 frames at 480x360 holds"),
     ("preprocess sphere-482 {T}/x.xyz --recipe lod", "unknown mesh extension '.xyz'"),

@@ -141,6 +141,20 @@ def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
         assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 5
 
 
+def test_an_mp4_keeps_the_size_asked_for(capfd, tmp_path):
+    # Even sides that are no multiple of 8: imageio resized them (36x18 -> 40x24) with its own
+    # warning line beside sumie's, while sumie reported the size asked for.
+    import imageio.v2 as imageio
+
+    from toolkit.cli.main import main
+
+    out = tmp_path / "small.mp4"
+    assert main(["animate", "sphere-482", "-o", str(out), "--frames", "2", "--width", "36", "--height", "18"]) == 0
+    assert capfd.readouterr().err == ""
+    with imageio.get_reader(out) as reader:
+        assert reader.get_data(0).shape == (18, 36, 3)
+
+
 def test_mp4_frames_reach_the_encoder_as_they_come(tmp_path):
     """A long MP4 takes constant memory: when the next frame is made, the ones before it have
     been encoded and freed (a gathered list kept them all: 100,000 frames ran out of memory)."""

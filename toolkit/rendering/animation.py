@@ -40,7 +40,10 @@ GIF_MEMORY_SHARE = 0.5  # of physical memory that a GIF's frames may hold while 
 def check_frames(path: Path, frames: int, width: int, height: int) -> None:
     """Refuse, before any frame is drawn, a GIF whose frames cannot fit in memory: its encoder
     takes them all at once (imageio stacks the list into one array beside it, two copies). An
-    MP4's frames are streamed to the encoder, any number of them in constant memory."""
+    MP4's frames are streamed to the encoder, any number of them in constant memory, but H.264's
+    4:2:0 colour halves both sides: an odd one would be resized (imageio's own warning line)."""
+    if path.suffix.lower() == ".mp4" and (width % 2 or height % 2):
+        raise ToolkitError("--width/--height", f"an MP4 (H.264, 4:2:0 colour) needs even sides, got {width}x{height}")
     if path.suffix.lower() != ".gif" or not hasattr(os, "sysconf"):
         return
     per_frame = 2 * width * height * 3
@@ -65,7 +68,8 @@ def write_video(path: Path, frames: Iterable[np.ndarray], fps: int) -> int:
             imageio.mimsave(tmp, frames, duration=1000 / fps, loop=0)
             return len(frames)
         count = 0
-        with imageio.get_writer(tmp, fps=fps, macro_block_size=8, codec="libx264", quality=7) as writer:
+        # Blocks of 2: an even-sided frame (check_frames) is encoded at its own size, never resized.
+        with imageio.get_writer(tmp, fps=fps, macro_block_size=2, codec="libx264", quality=7) as writer:
             for frame in frames:
                 writer.append_data(frame)
                 count += 1
