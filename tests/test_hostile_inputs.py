@@ -104,6 +104,10 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("tune sphere-482 --reference {T}/paper.png -o {T}/t", "paper.png: 32x32 px: too small for a reference painting"),
     ("tune sphere-482 --reference {T}/blank -o {T}/t", "blank.png: no ink on it (coverage 0)"),
     ("profile-references {T}/blank -o {T}/p.json", "blank.png: no ink on it (coverage 0)"),
+    ("profile-references {T}/nosuch -o {T}/p.json", "nosuch: references folder not found"),
+    ("profile-references {T}/few -o {T}/p.json", "1 reference painting(s): at least 5 are needed"),
+    ("profile-references {T}/twice -o {T}/p.json", "b.png: the same painting as a.png"),
+    ("evaluate {T}/paper.png --references {T}/few", "1 reference painting(s): at least 5 are needed"),
 ]
 
 
@@ -115,6 +119,13 @@ def scratch(tmp_path: Path) -> Path:
     cv2.imwrite(str(tmp_path / "paper.png"), np.full((32, 32, 3), 230, np.uint8))
     (tmp_path / "blank").mkdir()
     cv2.imwrite(str(tmp_path / "blank" / "blank.png"), np.full((128, 128, 3), 230, np.uint8))
+    inked = np.full((128, 128, 3), 235, np.uint8)
+    for k in range(6):  # a few brush-like strokes: a painting as far as a profile can tell
+        cv2.line(inked, (10 + 18 * k, 12), (30 + 12 * k, 115), (25, 25, 25), 3 + k)
+    for folder, names in (("few", ["one.png"]), ("twice", ["a.png", "b.png"])):
+        (tmp_path / folder).mkdir()
+        for name in names:
+            cv2.imwrite(str(tmp_path / folder / name), inked)
     values = ", ".join(str(i % 100 / 100) for i in range(1_000_000))
     (tmp_path / "million.toml").write_text(f'meshes = ["sphere-482"]\n[sweep]\n"style.wobble" = [{values}]\n')
     return tmp_path

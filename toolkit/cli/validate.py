@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from toolkit.errors import ToolkitError
-
 
 def cmd_validate(args: argparse.Namespace) -> None:
     from toolkit.cli.args import check_size
@@ -15,9 +13,7 @@ def cmd_validate(args: argparse.Namespace) -> None:
 
     check_size(args.width, args.height)  # before the references are read, not after
     folder = Path(args.references)
-    profile = load_profile(str(folder))
-    if len(profile["images"]) < 5:
-        raise ToolkitError(str(folder), "at least 5 reference paintings are needed to validate")
+    profile = load_profile(str(folder))  # at least MIN_REFERENCES distinct paintings, or one error
     rows = reference_rows(folder, profile) + render_rows(profile, args.width, args.height)
     command = f"sumie validate-likeness --references {args.references} --out {args.out}"
     summary = write_outputs(Path(args.out), rows, command)

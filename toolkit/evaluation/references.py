@@ -24,6 +24,7 @@ IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
 
 BORDER = 0.03   # trimmed from each side of a painting photograph (mounting, scroll edges)
 MIN_PAINTING_SIDE = 64  # px of a reference's shorter side: a smaller image holds no strokes to measure
+MIN_REFERENCES = 5  # paintings in a profile: a likeness ranks an image among their leave-one-out distances
 
 
 def read_image(path: Path) -> np.ndarray:
@@ -73,14 +74,34 @@ def _with_strokes(tone: dict, density: np.ndarray, valid: np.ndarray) -> dict:
 
 def build_profile(folder: Path) -> dict:
     """The profile of every image in `folder`, with the MANIFEST's hash for provenance."""
+    if not folder.is_dir():
+        raise ToolkitError(str(folder), "references folder not found")
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
         raise ToolkitError(str(folder), "no reference images (.jpg/.png) found")
+    images = {p.name: _with_strokes(*painting_tone(p)) for p in files}
+    _check_paintings(folder, images)
     manifest = folder / "MANIFEST.tsv"
     return {"bins": ev.TONE_BINS, "max_side": lk.FEATURE_SIDE, "border": BORDER, "code": profile_code(),
             "manifest_sha256": hashlib.sha256(manifest.read_bytes()).hexdigest() if manifest.is_file() else None,
             "command": f"sumie profile-references {folder} -o toolkit/data/reference_profile.json",
-            "images": {p.name: _with_strokes(*painting_tone(p)) for p in files}}
+            "images": images}
+
+
+def _check_paintings(folder: Path, images: dict[str, dict]) -> None:
+    """Enough distinct paintings for their leave-one-out ranks: with one, every statistic was NaN
+    (and a numpy warning); with few, a likeness takes a handful of values; a painting given twice
+    (the same ink statistics under two names) counted twice, each copy at distance 0 from the other."""
+    seen: dict[str, str] = {}
+    for name, described in images.items():
+        same = json.dumps([described["hist"], described["features"]], sort_keys=True)
+        if same in seen:
+            raise ToolkitError(str(folder / name), f"the same painting as {seen[same]} (identical ink statistics): "
+                               "keep one copy")
+        seen[same] = name
+    if len(images) < MIN_REFERENCES:
+        raise ToolkitError(str(folder), f"{len(images)} reference painting(s): at least {MIN_REFERENCES} are needed "
+                           "(each is ranked among the others)")
 
 
 def profile_code() -> str:
@@ -94,10 +115,7 @@ def profile_code() -> str:
 def load_profile(folder: str | None) -> dict:
     """A folder's profile when given, else the shipped one (so a fresh machine can score)."""
     if folder:
-        path = Path(folder)
-        if not path.is_dir():
-            raise ToolkitError(str(path), "references folder not found")
-        profile = build_profile(path)
+        profile = build_profile(Path(folder))
     else:
         profile = json.loads(SHIPPED_PROFILE.read_text())
         if profile.get("code") != profile_code():
