@@ -19,7 +19,7 @@ from toolkit.rendering.style import STYLE_FIELDS, Style
 
 TABLE_3_1 = [(0.6, 1.0), (0.525, 0.89), (0.475, 0.8), (0.4, 0.737), (0.325, 0.6235), (0.275, 0.43),
              (0.2, 0.321), (0.125, 0.2313), (0.075, 0.098), (-math.inf, 0.0)]
-SWITCHES = list(style_defines(Style(), True))
+SWITCHES = list(style_defines(Style(), True, True))
 
 
 @pytest.mark.parametrize("bits", list(itertools.product((0, 1), repeat=len(SWITCHES))))

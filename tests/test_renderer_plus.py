@@ -50,6 +50,30 @@ def test_prepass_leaves_no_back_layer_in_a_two_layer_scene(gl, small_renderer, c
     assert leak_without > 0.5  # drawn back to front, the back quad shows through where it projects (~60%)
 
 
+def test_every_object_gets_the_frames_surface_paper(gl, small_renderer):
+    # The ink pass lays one paper for the frame; an object whose own style named another
+    # paper_space wrote none into the G-buffer and came out black (API scenes; a scene file now
+    # refuses the mismatch).
+    from toolkit.rendering.scene import model_matrix
+
+    r = small_renderer
+    ink = preset_style("ink")
+    gpus = [r.upload(get_mesh("sphere-482")), r.upload(get_mesh("bunny-2503"))]
+    models = [model_matrix((-0.35, 0.0, 0.0), 0.0, 0.5), model_matrix((0.35, 0.0, 0.0), 0.0, 0.5)]
+
+    def frame(first_style):
+        r.draw_scene([SceneObject(gpus[0], first_style, models[0]), SceneObject(gpus[1], ink, models[1])],
+                     Camera(), Light(), ink)
+        return r.read()
+
+    same = frame(ink)
+    mixed = frame(ink.updated(paper_space="world"))
+    assert np.array_equal(mixed, same)
+    assert np.median(same[r.gbuffer(gpus[0], Camera(), model=models[0]).mask]) > 100  # paper grey, not black
+    for gpu in gpus:
+        gpu.release()
+
+
 def _line_pixels(renderer, gpu, camera, style):
     """Lines alone: every faithful fragment discarded (alpha_skip 1), so only paper and the
     screen-space lines (drawn from the G-buffer) remain."""

@@ -190,8 +190,10 @@ class SceneObject:
     model: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
-def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
-    """The compile-time switches of sumie.frag for a style."""
+def style_defines(style: Style, has_texture: bool, paper_on_surface: bool) -> dict[str, int]:
+    """The compile-time switches of sumie.frag for a style; `paper_on_surface`: the frame's ink
+    pass lays the paper the colour pass puts on the surfaces (scene-wide: every object's pass
+    writes it, or an object of another paper_space got none and came out black)."""
     return {
         "OUTLINE_TEXTURE": int(style.outline_texture),
         "CEL_SHADER": int(style.cel_shader),
@@ -201,7 +203,7 @@ def style_defines(style: Style, has_texture: bool) -> dict[str, int]:
         "LISTING8": int(style.listing8),
         "INTERIOR": int(style.interior),
         "WASH": int(style.washes),
-        "PAPER_OBJECT": int(style.paper_space == "object"),
+        "PAPER_OBJECT": int(paper_on_surface),
         # Zero thickness draws no N.V band (eq. 2.1 then holds only where n.v is exactly 0);
         # listing 8's test `n.v < thickness` still marks back faces, so it keeps the branch.
         "OUTLINE": int(style.unlit_outline > 0 or style.lit_outline > 0 or style.listing8),
@@ -386,10 +388,12 @@ class Renderer:
             if vao is not None:
                 vao.render(moderngl.TRIANGLES)
 
-    def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light) -> None:
-        """The dissertation's pass for one object (listing 8 with listing 6's GL state)."""
+    def _colour_pass(self, obj: SceneObject, camera: Camera, light: Light, paper_on_surface: bool) -> None:
+        """The dissertation's pass for one object (listing 8 with listing 6's GL state), laying
+        the paper on its surface for the ink pass when `paper_on_surface`."""
         style = obj.style
-        program = self.programs.get("sumie.vert", "sumie.frag", style_defines(style, obj.gpu.mesh.texture is not None))
+        defines = style_defines(style, obj.gpu.mesh.texture is not None, paper_on_surface)
+        program = self.programs.get("sumie.vert", "sumie.frag", defines)
         self._set_uniforms(program, style, camera, light, obj.model)
         makers = {"brush_texture": lambda: self.textures.flat(f"brush-{style.brush}"),
                   "mesh_texture": lambda: obj.gpu.texture, "tone_texture": lambda: self.textures.flat("tone"),
@@ -430,6 +434,7 @@ class Renderer:
         # (a discarded fragment leaves the cleared depth, so the paper shows there as before):
         # the same image, without shading paper under the objects (a third of the bunny's skybox).
         paper_last = not (prepass or own_pass or any(o.style.alpha for o in objects))
+        paper_on_surface = effects.post_effects and effects.paper_space == "object" and not own_pass
         seen = None
         if effects.post_effects:
             if self._post is None:
@@ -447,7 +452,7 @@ class Renderer:
         self.ctx.depth_func = "<=" if prepass else "<"
         with self.timed("colour (sumie.frag)"):
             for obj in objects:
-                self._colour_pass(obj, camera, light)
+                self._colour_pass(obj, camera, light, paper_on_surface)
         self.ctx.depth_func = "<"
         if paper_last:
             # ink.frag writes every pixel of its bands, reading no paper drawn there (strokes.frag
@@ -466,7 +471,7 @@ class Renderer:
                 [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], seen, colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
                 brush=self.textures.flat(f"brush-{effects.brush}"), paths=paths,
-                paper_on_surface=effects.paper_space == "object" and not own_pass)
+                paper_on_surface=paper_on_surface)
 
     def _stroke_vertices(self, objects: list[SceneObject], camera: Camera, light: Light,
                          effects: Style) -> tuple[np.ndarray, np.ndarray]:

@@ -81,6 +81,9 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
         if table is None:  # read here: its mesh files are here too (a cluster worker gets the meshes sent)
             _check_mesh(obj["mesh"], f"{where}.mesh")
         style = _style(effects, _table(obj.get("style", {}), f"{where}.style"), f"{where}.style")
+        if style.paper_space != effects.paper_space:  # an object of its own paper came out black
+            raise ToolkitError(f"{where}.style.paper_space", f"{style.paper_space!r} in a scene of {effects.paper_space!r} "
+                               "paper: one ink pass lays the paper for the frame; set paper_space in [effects]")
         position = obj.get("position", [0.0, 0.0, 0.0])
         if not (isinstance(position, list) and len(position) == 3 and all(_finite(x) for x in position)):
             raise ToolkitError(f"{where}.position", f"expected [x, y, z], three finite numbers, got {position!r}")
