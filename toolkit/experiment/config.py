@@ -336,8 +336,13 @@ def _raw_points(table: dict) -> int:
     return math.prod(len(v) for v in lists if isinstance(v, list))
 
 
+def cell_limit() -> int:
+    """The most cells a run (or trials a study) may have: MAX_CELLS, or $SUMIE_MAX_CELLS."""
+    return int(os.environ.get("SUMIE_MAX_CELLS", MAX_CELLS))
+
+
 def _check_cell_count(cells: int, where: str) -> None:
-    limit = int(os.environ.get("SUMIE_MAX_CELLS", MAX_CELLS))
+    limit = cell_limit()
     if cells > limit:
         raise _fail(where, f"{cells:,} cells exceed the limit of {limit:,} (SUMIE_MAX_CELLS raises it; "
                     "or split the study into configs run separately)")

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import ToolkitError
-from toolkit.experiment.config import Cell, Experiment, cell_key, experiment_from_table
+from toolkit.experiment.config import Cell, Experiment, cell_key, cell_limit, experiment_from_table
 from toolkit.rendering.presets import preset_style
 from toolkit.rendering.style import LOOK_KEYS, STYLE_FIELDS
 from toolkit.report.tune import SCORES
@@ -71,6 +71,9 @@ def search_space(keys: tuple[str, ...]) -> dict[str, Any]:
 
 def tune_experiment(settings: TuneSettings) -> Experiment:
     """The experiment every trial is a cell of: the mesh, the target paintings, tone and edges."""
+    if settings.trials > cell_limit():  # each trial is a cell: a study that could not end is refused
+        raise ToolkitError("--trials", f"{settings.trials:,} trials exceed the limit of {cell_limit():,} "
+                           "(SUMIE_MAX_CELLS raises it; a study resumes, so more trials can follow later)")
     if not 512 <= settings.width <= 8192 or not 16 <= settings.height <= 8192:
         raise ToolkitError("--width/--height", f"{settings.width}x{settings.height} not within 512..8192 x 16..8192 "
                            "(tuning renders at least 512 px wide: the likeness feature scale)")
