@@ -508,8 +508,8 @@ def _cells_of(part: Part) -> Iterator[Cell]:
 
 
 def _check_distinct(part: Part, where: str) -> None:
-    """No cell twice: a mesh, recipe, view or sweep value listed twice ran the same cell twice and
-    counted its row twice in every table, median and chart."""
+    """No cell twice: a mesh, recipe, view, sweep value or zip row listed twice ran the same cell
+    twice and counted its row twice in every table, median and chart."""
     seen = set()
     for cell in _cells_of(part):
         settings = cell_key(cell, "", "")  # the key without the mesh's content and the run's: the settings alone

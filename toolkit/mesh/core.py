@@ -161,7 +161,7 @@ def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.n
     return faces[keep]
 
 
-def _non_finite(given, vertices: np.ndarray) -> str:
+def _non_finite(given: object, vertices: np.ndarray) -> str:
     """What is wrong with positions that are not finite in float32 (the GPU's): NaN or infinite
     as given, or finite numbers past float32's range (about 3.4e38), which became infinite."""
     rows = int((~np.isfinite(vertices)).any(axis=1).sum())
