@@ -238,20 +238,20 @@ class PostPasses:
         return int(math.ceil(widest + 2 * style.bleed)) + 4
 
     def run(self, style: Style, camera: Camera, light: Light, models: list[np.ndarray],
-            radii: list[float], seen: Footprint, *,
+            radii: list[float], seen: Footprint, bands: list[Rect], *,
             colour_fbo: moderngl.Framebuffer, g_normal: moderngl.Texture, g_depth: moderngl.Texture,
             brush: moderngl.Texture, paths: tuple[np.ndarray, np.ndarray] | None = None,
             paper_on_surface: bool = False) -> moderngl.Framebuffer:
         """Run edges -> dist_h -> (paths) -> strokes -> ink; returns the framebuffer holding the image.
 
-        The passes are scissored to `seen.bands(margin(style))`: outside them the image is the
-        faithful one (ink.frag writes over it in place, every pixel of the bands, so the renderer
-        leaves the paper out of them; strokes.frag, composing lines alone, into a copy of it).
+        The passes are scissored to `bands`, `seen.bands(margin(style))`, which the renderer made
+        for its paper too: outside them the image is the faithful one (ink.frag writes over it in
+        place, every pixel of the bands, so the renderer leaves the paper out of them; strokes.frag,
+        composing lines alone, into a copy of it).
         """
         w, h = self.size
         line_width = style.line_width * h / REFERENCE_ROWS
         margin = self.margin(style)
-        bands = seen.bands(margin)
         # Lines alone need no ink pass: strokes.frag then writes the final colour itself, reading
         # the colour pass's image, so into a copy of it. ink.frag never reads that image: it writes
         # over it in place (no copy: its first blit in a process cost 39 ms of llvmpipe JIT).

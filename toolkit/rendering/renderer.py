@@ -435,12 +435,13 @@ class Renderer:
         # the same image, without shading paper under the objects (a third of the bunny's skybox).
         paper_last = not (prepass or own_pass or any(o.style.alpha for o in objects))
         paper_on_surface = effects.post_effects and effects.paper_space == "object" and not own_pass
-        seen = None
+        seen, bands = None, None
         if effects.post_effects:
             if self._post is None:
                 self._post = PostPasses(self.ctx, self.programs, self.width, self.height, self.textures)
                 self._post.timed = self.timed
             seen = self._post.footprint(effects, camera, [o.gpu.screen_extremes(o.model, camera) for o in objects])
+            bands = seen.bands(self._post.margin(effects))
         self.fbo.use()
         if not prepass:
             self.fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
@@ -457,8 +458,7 @@ class Renderer:
         if paper_last:
             # ink.frag writes every pixel of its bands, reading no paper drawn there (strokes.frag
             # gives paper no ink wherever it lies): the paper outside them alone, the same image.
-            within = (outside(seen.bands(self._post.margin(effects)), self.width, self.height)
-                      if effects.post_effects and effects.ink_effects else None)
+            within = outside(bands, self.width, self.height) if effects.ink_effects else None
             self.fbo.use()
             with self.timed("paper (skybox)"):
                 self._draw_paper(camera, effects, behind=True, within=within)
@@ -468,7 +468,8 @@ class Renderer:
             paths = self._stroke_vertices(objects, camera, light, effects) if effects.contour_strokes else None
             self._result = self._post.run(
                 effects, camera, light, [o.model for o in objects],
-                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], seen, colour_fbo=self.fbo,
+                [o.gpu.radius * float(np.linalg.norm(o.model[:3, 0])) for o in objects], seen, bands,
+                colour_fbo=self.fbo,
                 g_normal=normal, g_depth=depth,
                 brush=self.textures.flat(f"brush-{effects.brush}"), paths=paths,
                 paper_on_surface=paper_on_surface)
