@@ -54,6 +54,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("render {H}/scene_in_scene.toml -o {T}/x.png", "object[0].mesh: 'scene_in_scene.toml' is a scene"),
     ("render {H}/scene_style_int.toml -o {T}/x.png", "object[0].style: expected a table, got 3"),
     ("render {H}/scene_paper_mixed.toml -o {T}/x.png", "object[0].style.paper_space: 'world' in a scene of 'object' paper"),
+    ("render {H}/scene_bleed_object.toml -o {T}/x.png", "object[0].style.bleed: 4.0 in a scene of 3.0 bleed"),
     ("render sphere-482 -o {T}/x.png --texture paper={T}/missing.png", "texture file not found"),
     ("bench sphere-482 --frames 0", "argument --frames: must be >= 1"),
     ("compare sphere-482 --recipe lod -o {T}/c --frames 0", "argument --frames: must be >= 1"),

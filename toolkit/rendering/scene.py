@@ -24,7 +24,7 @@ import numpy as np
 from toolkit.camera import rotation_y
 from toolkit.errors import ToolkitError
 from toolkit.rendering.presets import preset_style
-from toolkit.rendering.style import Style, style_from_dict
+from toolkit.rendering.style import FRAME_KEYS, Style, style_from_dict
 
 
 @dataclass(frozen=True)
@@ -81,9 +81,7 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
         if table is None:  # read here: its mesh files are here too (a cluster worker gets the meshes sent)
             _check_mesh(obj["mesh"], f"{where}.mesh")
         style = _style(effects, _table(obj.get("style", {}), f"{where}.style"), f"{where}.style")
-        if style.paper_space != effects.paper_space:  # an object of its own paper came out black
-            raise ToolkitError(f"{where}.style.paper_space", f"{style.paper_space!r} in a scene of {effects.paper_space!r} "
-                               "paper: one ink pass lays the paper for the frame; set paper_space in [effects]")
+        _check_frame_keys(style, effects, f"{where}.style")
         position = obj.get("position", [0.0, 0.0, 0.0])
         if not (isinstance(position, list) and len(position) == 3 and all(_finite(x) for x in position)):
             raise ToolkitError(f"{where}.position", f"expected [x, y, z], three finite numbers, got {position!r}")
@@ -98,6 +96,16 @@ def load_scene(path: str | Path, base: Style | None = None, table: dict | None =
     if not objects:
         raise ToolkitError(str(path), "a scene needs at least one [[object]]")
     return objects, effects
+
+
+def _check_frame_keys(style: Style, effects: Style, where: str) -> None:
+    """Refuse an object's own value of a key the frame alone reads (style.FRAME_KEYS): it would
+    have no effect, or (paper_space) leave the object without paper."""
+    for key in FRAME_KEYS:
+        mine, frame = getattr(style, key), getattr(effects, key)
+        if mine != frame:
+            raise ToolkitError(f"{where}.{key}", f"{mine!r} in a scene of {frame!r} {key.replace('_', ' ')}: the "
+                               f"screen-space passes run once for the frame; set {key} in [effects]")
 
 
 def placed_extremes(gpus_and_models: list[tuple[object, np.ndarray]]) -> np.ndarray:

@@ -116,6 +116,12 @@ STYLE_FIELDS = {f.name: f for f in fields(Style)}
 # wobble, shading form, screen-space lines with their taper and pressure, bleed and paper grain.
 LOOK_KEYS = ("unlit_outline", "lit_outline", "wobble", "brush", "cel_shader", "screen_edges", "line_width",
              "taper", "pressure", "bleed", "granulation")
+# Keys the frame alone reads: the pre-pass and the screen-space passes run once a frame with the
+# scene's effects style, so an object's own value of one of these has no effect (paper_space's
+# left the object without paper). Keys both read (line_width, taper, pressure, atmosphere,
+# crease_angle: each object's strokes and the frame's screen lines) are not among them.
+FRAME_KEYS = ("depth_prepass", "screen_edges", "contour_strokes", "stroke_brush", "dry_brush", "bleed",
+              "granulation", "grain_cover", "ink_max", "paper_space", "paper_tone", "paper_age")
 
 
 def check_value(key: str, value: Any) -> None:
