@@ -29,6 +29,8 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("render {H}/nan.obj -o {T}/x.png", "line 3: vertex position is NaN"),
     ("render {H}/index.obj -o {T}/x.png", "line 4: face index out of range (1..3): 9"),
     ("render {H}/no_faces.obj -o {T}/x.png", "no faces"),
+    ("render {H}/binary_data.obj -o {T}/x.png", "binary_data.obj: binary data, not an OBJ text file"),
+    ("render {H}/no_extension -o {T}/x.png", "no_extension: no extension to tell the mesh format"),
     ("render {H}/bad_number.obj -o {T}/x.png", "line 1: expected 3 numbers"),
     ("render {H}/mtl_missing.obj -o {T}/x.png", "material library 'nothere.mtl' is missing"),
     ("render {T}/folder.obj -o {T}/x.png", "folder.obj: is a directory, not a mesh file"),

@@ -94,3 +94,57 @@ def test_huge_mesh_is_refused(monkeypatch):
     v = np.random.default_rng(0).uniform(size=(30, 3))
     with pytest.raises(ToolkitError, match="mesh too large"):
         make_mesh("big", v, np.arange(30).reshape(10, 3).repeat(2, axis=0)[:11] % 30)
+
+
+def _sphere_arrays(radius: float, offset: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    from toolkit.mesh.procedural import uv_sphere
+
+    vertices, faces = uv_sphere(24, 12)[:2]
+    return np.asarray(vertices, np.float64) * radius + np.asarray(offset), np.asarray(faces)
+
+
+def test_a_mesh_far_from_its_origin_keeps_its_shape():
+    # A scan in geographic coordinates (5e6 m north, 0.1 m wide): cast to float32 before
+    # centring, its positions rounded to 0.5 m and nearly every face became degenerate.
+    from toolkit.mesh.core import input_positions, normalise
+
+    near_v, faces = _sphere_arrays(0.1, (0.0, 0.0, 0.0))
+    far_v, _ = _sphere_arrays(0.1, (512345.678, 5123456.789, 250.5))
+    near, far = normalise(make_mesh("near", near_v, faces)), normalise(make_mesh("far", far_v, faces))
+    assert far.face_count == near.face_count
+    np.testing.assert_allclose(far.vertices, near.vertices, atol=1e-6)  # of the unit box
+    np.testing.assert_allclose(input_positions(far, far.frame), far_v, rtol=0, atol=1e-6)  # metres: micrometres
+
+
+def test_a_mesh_near_its_origin_keeps_its_float32_numbers():
+    # Centring only where float32 would lose precision: catalogue meshes and their renders stay bit for bit.
+    vertices, faces = _sphere_arrays(0.1, (0.3, 0.2, 0.1))
+    mesh = make_mesh("near", vertices, faces)
+    assert mesh.frame == (0.0, 0.0, 0.0, 1.0)
+    assert np.array_equal(mesh.vertices, vertices.astype(np.float32))
+
+
+def test_preprocess_writes_a_far_off_mesh_back_where_it_was(tmp_path):
+    from toolkit.cli.main import main
+
+    vertices, faces = _sphere_arrays(0.1, (512345.678, 5123456.789, 250.5))
+    source, out = tmp_path / "far.obj", tmp_path / "out.ply"
+    source.write_text("".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in vertices)
+                      + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces))
+    assert main(["preprocess", str(source), "-o", str(out), "--step", "decimate:ratio=0.9"]) == 0
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(str(out))
+    written = ms.current_mesh().vertex_matrix()
+    # The decimation moves vertices within the sphere's 0.2 m; float32 file coordinates were 0.5 m apart.
+    np.testing.assert_allclose(written.min(0), vertices.min(0), rtol=0, atol=0.01)
+    np.testing.assert_allclose(written.max(0), vertices.max(0), rtol=0, atol=0.01)
+
+
+def test_a_utf16_obj_loads_as_its_text(tmp_path):
+    # PowerShell's `>` writes UTF-16 with a byte-order mark: read as UTF-8 it had no faces.
+    p = tmp_path / "powershell.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n", encoding="utf-16")
+    mesh = load_mesh(p)
+    assert (mesh.position_count, mesh.face_count) == (4, 4)

@@ -51,13 +51,15 @@ def check_mesh_output(path: Path) -> None:
         raise ToolkitError(str(path), f"unknown mesh extension '{path.suffix}' (use {', '.join(sorted(MESH_OUTPUTS))})")
 
 
-def write_mesh(path: Path, mesh) -> None:
-    """Write a mesh atomically with pymeshlab (the extension picks the format)."""
+def write_mesh(path: Path, mesh, frame: tuple[float, float, float, float]) -> None:
+    """Write a mesh atomically with pymeshlab (the extension picks the format), in the
+    coordinates `frame` leads back to (its input's, not the unit box)."""
     from toolkit.files import atomic_path
+    from toolkit.mesh.core import input_positions
     from toolkit.preprocessing.bridge import to_meshset
 
     check_mesh_output(path)
-    ms = to_meshset(mesh)
+    ms = to_meshset(mesh, positions=input_positions(mesh, frame))
     with atomic_path(path) as tmp:
         try:
             ms.save_current_mesh(str(tmp))
@@ -67,14 +69,13 @@ def write_mesh(path: Path, mesh) -> None:
 
 def cmd_preprocess(args: argparse.Namespace) -> None:
     from toolkit.mesh.catalog import get_mesh
-    from toolkit.mesh.core import denormalise
     from toolkit.preprocessing.recipes import run_steps
 
     output = _output(args)
     check_mesh_output(output)
     mesh = get_mesh(args.input)
     result, reports = run_steps(mesh, steps_from_args(args), use_cache=not args.no_cache)
-    write_mesh(output, denormalise(result, mesh.frame))  # the input's coordinates, not the unit box
+    write_mesh(output, result, mesh.frame)
     print(format_report(reports))
     print(f"{output}: {result.position_count} vertices, {result.face_count} faces")
 

@@ -125,7 +125,7 @@ def get_mesh(name_or_path: str) -> Mesh:
     """A catalogue mesh by name, or a mesh file by path; unknown names are a ToolkitError."""
     entry = ENTRIES.get(name_or_path)
     if entry is None:
-        if Path(name_or_path).suffix:
+        if Path(name_or_path).suffix or Path(name_or_path).exists():  # a file named without an extension: load_mesh says so
             return load_mesh(name_or_path)
         raise ToolkitError(name_or_path, f"unknown catalogue mesh (known: {', '.join(ENTRIES)})")
     if not entry.cached:

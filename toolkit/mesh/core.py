@@ -161,13 +161,26 @@ def _drop_degenerate(name: str, vertices: np.ndarray, faces: np.ndarray) -> np.n
     return faces[keep]
 
 
-def _non_finite(given: object, vertices: np.ndarray) -> str:
+def _non_finite(given: np.ndarray, vertices: np.ndarray) -> str:
     """What is wrong with positions that are not finite in float32 (the GPU's): NaN or infinite
-    as given, or finite numbers past float32's range (about 3.4e38), which became infinite."""
+    as `given` (float64), or finite numbers past float32's range (about 3.4e38), which became infinite."""
     rows = int((~np.isfinite(vertices)).any(axis=1).sum())
-    if np.isfinite(np.asarray(given, dtype=np.float64)).all():
+    if np.isfinite(given).all():
         return f"{rows} vertex position(s) beyond float32's range (|x| > 3.4e38): rescale the mesh"
     return f"{rows} vertex position(s) are NaN or infinite"
+
+
+FLOAT32_LOSS = 2.0 ** -20  # of a mesh's size: the most its float32 positions may lose to their distance from the origin
+
+
+def far_origin(positions: np.ndarray) -> np.ndarray | None:
+    """The bounding box's centre (float64) when float32 positions would round off more than
+    FLOAT32_LOSS of the mesh's size there (a scan in geographic coordinates: 0.5 units apart at
+    5e6), else None. Such a mesh is centred before the cast; the others keep their own numbers."""
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    extent = float((hi - lo).max())
+    step = float(np.spacing(np.float32(np.abs(positions).max())))  # float32's rounding there
+    return (lo + hi) / 2 if step > FLOAT32_LOSS * extent else None
 
 
 def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.ndarray | None = None,
@@ -175,16 +188,14 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
               normals: np.ndarray | None = None, normals_from: str = "supplied", where: str | None = None) -> Mesh:
     """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
     label = where or name
-    given = vertices
     try:
-        with np.errstate(over="ignore"):  # a position past float32's range: one error below, no numpy warning
-            vertices, faces = np.asarray(vertices, dtype=np.float32), np.asarray(faces)
+        positions, faces = np.asarray(vertices, dtype=np.float64), np.asarray(faces)
     except (TypeError, ValueError) as exc:  # ragged rows or text
         raise ToolkitError(label, f"vertices and faces must be numeric arrays of equal rows ({str(exc).split('.')[0]})") from None
-    if vertices.size == 0:
+    if positions.size == 0:
         raise ToolkitError(label, "mesh has no vertices")
-    if vertices.ndim != 2 or vertices.shape[1] != 3:
-        raise ToolkitError(label, f"vertices must be an (N, 3) array of positions, got shape {vertices.shape}")
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise ToolkitError(label, f"vertices must be an (N, 3) array of positions, got shape {positions.shape}")
     if faces.size == 0:
         raise ToolkitError(label, "mesh has no triangle faces")
     if faces.ndim != 2 or faces.shape[1] != 3:
@@ -196,8 +207,13 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
     if len(faces) > max_faces():
         raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {max_faces():,}); decimate it "
                            "first or raise SUMIE_MAX_FACES")
+    with np.errstate(over="ignore"):  # a position past float32's range: one error below, no numpy warning
+        vertices = positions.astype(np.float32)
     if not np.isfinite(vertices).all():
-        raise ToolkitError(label, _non_finite(given, vertices))
+        raise ToolkitError(label, _non_finite(positions, vertices))
+    origin = far_origin(positions)
+    if origin is not None:
+        vertices = (positions - origin).astype(np.float32)
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise ToolkitError(label, f"face index out of range (0..{len(vertices) - 1}): found {int(faces.min())}..{int(faces.max())}")
     faces = _drop_degenerate(label, vertices, faces.astype(np.int32))
@@ -213,24 +229,28 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
             raise ToolkitError(label, "normals do not match the vertices or are NaN")
         length = np.linalg.norm(normals, axis=1, keepdims=True)
         normals = np.where(length > 1e-12, normals / np.maximum(length, 1e-30), angle_weighted_normals(vertices, faces))
-    return Mesh(name, vertices, faces, np.asarray(normals, dtype=np.float32), uvs, texture, source, normals_from)
+    frame = (0.0, 0.0, 0.0, 1.0) if origin is None else (*map(float, origin), 1.0)
+    return Mesh(name, vertices, faces, np.asarray(normals, dtype=np.float32), uvs, texture, source, normals_from, frame)
 
 
 def normalise(mesh: Mesh) -> Mesh:
-    """Centre the bounding box at the origin and scale its longest side to 1."""
+    """Centre the bounding box at the origin and scale its longest side to 1 (the frame
+    composed with the mesh's own, so it still leads back to the input's coordinates)."""
     lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
     extent = float((hi - lo).max())
     if extent <= 0:
         raise ToolkitError(mesh.name, "mesh has zero extent")
     centre = (lo + hi) / 2
     vertices = (mesh.vertices - centre) / extent
-    return replace(mesh, vertices=vertices.astype(np.float32), frame=(*map(float, centre), extent))
+    *origin, scale = mesh.frame
+    frame = (*(o + float(c) * scale for o, c in zip(origin, centre)), extent * scale)  # in float64, not centre's float32
+    return replace(mesh, vertices=vertices.astype(np.float32), frame=frame)
 
 
-def denormalise(mesh: Mesh, frame: tuple[float, float, float, float]) -> Mesh:
-    """Back to the coordinates of the file a mesh came from (`frame` of its normalised input)."""
-    vertices = mesh.vertices.astype(np.float64) * frame[3] + np.asarray(frame[:3])
-    return replace(mesh, vertices=vertices.astype(np.float32), frame=(0.0, 0.0, 0.0, 1.0))
+def input_positions(mesh: Mesh, frame: tuple[float, float, float, float]) -> np.ndarray:
+    """The vertices in the coordinates of the file a mesh came from (`frame` of its normalised
+    input), float64: a far-off origin keeps its precision (float32 rounds 5e6 to 0.5)."""
+    return mesh.vertices.astype(np.float64) * frame[3] + np.asarray(frame[:3])
 
 
 def split_wedge_uvs(vertices: np.ndarray, faces: np.ndarray, wedge_uvs: np.ndarray

@@ -158,6 +158,8 @@ def load_mesh(path: str | Path) -> Mesh:
         mesh = _load_pymeshlab(path)
     elif suffix in OPEN3D_SUFFIXES:
         mesh = _load_open3d(path)
+    elif not suffix:
+        raise ToolkitError(str(path), "no extension to tell the mesh format (name it .obj .ply .stl .off .gltf or .glb)")
     else:
         raise ToolkitError(str(path), f"unsupported format '{suffix}' (use .obj .ply .stl .off .gltf .glb)")
     return normalise(mesh)

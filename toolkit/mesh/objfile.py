@@ -38,8 +38,7 @@ def _lines(path: Path):
     """(line number, tokens) without comments, joining backslash continuations."""
     pending: list[str] = []
     start = 0
-    # UTF-8 whatever the locale, a byte-order mark skipped (exporters on Windows write one)
-    for number, raw in enumerate(path.read_text(encoding="utf-8-sig", errors="replace").splitlines(), 1):
+    for number, raw in enumerate(_text(path).splitlines(), 1):
         text = raw.split("#", 1)[0].rstrip()
         if not pending:
             start = number
@@ -50,6 +49,17 @@ def _lines(path: Path):
         pending = []
         if tokens:
             yield start, tokens
+
+
+def _text(path: Path) -> str:
+    """The file as text: UTF-8 whatever the locale, a byte-order mark skipped (exporters on
+    Windows write one), UTF-16 where its mark says so (PowerShell's `>` writes it)."""
+    data = path.read_bytes()
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        return data.decode("utf-16", errors="replace")
+    if b"\0" in data[:65536]:
+        raise ToolkitError(str(path), "binary data, not an OBJ text file")
+    return data.decode("utf-8-sig", errors="replace")
 
 
 def _floats(where: str, tokens: list[str], count: int) -> list[float]:

@@ -9,15 +9,17 @@ import numpy as np
 from toolkit.mesh.core import Mesh, make_mesh, split_wedge_uvs
 
 
-def to_meshset(mesh: Mesh, *, wedge_uvs: bool = False):
-    """A pymeshlab MeshSet holding the mesh (per-vertex UVs, or per-wedge for texture decimation)."""
+def to_meshset(mesh: Mesh, *, wedge_uvs: bool = False, positions: np.ndarray | None = None):
+    """A pymeshlab MeshSet holding the mesh (per-vertex UVs, or per-wedge for texture decimation);
+    `positions` (float64) in place of its own vertices, e.g. the input file's coordinates."""
     import pymeshlab
 
     kwargs: dict[str, Any] = {}
     if mesh.uvs is not None:
         kwargs["v_tex_coords_matrix"] = mesh.uvs.astype(np.float64)
     ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(mesh.vertices.astype(np.float64), mesh.faces.astype(np.int32), **kwargs))
+    vertices = mesh.vertices.astype(np.float64) if positions is None else positions
+    ms.add_mesh(pymeshlab.Mesh(vertices, mesh.faces.astype(np.int32), **kwargs))
     if wedge_uvs and mesh.uvs is not None:
         ms.compute_texcoord_transfer_vertex_to_wedge()  # also sets each face's texture index
     return ms
