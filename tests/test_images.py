@@ -76,3 +76,38 @@ def test_write_png_and_jpeg_keep_the_channel_order(tmp_path):
     write_png(tmp_path / "red.jpg", image)
     assert np.array_equal(read_rgb(tmp_path / "red.png"), image)
     assert np.abs(read_rgb(tmp_path / "red.jpg").astype(int) - image).max() <= 3
+
+
+def _cut_out(mode: str) -> Image.Image:
+    """A 32x32 stroke (grey 30) on transparency whose colour is stored black, as brush PNGs are."""
+    rgba = np.zeros((32, 32, 4), np.uint8)
+    rgba[8:24, 8:24] = (30, 30, 30, 255)
+    rgba[8:24, 4:8] = (30, 30, 30, 128)  # half-covered: halfway to white
+    return Image.fromarray(rgba).convert(mode)
+
+
+@pytest.mark.parametrize("mode", ["RGBA", "LA"])
+def test_transparent_pixels_read_as_white_paper(tmp_path, mode):
+    # IMREAD_COLOR dropped the alpha and kept the stored black: a cut-out brush stroke became a solid black square.
+    path = tmp_path / "brush.png"
+    _cut_out(mode).save(path)
+    image = read_rgb(path)
+    assert image.shape == (32, 32, 3)
+    assert (image[0, 0] == 255).all() and (image[16, 16] == 30).all()
+    assert abs(int(image[16, 5, 0]) - round(30 * 128 / 255 + 255 * 127 / 255)) <= 1
+
+
+def test_a_16_bit_cut_out_reads_as_its_8_bit_one(tmp_path):
+    rgba = np.asarray(_cut_out("RGBA")).astype(np.uint16) * 257
+    cv2.imwrite(str(tmp_path / "deep.png"), rgba[..., [2, 1, 0, 3]])
+    _cut_out("RGBA").save(tmp_path / "flat.png")
+    assert np.array_equal(read_rgb(tmp_path / "deep.png"), read_rgb(tmp_path / "flat.png"))
+
+
+def test_a_palette_colour_key_is_transparent_too(tmp_path):
+    grey = np.full((16, 16), 200, np.uint8)
+    grey[4:12, 4:12] = 0  # index 0 is the colour key: transparent, not black
+    image = Image.fromarray(grey, "L").convert("P")
+    image.save(tmp_path / "keyed.png", transparency=0)
+    out = read_rgb(tmp_path / "keyed.png")
+    assert (out[8, 8] == 255).all() and (out[0, 0] == 200).all()

@@ -21,27 +21,55 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
-    """An image file as (H, W, 3) uint8 RGB. Missing or undecodable: one ToolkitError; a JPEG
-    cut short (no end-of-image marker, which OpenCV decodes grey to the bottom): a warning, the
-    only line (libjpeg's own is kept off the process's stderr)."""
+    """An image file as (H, W, 3) uint8 RGB, transparent pixels as white paper. Missing or
+    undecodable: one ToolkitError; a JPEG cut short (no end-of-image marker, which OpenCV
+    decodes grey to the bottom): a warning, the only line (libjpeg's own is kept off the
+    process's stderr)."""
     import cv2
 
     path = Path(path)
     if not path.is_file():
         raise ToolkitError(str(path), f"{what} file not found")
     cut = path.suffix.lower() in (".jpg", ".jpeg") and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9")
+    flag = cv2.IMREAD_UNCHANGED if _has_alpha(path) else cv2.IMREAD_COLOR
     level = cv2.utils.logging.getLogLevel()
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # its decoders' own messages: a second line
     try:
         with _stderr_silenced() if cut else contextlib.nullcontext():
-            image = cv2.imread(str(path), cv2.IMREAD_COLOR)  # from a file: libjpeg ends a cut one with grey rows
+            image = cv2.imread(str(path), flag)  # from a file: libjpeg ends a cut one with grey rows
     finally:
         cv2.utils.logging.setLogLevel(level)
     if image is None:
         raise ToolkitError(str(path), f"{what} is not a readable image")
     if cut:
         warnings.warn(f"{path}: truncated JPEG (no end marker): the missing rows decode as grey", stacklevel=2)
+    if image.ndim == 3 and image.shape[2] == 4:
+        image = _over_white(image, str(path))
     return np.ascontiguousarray(image[:, :, ::-1])
+
+
+def _has_alpha(path: Path) -> bool:
+    """Whether the file says it has transparency (an alpha channel, or a palette or colour key
+    with one), from its header alone: a brush stroke cut out on transparency stored black there,
+    which IMREAD_COLOR kept as ink."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            return image.mode in ("RGBA", "LA", "PA", "RGBa", "La") or "transparency" in image.info
+    except (UnidentifiedImageError, OSError, ValueError):  # not an image Pillow knows: OpenCV decides
+        return False
+
+
+def _over_white(bgra: np.ndarray, where: str) -> np.ndarray:
+    """A BGRA image (8 or 16 bits) composited over white as 8-bit BGR; 16 bits are cut to 8 by
+    their high byte, as IMREAD_COLOR does."""
+    if bgra.dtype == np.uint16:
+        bgra = (bgra >> 8).astype(np.uint8)
+    if bgra.dtype != np.uint8:
+        raise ToolkitError(where, f"unsupported {bgra.dtype} pixels with transparency (use 8 or 16 bits)")
+    colour, alpha = bgra[..., :3].astype(np.float32), bgra[..., 3:].astype(np.float32) / 255
+    return np.rint(colour * alpha + 255 * (1 - alpha)).astype(np.uint8)
 
 
 @contextlib.contextmanager
