@@ -224,3 +224,15 @@ def test_face_sweep_records_the_budget_and_draws_the_pareto_chart(tmp_path):
     assert [int(r["faces"]) for r in rows] == [200, 400]
     assert {float(r["budget_faces"]) for r in rows} == {float(lod_budget(get_mesh("sphere-482")))}
     assert (out / "charts" / "pareto-sphere-482.png").is_file()
+
+
+@pytest.mark.parametrize("pair, why", [("frame_ms:edge_F1", "no column 'edge_F1' in metrics.csv"),
+                                       ("frame_ms:ssim", "no row has numbers in both columns")])
+def test_a_chart_that_cannot_be_drawn_says_why(tmp_path, pair, why):
+    # A typo in report.charts gave no chart and no word: the run looked complete.
+    from toolkit.report.build import write_charts
+
+    rows = [{"mesh": "sphere-482", "recipe": "none", "frame_ms": 1.0, "edge_f1": 0.9, "ssim": ""}]
+    with pytest.warns(UserWarning, match=re.escape(f"chart {pair!r} not drawn: {why}")):
+        write_charts(tmp_path, rows, (pair,))
+    assert not list((tmp_path / "charts").iterdir())

@@ -89,6 +89,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("run {H}/light_abc.toml --out {T}/r", "light.position: expected three finite numbers"),
     ("run {H}/meshes_int.toml --out {T}/r", "meshes: expected catalogue names or paths (strings), got 1"),
     ("run {H}/thumbnail_negative.toml --out {T}/r", "report.thumbnail: -5 px not in 0..8192"),
+    ("run {H}/chart_no_colon.toml --out {T}/r", "report.charts[0]: expected 'x:y', two metrics.csv columns, got 'frame_ms'"),
     ("run {H}/name_dotdot.toml", "name: '../../escaped' is not a plain name"),
     ("run {H}/name_absolute.toml", "name: '/tmp/absolute' is not a plain name"),
     ("run {H}/view_distance_zero.toml --out {T}/r", "views[0].distance: 0 outside"),

@@ -257,6 +257,15 @@ def _dataclass_from(cls, table: dict, where: str):
     return cls(**values)
 
 
+def _check_charts(charts: tuple) -> None:
+    """Each chart an 'x:y' pair of column names (checked here: after the cells, a bad one cost
+    the run its report); whether metrics.csv has the columns is the report's to say."""
+    for i, pair in enumerate(charts):
+        x, colon, y = pair.rpartition(":") if isinstance(pair, str) else ("", "", "")
+        if not (colon and x and y):
+            raise _fail(f"report.charts[{i}]", f"expected 'x:y', two metrics.csv columns, got {pair!r}")
+
+
 def _check_style(style: dict, where: str) -> None:
     for key, value in style.items():
         if key not in STYLE_FIELDS:
@@ -482,6 +491,7 @@ def _experiment(data: dict, path: Path) -> Experiment:
     report = _dataclass_from(ReportConfig, data.get("report", {}), "report")
     if not 0 <= report.thumbnail <= 8192:
         raise _fail("report.thumbnail", f"{report.thumbnail} px not in 0..8192 (0 = no thumbnails)")
+    _check_charts(report.charts)
     seed = check_seed(data.get("seed", 0))
     name = _check_name(data.get("name", path.stem), "name")
     _check_cell_count(sum(p.cell_count() for p in parts), "config")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -138,6 +139,16 @@ def write_summary(out: Path, rows: list[dict]) -> None:
     write_csv_and_latex(out, tables)
 
 
+def _warn_no_chart(out: Path, pair: str, rows: list[dict]) -> None:
+    """Why a chart of the config is not drawn: a column metrics.csv lacks (a typo), or no row
+    with numbers in both (the metric group was off)."""
+    columns = {k for r in rows for k in r}
+    missing = [c for c in pair.rsplit(":", 1) if c not in columns]
+    why = (f"no column {', '.join(map(repr, missing))} in metrics.csv (it has: {', '.join(sorted(columns))})"
+           if missing else "no row has numbers in both columns")
+    warnings.warn(f"{out}: chart {pair!r} not drawn: {why}", stacklevel=2)
+
+
 def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
     import matplotlib
 
@@ -148,6 +159,7 @@ def write_charts(out: Path, rows: list[dict], pairs: tuple[str, ...]) -> None:
     for pair in pairs:
         x, y = pair.rsplit(":", 1)
         if not any(isinstance(r.get(x), float) and isinstance(r.get(y), float) for r in rows):
+            _warn_no_chart(out, pair, rows)
             continue
         fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
         usable = [r for r in rows if isinstance(r.get(x), float) and isinstance(r.get(y), float)]
