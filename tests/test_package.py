@@ -132,19 +132,19 @@ def test_api_preprocess_takes_one_step_as_its_string_and_run_names_a_config_that
 
 
 def test_api_evaluate_reads_array_images_as_image_files_are_read(gl, tmp_path):
-    """RGBA loses its alpha (as cv2 reads an RGBA file), uint16 is scaled, not clipped white;
-    empty and NaN images are one error (they were a ValueError, a ZeroDivisionError, and a
-    silent score of a black frame)."""
+    """RGBA lies over white paper, file or array alike; uint16 is cut to 8 bits, not clipped
+    white; empty and NaN images are one error (they were a ValueError, a ZeroDivisionError, and
+    a silent score of a black frame)."""
     import toolkit
     from toolkit.images import read_rgb, write_png
 
     rgb = toolkit.render("cow", width=160, height=120).image
     rgba = np.dstack([rgb, np.full(rgb.shape[:2], 128, np.uint8)])
     write_png(tmp_path / "rgba.png", rgba)
-    assert np.array_equal(read_rgb(tmp_path / "rgba.png"), rgb)  # the file path's reading, the reference
-    scores = toolkit.evaluate(rgb)
-    assert toolkit.evaluate(rgba) == scores == toolkit.evaluate(tmp_path / "rgba.png")
-    assert toolkit.evaluate(rgb.astype(np.uint16) * 257) == scores
+    half = np.rint(rgb * (128 / 255) + 255 * (127 / 255)).astype(np.uint8)  # halfway to white
+    assert np.abs(read_rgb(tmp_path / "rgba.png").astype(int) - half).max() <= 1  # the file path's reading, the reference
+    assert toolkit.evaluate(rgba) == toolkit.evaluate(tmp_path / "rgba.png") != toolkit.evaluate(rgb)
+    assert toolkit.evaluate(rgb.astype(np.uint16) * 257) == toolkit.evaluate(rgb)
     for bad, message in ((np.zeros((0, 0, 3), np.uint8), "empty"), (np.full((48, 64, 3), np.nan), "NaN"),
                          (np.zeros((48, 64, 2), np.uint8), "got shape \\(48, 64, 2\\)"),
                          (np.zeros((48, 64, 3), np.int32), "expected uint8, uint16 or float")):

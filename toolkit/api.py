@@ -104,19 +104,26 @@ def _camera(camera: Camera | dict | None) -> Camera:
 
 
 def _pixels(image: Any) -> np.ndarray:
-    """An array image as uint8 grey or RGB: RGBA's alpha dropped (as an image file's is read),
-    uint16 scaled by 257, floats taken in [0, 1]; empty, NaN or other shapes refused."""
+    """An array image as uint8 grey or RGB: RGBA over white paper (as an image file's is read),
+    uint16 cut to its high byte (as a file's is), floats taken in [0, 1]; empty, NaN or other
+    shapes refused."""
+    from toolkit.images import over_white
+
     pixels = np.asarray(image)
-    if pixels.ndim == 3 and pixels.shape[2] == 4:
-        pixels = pixels[..., :3]
-    if not (pixels.ndim == 2 or (pixels.ndim == 3 and pixels.shape[2] == 3)):
+    if not (pixels.ndim == 2 or (pixels.ndim == 3 and pixels.shape[2] in (3, 4))):
         raise ToolkitError("image", f"expected (H, W), (H, W, 3) or (H, W, 4) pixels, got shape {pixels.shape}")
     if pixels.size == 0:
         raise ToolkitError("image", f"empty ({pixels.shape[1]}x{pixels.shape[0]} pixels)")
+    pixels = _uint8(pixels)
+    return over_white(pixels) if pixels.ndim == 3 and pixels.shape[2] == 4 else pixels
+
+
+def _uint8(pixels: np.ndarray) -> np.ndarray:
+    """uint8 pixels of any channel count from uint8, uint16 or float in [0, 1]."""
     if pixels.dtype == np.uint8:
         return pixels
     if pixels.dtype == np.uint16:
-        return np.rint(pixels / 257.0).astype(np.uint8)
+        return (pixels >> 8).astype(np.uint8)
     if pixels.dtype.kind != "f":
         raise ToolkitError("image", f"expected uint8, uint16 or float pixels, got {pixels.dtype}")
     if not np.isfinite(pixels).all():

@@ -62,13 +62,19 @@ def _has_alpha(path: Path) -> bool:
 
 
 def _over_white(bgra: np.ndarray, where: str) -> np.ndarray:
-    """A BGRA image (8 or 16 bits) composited over white as 8-bit BGR; 16 bits are cut to 8 by
+    """A decoded BGRA image (8 or 16 bits) as 8-bit BGR over white; 16 bits are cut to 8 by
     their high byte, as IMREAD_COLOR does."""
     if bgra.dtype == np.uint16:
         bgra = (bgra >> 8).astype(np.uint8)
     if bgra.dtype != np.uint8:
         raise ToolkitError(where, f"unsupported {bgra.dtype} pixels with transparency (use 8 or 16 bits)")
-    colour, alpha = bgra[..., :3].astype(np.float32), bgra[..., 3:].astype(np.float32) / 255
+    return over_white(bgra)
+
+
+def over_white(pixels: np.ndarray) -> np.ndarray:
+    """8-bit colour with its alpha, (H, W, 4), composited over white paper as (H, W, 3): files
+    and arrays (the API's) alike."""
+    colour, alpha = pixels[..., :3].astype(np.float32), pixels[..., 3:].astype(np.float32) / 255
     return np.rint(colour * alpha + 255 * (1 - alpha)).astype(np.uint8)
 
 
