@@ -193,3 +193,17 @@ def test_verbosity_reaches_the_preprocessing_log_made_after_it_was_set(tmp_path,
                            "decimate:ratio=0.5", "--no-cache"], capture_output=True, text=True, check=True)
     steps = [line for line in proc.stderr.splitlines() if line.startswith("sumie: decimate: ")]
     assert len(steps) == (1 if shown else 0), proc.stderr
+
+
+def test_output_into_a_closed_pipe_is_quiet():
+    # `sumie meshes | head -2`: the reader left early, and the listing died on a BrokenPipeError traceback.
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the first line
+    code = "import sys; from toolkit.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.run([sys.executable, "-c", code, "meshes"], stdout=write, stderr=subprocess.PIPE, text=True)
+    os.close(write)
+    assert (proc.returncode, proc.stderr) == (141, "")

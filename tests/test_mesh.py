@@ -148,3 +148,45 @@ def test_a_utf16_obj_loads_as_its_text(tmp_path):
     p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n", encoding="utf-16")
     mesh = load_mesh(p)
     assert (mesh.position_count, mesh.face_count) == (4, 4)
+
+
+TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+FACES = "f 1/1 3/3 2/2\nf 1/1 2/2 4/3\nf 1/1 4/3 3/3\nf 2/2 3/3 4/3\n"
+
+
+def _library(tmp_path, mtl: str, obj: str, greys: dict[str, int]):
+    import cv2
+
+    for name, grey in greys.items():
+        cv2.imwrite(str(tmp_path / name), np.full((8, 8, 3), grey, np.uint8))
+    (tmp_path / "lib.mtl").write_text(mtl)
+    (tmp_path / "m.obj").write_text("mtllib lib.mtl\n" + obj)
+    return tmp_path / "m.obj"
+
+
+def test_the_texture_is_the_one_of_the_material_the_faces_use(tmp_path, recwarn):
+    # The library's first map_Kd was drawn whatever the faces used, and a texture of an unused
+    # material had to exist ("texture 'gone.png' is missing").
+    path = _library(tmp_path, "newmtl unused\nmap_Kd gone.png\nnewmtl skin\nmap_Kd skin.png\n",
+                    TETRA + "usemtl skin\n" + FACES, {"skin.png": 90})
+    mesh = load_mesh(path)
+    assert mesh.texture is not None and (mesh.texture == 90).all()
+    assert not recwarn.list
+
+
+def test_several_textures_draw_the_most_faces_one_and_say_so(tmp_path):
+    path = _library(tmp_path, "newmtl a\nmap_Kd a.png\nnewmtl b\nmap_Kd b.png\n",
+                    TETRA + "usemtl a\nf 1/1 3/3 2/2\nusemtl b\nf 1/1 2/2 4/3\nf 1/1 4/3 3/3\nf 2/2 3/3 4/3\n",
+                    {"a.png": 30, "b.png": 200})
+    with pytest.warns(UserWarning, match=r"one texture per mesh: 'b.png' \(3 faces\) is drawn on every face, not 'a.png' \(1 faces\)"):
+        mesh = load_mesh(path)
+    assert (mesh.texture == 200).all()
+
+
+def test_a_texture_without_coordinates_says_it_is_not_drawn(tmp_path):
+    # It was left out silently: the render looked untextured with no word why.
+    path = _library(tmp_path, "newmtl a\nmap_Kd a.png\n", TETRA + "usemtl a\nf 1/1 3/3 2/2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+                    {"a.png": 30})
+    with pytest.warns(UserWarning, match=r"texture 'a.png' not drawn: 3 of 4 faces have no texture coordinates"):
+        mesh = load_mesh(path)
+    assert mesh.texture is None

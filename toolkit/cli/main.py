@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 
@@ -78,10 +79,14 @@ def main(argv: list[str] | None = None) -> int:
     warnings.formatwarning = lambda msg, *a, **k: f"warning: {msg}\n"
     try:
         args.func(args)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at exit
     except ToolkitError as exc:
         print(f"sumie: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("sumie: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `sumie meshes | head`: the reader has what it wanted
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing left to flush at exit
+        return 141  # 128 + SIGPIPE, as a shell reports a writer the pipe stopped
     return 0

@@ -3,12 +3,14 @@ PLY/STL/OFF by pymeshlab, glTF by open3d; every defect one ToolkitError naming t
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.mesh.core import Mesh, corner_angles, face_normals, make_mesh, normalise, split_corners
+from toolkit.mesh.objfile import material_textures
 
 PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
 
@@ -81,20 +83,23 @@ def _load_obj(path: Path) -> Mesh:
 
     A file whose every face is `s off` and that has no vn carries no shading choice (exporters
     such as 3ds Max write it by default): its normals are computed smooth, as viewers do."""
-    from toolkit.mesh.objfile import map_kd_names, read_obj
+    from toolkit.mesh.objfile import read_obj
 
     data = read_obj(path)
     if not len(data.corners):
         raise ToolkitError(str(path), "mesh is empty (no faces)")
-    names = [n for lib in data.mtllibs for n in map_kd_names(_named_file(path, lib, "material library"))]
-    textures = [_named_file(path, n) for n in names]
+    chosen = _texture_name(path, data)
     faces = data.corners[:, :, 0]
     attributes, normals_from = [], "computed"
     uv_index, normal_index = data.corners[:, :, 1].reshape(-1), data.corners[:, :, 2].reshape(-1)
     texture = None
-    if textures and (uv_index >= 0).all():
-        texture = _read_texture(textures[0])
+    if chosen is not None and (uv_index >= 0).all():
+        texture = _read_texture(_named_file(path, chosen))
         attributes.append(data.uvs[uv_index])
+    elif chosen is not None:
+        bare = int((data.corners[:, :, 1] < 0).any(axis=1).sum())
+        warnings.warn(f"{path}: texture '{chosen}' not drawn: {bare:,} of {len(faces):,} faces have no "
+                      "texture coordinates (vt)", stacklevel=3)
     if (normal_index >= 0).all():
         attributes.append(data.normals[normal_index])
         normals_from = "file"
@@ -110,6 +115,34 @@ def _load_obj(path: Path) -> Mesh:
     normals = split[-1] if normals_from != "computed" else None
     return make_mesh(path.stem, vertices, faces, uvs=uvs, texture=texture, source=str(path), normals=normals,
                      normals_from=normals_from, where=str(path))
+
+
+def _texture_name(path: Path, data) -> str | None:
+    """The one texture an OBJ is drawn with (one per mesh): the map_Kd of the materials its
+    faces use (`usemtl`), the most faces' when they use several, which a warning says; the
+    libraries' first map_Kd when no face names a material. A texture was once the libraries'
+    first whatever the faces used, and every texture named there had to exist."""
+    maps = [m for lib in data.mtllibs for m in material_textures(_named_file(path, lib, "material library"))]
+    if not maps:
+        return None
+    if not (data.material >= 0).any():
+        return maps[0][1]
+    of_material: dict[str, str] = {}
+    for material, name in maps:
+        of_material.setdefault(material, name)
+    faces: dict[str, int] = {}  # texture -> faces drawn with it, in the order the file first uses them
+    for index, count in zip(*np.unique(data.material[data.material >= 0], return_counts=True)):
+        name = of_material.get(data.material_names[index])
+        if name is not None:
+            faces[name] = faces.get(name, 0) + int(count)
+    if not faces:
+        return None
+    chosen = max(faces, key=faces.get)
+    if len(faces) > 1:
+        others = ", ".join(f"'{n}' ({c:,} faces)" for n, c in faces.items() if n != chosen)
+        warnings.warn(f"{path}: one texture per mesh: '{chosen}' ({faces[chosen]:,} faces) is drawn on every "
+                      f"face, not {others}", stacklevel=4)
+    return chosen
 
 
 def smoothing_group_normals(positions: np.ndarray, faces: np.ndarray, groups: np.ndarray) -> np.ndarray:

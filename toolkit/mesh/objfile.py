@@ -32,6 +32,8 @@ class ObjData:
     smoothing: np.ndarray                    # (M,) int64: smoothing group, 0 = off (flat)
     mtllibs: list[str] = field(default_factory=list)
     has_smoothing: bool = False
+    material: np.ndarray | None = None       # (M,) int64: index into material_names (usemtl), -1 before any
+    material_names: list[str] = field(default_factory=list)
 
 
 def _lines(path: Path):
@@ -94,7 +96,9 @@ def read_obj(path: Path) -> ObjData:
     corners: list[list[tuple[int, int, int]]] = []
     smoothing: list[int] = []
     mtllibs: list[str] = []
-    group, seen_s = 0, False
+    material: list[int] = []
+    names: dict[str, int] = {}
+    group, seen_s, current = 0, False, -1
     for number, tokens in _lines(path):
         where = f"{path}: line {number}"
         key, args = tokens[0], tokens[1:]
@@ -118,21 +122,28 @@ def read_obj(path: Path) -> ObjData:
             for k in range(1, len(polygon) - 1):  # fan triangulation (exact for convex polygons)
                 corners.append([polygon[0], polygon[k], polygon[k + 1]])
                 smoothing.append(group)
+                material.append(current)
         elif key == "s":
             seen_s = True
             value = args[0] if args else "off"
             group = 0 if value in ("off", "0") else (int(value) if value.isdigit() else 1)
         elif key == "mtllib":
             mtllibs.extend(args)
+        elif key == "usemtl":
+            current = names.setdefault(" ".join(args), len(names))
     return ObjData(np.array(positions, float).reshape(-1, 3), np.array(uvs, float).reshape(-1, 2),
                    np.array(normals, float).reshape(-1, 3), np.array(corners, np.int64).reshape(-1, 3, 3),
-                   np.array(smoothing, np.int64), mtllibs, seen_s)
+                   np.array(smoothing, np.int64), mtllibs, seen_s, np.array(material, np.int64), list(names))
 
 
-def map_kd_names(mtl: Path) -> list[str]:
-    """The diffuse texture file names of an MTL file, options skipped (a name may hold spaces)."""
-    names = []
+def material_textures(mtl: Path) -> list[tuple[str, str]]:
+    """(material, diffuse texture file name) of each map_Kd in an MTL file, in file order,
+    options skipped (a name may hold spaces)."""
+    found = []
+    material = ""
     for _, tokens in _lines(mtl):
+        if tokens[0] == "newmtl":
+            material = " ".join(tokens[1:])
         if tokens[0] != "map_Kd":
             continue
         args, i = tokens[1:], 0
@@ -144,8 +155,8 @@ def map_kd_names(mtl: Path) -> list[str]:
                 i += 1
                 taken += 1
         if i < len(args):
-            names.append(" ".join(args[i:]))
-    return names
+            found.append((material, " ".join(args[i:])))
+    return found
 
 
 def _is_number(text: str) -> bool:
