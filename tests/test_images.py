@@ -111,3 +111,20 @@ def test_a_palette_colour_key_is_transparent_too(tmp_path):
     image.save(tmp_path / "keyed.png", transparency=0)
     out = read_rgb(tmp_path / "keyed.png")
     assert (out[8, 8] == 255).all() and (out[0, 0] == 200).all()
+
+
+def test_an_image_past_pillows_pixel_limit_reads_as_any_other(tmp_path, monkeypatch, recwarn):
+    # The header check for transparency raised Pillow's DecompressionBombError (a traceback) on a
+    # 192-megapixel painting scan, and would have warned past half that. The limit shrunk to 100
+    # pixels stands in for the scan.
+    from PIL import Image as PILImage
+
+    monkeypatch.setattr(PILImage, "MAX_IMAGE_PIXELS", 100)
+    grey = RNG.integers(0, 256, (32, 48), dtype=np.uint8)
+    cv2.imwrite(str(tmp_path / "grey.png"), grey)
+    cv2.imwrite(str(tmp_path / "deep.png"), grey.astype(np.uint16) * 257)
+    _cut_out("RGBA").save(tmp_path / "cut.png")
+    assert np.array_equal(read_rgb(tmp_path / "grey.png"), np.dstack([grey] * 3))
+    assert np.array_equal(read_rgb(tmp_path / "deep.png"), np.dstack([grey] * 3))
+    assert (read_rgb(tmp_path / "cut.png")[0, 0] == 255).all()
+    assert not recwarn.list

@@ -43,22 +43,39 @@ def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
         raise ToolkitError(str(path), f"{what} is not a readable image")
     if cut:
         warnings.warn(f"{path}: truncated JPEG (no end marker): the missing rows decode as grey", stacklevel=2)
-    if image.ndim == 3 and image.shape[2] == 4:
-        image = _over_white(image, str(path))
+    if flag == cv2.IMREAD_UNCHANGED:
+        image = _over_white(image, str(path)) if image.ndim == 3 and image.shape[2] == 4 else _bgr8(image)
     return np.ascontiguousarray(image[:, :, ::-1])
 
 
 def _has_alpha(path: Path) -> bool:
-    """Whether the file says it has transparency (an alpha channel, or a palette or colour key
+    """Whether the file may have transparency (an alpha channel, or a palette or colour key
     with one), from its header alone: a brush stroke cut out on transparency stored black there,
-    which IMREAD_COLOR kept as ink."""
+    which IMREAD_COLOR kept as ink. True where Pillow will not say (an image past its pixel
+    limit): the decode then tells by a fourth channel."""
     from PIL import Image, UnidentifiedImageError
 
+    if path.suffix.lower() in (".jpg", ".jpeg"):  # JPEG holds no alpha
+        return False
     try:
-        with Image.open(path) as image:
-            return image.mode in ("RGBA", "LA", "PA", "RGBa", "La") or "transparency" in image.info
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # a header read, not a decode
+            with Image.open(path) as image:
+                return image.mode in ("RGBA", "LA", "PA", "RGBa", "La") or "transparency" in image.info
+    except Image.DecompressionBombError:
+        return True
     except (UnidentifiedImageError, OSError, ValueError):  # not an image Pillow knows: OpenCV decides
         return False
+
+
+def _bgr8(image: np.ndarray) -> np.ndarray:
+    """A decoded image without alpha as IMREAD_COLOR gives it: 8-bit BGR (grey spread to three
+    channels, 16 bits cut to their high byte)."""
+    import cv2
+
+    if image.dtype == np.uint16:
+        image = (image >> 8).astype(np.uint8)
+    return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image
 
 
 def _over_white(bgra: np.ndarray, where: str) -> np.ndarray:
