@@ -99,6 +99,9 @@ def test_an_interrupted_tune_resumes_where_it_stopped(tuned, tmp_path):
     (["--reference", "/no/such/painting.jpg"], "reference painting not found"),
     (["--keys", "wobble,shininess"], "unknown style key"),
     (["--width", "256"], "must be >= 512"),
+    (["--min-edge-f1", "2"], "argument --min-edge-f1: must be in 0..1, got 2"),  # F1 is at most 1: no trial could
+    (["--min-edge-f1", "nan"], "must be in 0..1, got nan"),
+    (["--keys", "wobble", "--set", "wobble=0.5"], "--set wobble: also in --keys"),  # the trials overwrote it
 ])
 def test_bad_tune_input_is_one_line(tmp_path, args, message):
     base = ["--reference", str(_ink_sketch(tmp_path))] if "--reference" not in args else []
@@ -149,3 +152,16 @@ def test_a_study_journal_that_is_no_study_is_one_error_naming_it(tmp_path, journ
     with pytest.raises(ToolkitError, match="not a readable study journal") as info:
         open_study(settings, tmp_path)
     assert str(tmp_path / "study.journal") in str(info.value)
+
+
+def test_a_tune_whose_constraint_no_trial_meets_says_so(tmp_path):
+    # Its best.toml was a trial below the edge F1 asked for, and nothing said so.
+    out = tmp_path / "strict"
+    proc = subprocess.run([sys.executable, "-m", "toolkit", "tune", "sphere-482", "--reference",
+                           str(_ink_sketch(tmp_path)), "--trials", "2", "--out", str(out), "--quiet",
+                           "--min-edge-f1", "1", "--width", "512", "--height", "64", "--frames", "1", "--keys", "wobble"],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert f"warning: {out}: no trial met edge F1 >= 1.000: best.toml is the most alike of all 2 trials" in proc.stderr
+    assert "no trial met the edge F1 constraint" in (out / "best.toml").read_text().splitlines()[0]
+    assert all(r["feasible"] == "False" for r in _trials(out))

@@ -33,6 +33,17 @@ def count(minimum: int):
     return parse
 
 
+def fraction(text: str) -> float:
+    """An argparse type: a number in [0, 1] (a score such as edge F1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= value <= 1.0:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must be in 0..1, got {text}")
+    return value
+
+
 def indices(text: str) -> tuple[int, ...]:
     """An argparse type: comma-separated device indices, e.g. 0,1,2,3."""
     try:

@@ -6,6 +6,7 @@ import argparse
 import shlex
 import sys
 import time
+import warnings
 from pathlib import Path
 
 
@@ -24,6 +25,9 @@ def cmd_tune(args: argparse.Namespace) -> None:
         raise ToolkitError(args.reference, "reference painting not found (an image, or a folder of them)")
     style_from_pairs(args.set)  # validates every pair (keys, types, ranges) with one-line errors
     fixed = {key.strip(): parse_value(key.strip(), text) for key, _, text in (p.partition("=") for p in args.set)}
+    both = [k for k in args.keys if k in fixed]
+    if both:  # the trials would overwrite the fixed value: a study of something other than was asked
+        raise ToolkitError(f"--set {both[0]}", "also in --keys: a key is either fixed or tuned")
     settings = TuneSettings(args.mesh, args.reference, args.trials, tuple(args.keys), fixed, args.width, args.height,
                             args.frames, args.seed, args.min_edge_f1, args.preset)
     experiment = tune_experiment(settings)  # checks the settings: nothing is written for bad ones
@@ -41,13 +45,16 @@ def cmd_tune(args: argparse.Namespace) -> None:
                    gl_workers)
     command = "sumie " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     summary = write_outputs(study, experiment, settings, out, min_f1, command=command, engine=engine.kind)
+    if not summary["best"]["feasible"]:
+        warnings.warn(f"{out}: no trial met edge F1 >= {min_f1:.3f}: best.toml is the most alike of all "
+                      f"{summary['trials']} trials, below the constraint", stacklevel=1)
     print(f"{out}: {summary['trials']} trials; likeness to {summary['reference']} "
           f"{summary['start']['target_likeness']} -> {summary['best']['target_likeness']} "
           f"(distance {summary['start']['target_distance']} -> {summary['best']['target_distance']}); best.toml")
 
 
 def register(sub) -> None:
-    from toolkit.cli.args import add_engine, count
+    from toolkit.cli.args import add_engine, count, fraction
     from toolkit.rendering.style import LOOK_KEYS
 
     p = sub.add_parser("tune", help="tune style parameters towards a reference painting (Optuna)")
@@ -59,7 +66,7 @@ def register(sub) -> None:
     p.add_argument("--preset", choices=("faithful", "ink"), default="faithful",
                    help="the style trials start from (default faithful, as the committed studies)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a fixed style value")
-    p.add_argument("--min-edge-f1", type=float, help="edge F1 constraint (default: the starting style's)")
+    p.add_argument("--min-edge-f1", type=fraction, help="edge F1 constraint, 0..1 (default: the starting style's)")
     p.add_argument("--width", type=count(512), default=1024)
     p.add_argument("--height", type=count(16), default=768)
     p.add_argument("--frames", type=count(1), default=5, help="timed frames per trial")

@@ -245,7 +245,8 @@ def best_config(settings: TuneSettings, experiment: Experiment, best: dict) -> s
     base = preset_style(settings.preset)
     style = {k: v for k, v in vars(trial_cell(experiment, {k: best[k] for k in settings.keys}).style).items()
              if v != getattr(base, k)}
-    return (f"# Tuned by sumie tune: {settings.mesh} towards {settings.reference}, trial {best['number']}\n"
+    below = "" if best["feasible"] else " (no trial met the edge F1 constraint: the most alike of all)"
+    return (f"# Tuned by sumie tune: {settings.mesh} towards {settings.reference}, trial {best['number']}{below}\n"
             + tomli_w.dumps({"name": f"tune_{settings.name}_best", "seed": settings.seed, "meshes": [settings.mesh],
                              "preset": settings.preset, "style": style, "render": {"width": settings.width, "height": settings.height}}))
 
@@ -275,7 +276,8 @@ def write_outputs(study, experiment: Experiment, settings: TuneSettings, out: Pa
     write_text_atomic(out / "best.toml", best_config(settings, experiment, best))
     summary = {"mesh": settings.mesh, "reference": reference.name, "command": command, "engine": engine,
                "trials": len(trials), "seed": settings.seed, "min_edge_f1": min_f1,
-               "start": report.scores_row(start), "best": {**report.scores_row(best), "number": best["number"]},
+               "start": report.scores_row(start),
+               "best": {**report.scores_row(best), "number": best["number"], "feasible": best["feasible"]},
                "best_params": {k: best[k] for k in settings.keys},
                "other_references": elsewhere,
                "generalises": _generalises(elsewhere)}

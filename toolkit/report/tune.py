@@ -91,7 +91,9 @@ def write_readme(out: Path, summary: dict) -> None:
             f"Produced by `{s['command']}` ({s['trials']} complete trials, {s['engine']} engine).",
             "Objectives (both minimised): style distance to the painting and frame time; constraint: "
             f"edge F1 >= {s['min_edge_f1']:.3f} (the starting style's unless set). Optuna TPE, seed {s['seed']}; "
-            "study in `study.journal` (re-running the command resumes it).", "",
+            "study in `study.journal` (re-running the command resumes it)."
+            + ("" if s["best"].get("feasible", True) else
+               " **No trial met the constraint: the best trial is the most alike of all, below it.**"), "",
             markdown_table(rows, ["", *SCORES]), "",
             "On the other reference paintings (each alone as the target; higher is more alike):", "",
             markdown_table(general, ["", "start", "best"]), "",
