@@ -207,3 +207,33 @@ def test_output_into_a_closed_pipe_is_quiet():
     proc = subprocess.run([sys.executable, "-c", code, "meshes"], stdout=write, stderr=subprocess.PIPE, text=True)
     os.close(write)
     assert (proc.returncode, proc.stderr) == (141, "")
+
+
+def test_a_configs_seed_renders_as_its_cells_do(tmp_path):
+    # `sumie render MESH --config best.toml` ignored the config's seed: a tune or run at seed 7
+    # was re-rendered on seed 0's paper and brushes, another image than the trial's.
+    import toolkit
+    from toolkit.images import read_rgb
+
+    config = tmp_path / "best.toml"
+    config.write_text('seed = 7\npreset = "faithful"\n[style]\nwobble = 0.3\n')
+    size = ["--width", "160", "--height", "120"]
+    assert main(["render", "sphere-482", "-o", str(tmp_path / "c.png"), "--config", str(config), *size]) == 0
+    assert main(["render", "sphere-482", "-o", str(tmp_path / "s.png"), "--seed", "7", "--preset", "faithful",
+                 "--set", "wobble=0.3", *size]) == 0
+    seven = toolkit.render("sphere-482", style={"wobble": 0.3}, preset="faithful", width=160, height=120, seed=7).image
+    zero = toolkit.render("sphere-482", style={"wobble": 0.3}, preset="faithful", width=160, height=120, seed=0).image
+    assert not np.array_equal(seven, zero)  # the seed shows in the paper
+    assert np.array_equal(read_rgb(tmp_path / "c.png"), seven) and np.array_equal(read_rgb(tmp_path / "s.png"), seven)
+
+
+def test_textures_are_written_for_a_seed(tmp_path):
+    from toolkit.images import read_rgb
+    from toolkit.mesh import textures
+
+    assert main(["textures", "-o", str(tmp_path), "--seed", "7"]) == 0
+    assert np.array_equal(read_rgb(tmp_path / "paper.png"), textures.paper(7))
+    assert not np.array_equal(textures.paper(7), textures.paper(0))
+    with pytest.raises(SystemExit) as exit_:  # an argparse error: one line, status 2
+        main(["textures", "-o", str(tmp_path), "--seed", "-1"])
+    assert exit_.value.code == 2

@@ -18,7 +18,7 @@ from toolkit.viewer.app import configured
 
 def main(out: Path, keys: str, frames: int, preset: str = "faithful") -> None:
     options = argparse.Namespace(width=480, height=360, mesh="sphere-482", recipe=None, style=preset_style(preset),
-                                 camera=Camera(), light=Light(), no_panel=False, textures={})
+                                 camera=Camera(), light=Light(), no_panel=False, textures={}, seed=0)
     config = mglw.create_window_config_instance(configured(options), args=["--window", "pyglet"])
     wnd = config.wnd
     for char in keys:

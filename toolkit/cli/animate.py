@@ -12,7 +12,7 @@ from toolkit.errors import ToolkitError
 def cmd_animate(args: argparse.Namespace) -> None:
     import numpy as np
 
-    from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
+    from toolkit.cli.args import camera_from_args, seed_from_args, style_from_args, texture_overrides
     from toolkit.mesh.catalog import get_mesh
     from toolkit.rendering.animation import check_frames, frame_params, write_video
     from toolkit.rendering.gl import create_context
@@ -26,7 +26,8 @@ def cmd_animate(args: argparse.Namespace) -> None:
     base = style_from_args(args)
     camera, light = camera_from_args(args, base)
     check_frames(Path(args.output), args.frames, args.width, args.height)
-    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
+    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture),
+                        seed=seed_from_args(args))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, base)
     else:

@@ -95,6 +95,8 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
                    help=f"the style's base (default: the --config's preset, else {DEFAULT_PRESET}; "
                         "faithful = the dissertation)")
     p.add_argument("--config", metavar="TOML", help="start from the [style] table of a config (e.g. a tune's best.toml)")
+    p.add_argument("--seed", type=seed_arg, default=None,
+                   help="the paper's and brushes' seed (default: the --config's seed, else 0)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="style parameter (over --config)")
     p.add_argument("--texture", action="append", default=[], metavar="NAME=PNG",
                    help="replace a procedural texture (paper, tone, brush-0..2) with an image file")
@@ -120,6 +122,31 @@ def style_from_args(args: argparse.Namespace):
     except ToolkitError as exc:
         raise ToolkitError(f"{args.config}: {exc.where}", exc.problem) from None
     return style_from_pairs(args.set, base)
+
+
+def seed_arg(text: str) -> int:
+    """An argparse type: a seed as the texture generators take it."""
+    from toolkit.mesh.textures import check_seed
+
+    try:
+        return check_seed(int(text))
+    except (ValueError, ToolkitError):
+        raise argparse.ArgumentTypeError(f"expected an int in 0..2^32-1, got {text!r}") from None
+
+
+def seed_from_args(args: argparse.Namespace) -> int:
+    """--seed, else the --config's seed (a tune's best.toml renders as its trial did), else 0."""
+    from toolkit.files import read_toml
+    from toolkit.mesh.textures import check_seed
+
+    if args.seed is not None:
+        return args.seed
+    if not args.config:
+        return 0
+    try:
+        return check_seed(read_toml(Path(args.config), "config").get("seed", 0))
+    except ToolkitError as exc:
+        raise ToolkitError(f"{args.config}: {exc.where}", exc.problem) from None
 
 
 def texture_overrides(pairs: list[str]) -> dict:

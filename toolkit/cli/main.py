@@ -10,7 +10,7 @@ import sys
 import warnings
 
 from toolkit.allocator import keep_freed_memory
-from toolkit.cli.args import Parser, add_view_args, configure_logging, count
+from toolkit.cli.args import Parser, add_view_args, configure_logging, count, seed_arg
 from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
 from toolkit.errors import ToolkitError
 
@@ -31,6 +31,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("textures", help="write the procedural textures as PNG")
     p.add_argument("-o", "--output", required=True)
+    p.add_argument("--seed", type=seed_arg, default=0, help="the paper's and brushes' seed (as a config's seed)")
     p.set_defaults(func=cmd_textures)
 
     p = sub.add_parser("render", help="render a catalogue mesh or a mesh file")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
+from toolkit.cli.args import camera_from_args, seed_from_args, style_from_args, texture_overrides
 
 
 def cmd_meshes(args: argparse.Namespace) -> None:
@@ -22,7 +22,7 @@ def cmd_textures(args: argparse.Namespace) -> None:
     from toolkit.images import write_png
     from toolkit.mesh import textures
 
-    for name, build in textures.catalogue().items():
+    for name, build in textures.catalogue(args.seed).items():
         path = Path(args.output) / f"{name}.png"
         write_png(path, build())
         print(path)
@@ -38,7 +38,8 @@ def cmd_render(args: argparse.Namespace) -> None:
     check_output(args.output)
     style = style_from_args(args)
     camera_from_args(args)  # a bad view fails before the context is made
-    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture))
+    renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture),
+                        seed=seed_from_args(args))
     if args.mesh.endswith(".toml"):
         placements, effects = load_scene(args.mesh, style)
         objects = [SceneObject(renderer.upload(get_mesh(p.mesh)), p.style, p.model) for p in placements]
@@ -66,7 +67,7 @@ def cmd_bench(args: argparse.Namespace) -> None:
         check_writable(args.record)  # before the frames are timed, not after
     rows = bench_meshes(args.meshes, style, camera, light, args.width, args.height,
                         frames=args.frames, warmup=args.warmup, texture_set=texture_overrides(args.texture),
-                        passes=args.passes)
+                        passes=args.passes, seed=seed_from_args(args))
     for row in rows:
         print(f"{row['mesh']:24} {row['vertices']:9d} vertices  median {row['median_ms']:9.2f} ms/frame  "
               f"({row['fps']:.1f} fps, {row['frames']} frames, {row['renderer']})")

@@ -8,7 +8,7 @@ from toolkit.errors import ToolkitError
 
 
 def cmd_view(args: argparse.Namespace) -> None:
-    from toolkit.cli.args import camera_from_args, style_from_args, texture_overrides
+    from toolkit.cli.args import camera_from_args, seed_from_args, style_from_args, texture_overrides
 
     if (args.screenshot is None) != (args.after is None):
         raise ToolkitError("--screenshot/--after", "give both or neither")
@@ -17,7 +17,7 @@ def cmd_view(args: argparse.Namespace) -> None:
     from toolkit.mesh.catalog import get_mesh
     from toolkit.preprocessing.recipes import recipe_steps
 
-    args.style = style_from_args(args)
+    args.style, args.seed = style_from_args(args), seed_from_args(args)
     args.camera, args.light = camera_from_args(args, args.style)
     args.textures = texture_overrides(args.texture)
     if args.recipe is not None:

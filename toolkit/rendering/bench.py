@@ -58,11 +58,11 @@ def pass_breakdown(renderer: Renderer, gpu: GpuMesh, style: Style, camera: Camer
 
 def bench_meshes(names: list[str], style: Style, camera: Camera, light: Light,
                  width: int, height: int, *, frames: int = 60, warmup: int = 5,
-                 texture_set: dict | None = None, passes: bool = False) -> list[dict]:
+                 texture_set: dict | None = None, passes: bool = False, seed: int = 0) -> list[dict]:
     """One row per mesh: vertex count and median frame time over `frames` frames (and, with
-    `passes`, the median time of each pass)."""
+    `passes`, the median time of each pass); `seed`: the paper's and brushes'."""
     ctx = create_context()
-    renderer = Renderer(ctx, width, height, texture_set=texture_set)
+    renderer = Renderer(ctx, width, height, texture_set=texture_set, seed=seed)
     info = renderer_info(ctx)
     rows = []
     for name in names:

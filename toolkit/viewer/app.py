@@ -62,7 +62,8 @@ class SumieViewer(mglw.WindowConfig):
         options = self.options
         imgui.create_context()
         self.imgui = ModernglWindowRenderer(self.wnd)
-        self.renderer = Renderer(self.ctx, options.width, options.height, texture_set=options.textures)
+        self.renderer = Renderer(self.ctx, options.width, options.height, texture_set=options.textures,
+                                 seed=options.seed)
         self.state = ViewState(style=options.style, camera=options.camera, light=options.light)
         self.mesh_names = list(ENTRIES) if options.mesh in ENTRIES else [options.mesh, *ENTRIES]
         self.mesh_name, self.recipe = options.mesh, options.recipe or "none"
