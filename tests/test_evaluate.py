@@ -588,3 +588,42 @@ def test_a_truth_cache_keeps_the_recently_used_entries_within_its_budget():
     tight.put("a", entry())
     tight.put("b", second)
     assert tight.get("a") is None and tight.get("b") is second
+
+
+def _scan(references_dir, tmp_path, size: tuple[int, int]) -> tuple[object, np.ndarray]:
+    """A reference painting enlarged to `size` (w, h) and saved as a JPEG: a museum scan."""
+    import cv2
+
+    files = sorted(references_dir.glob("*.jpg"))
+    if not files:
+        pytest.skip("reference paintings not present")
+    path = tmp_path / "scan.jpg"
+    cv2.imwrite(str(path), cv2.resize(cv2.imread(str(files[4])), size, interpolation=cv2.INTER_CUBIC),
+                [cv2.IMWRITE_JPEG_QUALITY, 95])
+    return path, cv2.imread(str(path))[..., ::-1]
+
+
+def test_a_large_scan_is_decoded_at_a_reduced_scale_with_the_same_statistics(references_dir, tmp_path):
+    # A 192-megapixel scan took 1.4 s and 600 MB to decode before being scaled to 512 px; now
+    # libjpeg decodes it at 1/8. Here 4608x3456 at 1/4: every feature within 2% of its range.
+    from toolkit.evaluation.likeness import at_feature_scale
+    from toolkit.evaluation.references import describe
+    from toolkit.images import read_rgb
+
+    path, full = _scan(references_dir, tmp_path, (4608, 3456))
+    reduced = read_rgb(path, longest=512)
+    assert reduced.shape == (864, 1152, 3)  # 1/4, still twice 512
+    a, b = describe(at_feature_scale(full)), describe(read_image(path))
+    for key, value in a["features"].items():
+        assert abs(b["features"][key] - value) <= 0.02 * max(abs(value), 1.0), key
+    assert np.abs(np.array(a["hist"]) - np.array(b["hist"])).sum() <= 0.05  # the tone histogram's L1
+
+
+def test_a_whole_handscroll_is_refused_as_too_narrow_at_the_feature_scale(references_dir, tmp_path):
+    # 12000x400 px became a 512x17 strip when scaled to the feature side, and was profiled as a painting.
+    from toolkit.errors import ToolkitError
+    from toolkit.evaluation.references import painting_tone
+
+    path, _ = _scan(references_dir, tmp_path, (12000, 400))
+    with pytest.raises(ToolkitError, match=r"512x17 px at the feature scale .*too small or too narrow .*crop a section"):
+        painting_tone(path)

@@ -106,7 +106,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("line-truth sphere-482 --crease-angle nan", "--crease-angle: value nan out of range"),
     ("validate-likeness --references {H} --out {T}/v --width 8", "8x768 not within 16..8192"),
     ("tune sphere-482 --reference {T}/paper.png --width 20000 --out {T}/t", "20000x768 not within 512..8192"),
-    ("tune sphere-482 --reference {T}/paper.png -o {T}/t", "paper.png: 32x32 px: too small for a reference painting"),
+    ("tune sphere-482 --reference {T}/paper.png -o {T}/t", "paper.png: 32x32 px at the feature scale (at most 512 px a side): too small or too narrow"),
     ("tune sphere-482 --reference {T}/paper.png --trials 100000000 -o {T}/t", "--trials: 100,000,000 trials exceed the limit"),
     ("tune sphere-482 --reference {T}/blank -o {T}/t", "blank.png: no ink on it (coverage 0)"),
     ("profile-references {T}/blank -o {T}/p.json", "blank.png: no ink on it (coverage 0)"),

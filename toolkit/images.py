@@ -20,18 +20,21 @@ WRITABLE = {".png", ".jpg", ".jpeg"}
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
+def read_rgb(path: str | Path, *, what: str = "image", longest: int | None = None) -> np.ndarray:
     """An image file as (H, W, 3) uint8 RGB, transparent pixels as white paper. Missing or
     undecodable: one ToolkitError; a JPEG cut short (no end-of-image marker, which OpenCV
     decodes grey to the bottom): a warning, the only line (libjpeg's own is kept off the
-    process's stderr)."""
+    process's stderr). `longest`: the caller scales the image down to this longest side, so a
+    JPEG of four times that or more is decoded at 1/2, 1/4 or 1/8 scale (libjpeg's DCT
+    scaling), keeping at least twice `longest`: a 192-megapixel scan in 0.18 s, not 1.4 s and 600 MB."""
     import cv2
 
     path = Path(path)
     if not path.is_file():
         raise ToolkitError(str(path), f"{what} file not found")
-    cut = path.suffix.lower() in (".jpg", ".jpeg") and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9")
-    flag = cv2.IMREAD_UNCHANGED if _has_alpha(path) else cv2.IMREAD_COLOR
+    jpeg = path.suffix.lower() in (".jpg", ".jpeg")
+    cut = jpeg and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9")
+    flag = cv2.IMREAD_UNCHANGED if _has_alpha(path) else _jpeg_scale(path, longest) if jpeg and longest else cv2.IMREAD_COLOR
     level = cv2.utils.logging.getLogLevel()
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # its decoders' own messages: a second line
     try:
@@ -46,6 +49,23 @@ def read_rgb(path: str | Path, *, what: str = "image") -> np.ndarray:
     if flag == cv2.IMREAD_UNCHANGED:
         image = _over_white(image, str(path)) if image.ndim == 3 and image.shape[2] == 4 else _bgr8(image)
     return np.ascontiguousarray(image[:, :, ::-1])
+
+
+def _jpeg_scale(path: Path, longest: int) -> int:
+    """The imread flag that decodes a JPEG at the smallest of 1/8, 1/4, 1/2 and 1 of its size
+    whose longest side is still at least 2 x `longest` (its header read by Pillow's JPEG
+    reader, which asks no pixel limit of a header)."""
+    import cv2
+    from PIL import JpegImagePlugin
+
+    try:
+        side = max(JpegImagePlugin.JpegImageFile(path).size)
+    except (OSError, SyntaxError, ValueError):  # no JPEG header Pillow reads: OpenCV decides, at full size
+        return cv2.IMREAD_COLOR
+    for factor, flag in ((8, cv2.IMREAD_REDUCED_COLOR_8), (4, cv2.IMREAD_REDUCED_COLOR_4), (2, cv2.IMREAD_REDUCED_COLOR_2)):
+        if side >= 2 * longest * factor:
+            return flag
+    return cv2.IMREAD_COLOR
 
 
 def _has_alpha(path: Path) -> bool:

@@ -31,21 +31,21 @@ def read_image(path: Path) -> np.ndarray:
     """An image to score, RGB, at the feature scale (longest side at most lk.FEATURE_SIDE)."""
     from toolkit.images import read_rgb
 
-    return lk.at_feature_scale(read_rgb(path))
+    return lk.at_feature_scale(read_rgb(path, longest=lk.FEATURE_SIDE))
 
 
 def painting_tone(path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
     """describe_tone of a reference painting's file, refusing an image that describes no
-    painting: too small to hold strokes, or without ink (a blank or uniform image made a
-    profile that scored a blank render as a painting)."""
-    from toolkit.images import read_rgb
-
-    image = read_rgb(path)
+    painting: too small to hold strokes at the feature scale (a whole handscroll, 20:1, is a
+    strip of 25 px there), or without ink (a blank or uniform image made a profile that scored
+    a blank render as a painting)."""
+    image = read_image(path)
     h, w = image.shape[:2]
     if min(h, w) < MIN_PAINTING_SIDE:
-        raise ToolkitError(str(path), f"{w}x{h} px: too small for a reference painting "
-                           f"(at least {MIN_PAINTING_SIDE} px a side)")
-    tone, density, valid = describe_tone(lk.at_feature_scale(image), border=BORDER)
+        raise ToolkitError(str(path), f"{w}x{h} px at the feature scale (at most {lk.FEATURE_SIDE} px a side): "
+                           f"too small or too narrow for a reference painting (at least {MIN_PAINTING_SIDE} px "
+                           "a side there; crop a section)")
+    tone, density, valid = describe_tone(image, border=BORDER)
     if tone["coverage"] == 0:
         raise ToolkitError(str(path), "no ink on it (coverage 0): a blank or uniform image is no reference painting")
     return tone, density, valid
