@@ -20,8 +20,8 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"sumie: error: {message}\n")
 
 
-def count(minimum: int):
-    """An argparse type: an int of at least `minimum`."""
+def count(minimum: int, most: int | None = None):
+    """An argparse type: an int of at least `minimum` (and at most `most`)."""
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -29,7 +29,19 @@ def count(minimum: int):
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        if most is not None and value > most:
+            raise argparse.ArgumentTypeError(f"must be <= {most:,}, got {value:,}")
         return value
+    return parse
+
+
+def timed_frames(minimum: int = 1):
+    """An argparse type: how many frames to time (or warm up), minimum..MAX_TIMED_FRAMES (the
+    limit imported only when the option is given: the parser is built at every start)."""
+    def parse(text: str) -> int:
+        from toolkit.rendering.bench import MAX_TIMED_FRAMES
+
+        return count(minimum, MAX_TIMED_FRAMES)(text)
     return parse
 
 

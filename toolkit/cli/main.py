@@ -10,7 +10,7 @@ import sys
 import warnings
 
 from toolkit.allocator import keep_freed_memory
-from toolkit.cli.args import Parser, add_view_args, configure_logging, count, seed_arg
+from toolkit.cli.args import Parser, add_view_args, configure_logging, count, seed_arg, timed_frames
 from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
 from toolkit.errors import ToolkitError
 
@@ -42,8 +42,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="median GPU-synchronised frame time per mesh")
     p.add_argument("meshes", nargs="+")
-    p.add_argument("--frames", type=count(1), default=60)
-    p.add_argument("--warmup", type=count(0), default=5)
+    p.add_argument("--frames", type=timed_frames(), default=60)
+    p.add_argument("--warmup", type=timed_frames(0), default=5)
     p.add_argument("--passes", action="store_true", help="also time each pass (GL timer queries, else glFinish brackets)")
     p.add_argument("--record", metavar="FILE.json", help="write the rows (and pass times) as JSON")
     add_view_args(p)

@@ -145,7 +145,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
 
 def register(sub) -> None:
     """Add `preprocess` and `compare` to the sumie command."""
-    from toolkit.cli.args import count
+    from toolkit.cli.args import count, timed_frames
 
     p = sub.add_parser("preprocess", help="run preprocessing steps on a mesh and write it")
     p.add_argument("input")
@@ -163,7 +163,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--width", type=count(1), default=1024)
     p.add_argument("--height", type=count(1), default=768)
-    p.add_argument("--frames", type=count(1), default=30)
+    p.add_argument("--frames", type=timed_frames(), default=30)
     p.add_argument("--truth", help="mesh rendered as ground truth (default: the input mesh)")
     p.add_argument("--preset", choices=("faithful", "ink"), default="faithful",
                    help="the style both renders use (default faithful: compare shows the dissertation's failures)")

@@ -54,7 +54,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
 
 
 def register(sub) -> None:
-    from toolkit.cli.args import add_engine, count, fraction
+    from toolkit.cli.args import add_engine, count, fraction, timed_frames
     from toolkit.rendering.style import LOOK_KEYS
 
     p = sub.add_parser("tune", help="tune style parameters towards a reference painting (Optuna)")
@@ -69,7 +69,7 @@ def register(sub) -> None:
     p.add_argument("--min-edge-f1", type=fraction, help="edge F1 constraint, 0..1 (default: the starting style's)")
     p.add_argument("--width", type=count(512), default=1024)
     p.add_argument("--height", type=count(16), default=768)
-    p.add_argument("--frames", type=count(1), default=5, help="timed frames per trial")
+    p.add_argument("--frames", type=timed_frames(), default=5, help="timed frames per trial")
     p.add_argument("--seed", type=count(0), default=0)
     p.add_argument("-o", "--out", help="default: results/tune_<mesh>-<reference>")
     p.add_argument("--quiet", action="store_true")

@@ -27,6 +27,7 @@ from toolkit.mesh.core import max_faces
 from toolkit.mesh.textures import check_seed
 from toolkit.preprocessing.operations import Step
 from toolkit.preprocessing.recipes import RECIPES
+from toolkit.rendering.bench import MAX_TIMED_FRAMES
 from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
 from toolkit.rendering.presets import PRESETS, preset_style
 from toolkit.rendering.style import STYLE_FIELDS, Style, check_value
@@ -484,8 +485,10 @@ def _experiment(data: dict, path: Path) -> Experiment:
     if len(set(names)) != len(names):
         raise _fail("part", "part names must be unique")
     render = _dataclass_from(RenderConfig, data.get("render", {}), "render")
-    if not (16 <= render.width <= 8192 and 16 <= render.height <= 8192 and render.frames >= 1 and render.warmup >= 0):
-        raise _fail("render", "width/height must be in 16..8192, frames >= 1 and warmup >= 0")
+    if not (16 <= render.width <= 8192 and 16 <= render.height <= 8192 and 1 <= render.frames <= MAX_TIMED_FRAMES
+            and 0 <= render.warmup <= MAX_TIMED_FRAMES):
+        raise _fail("render", f"width/height must be in 16..8192, frames in 1..{MAX_TIMED_FRAMES:,} and warmup "
+                    f"in 0..{MAX_TIMED_FRAMES:,}")
     evaluation = _dataclass_from(EvaluationConfig, data.get("evaluation", {}), "evaluation")
     _check_evaluation(evaluation)
     report = _dataclass_from(ReportConfig, data.get("report", {}), "report")
