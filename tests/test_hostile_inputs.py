@@ -65,6 +65,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("animate sphere-482 -o {T}/x.xyz", "must be .gif or .mp4"),
     ("animate sphere-482 -o {T}/x.mp4 --width 33 --height 17", "an MP4 (H.264, 4:2:0 colour) needs even sides, got 33x17"),
     ("animate sphere-482 -o {T}/x.gif --frames 1", "argument --frames: must be >= 2"),
+    ("animate sphere-482 -o {T}/x.gif --fps 60", "--fps: a GIF plays at most 50 fps"),  # 1/100 s a frame: 10 fps in a browser
     ("animate sphere-482 -o {T}/x.gif --frames 100000000", "a GIF of 100,000,000 frames at 480x360 holds"),
     ("preprocess sphere-482 {T}/x.xyz --recipe lod", "unknown mesh extension '.xyz'"),
     ("preprocess sphere-482 {T}/x.ply --step resample:faces=1e8", "over the limit of 20,000,000"),

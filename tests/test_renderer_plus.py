@@ -165,6 +165,20 @@ def test_animation_export_writes_the_stated_number_of_frames(tmp_path, suffix):
         assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 5
 
 
+@pytest.mark.parametrize("fps, delay_ms", [(12, 80), (13, 80), (50, 20)])
+def test_a_gif_plays_at_the_nearest_rate_its_delays_can_hold(tmp_path, fps, delay_ms):
+    # Pillow floors a delay to whole 1/100 s: 13 fps was stored as 70 ms (14.3 fps), not 80 (12.5).
+    from PIL import Image
+
+    from toolkit.cli.main import main
+
+    out = tmp_path / "spin.gif"
+    assert main(["animate", "sphere-482", "-o", str(out), "--frames", "2", "--fps", str(fps),
+                 "--width", "32", "--height", "24"]) == 0
+    with Image.open(out) as gif:
+        assert gif.info["duration"] == delay_ms
+
+
 def test_an_mp4_keeps_the_size_asked_for(capfd, tmp_path):
     # Even sides that are no multiple of 8: imageio resized them (36x18 -> 40x24) with its own
     # warning line beside sumie's, while sumie reported the size asked for.

@@ -25,7 +25,7 @@ def cmd_animate(args: argparse.Namespace) -> None:
         raise ToolkitError(args.output, "animation output must be .gif or .mp4")
     base = style_from_args(args)
     camera, light = camera_from_args(args, base)
-    check_frames(Path(args.output), args.frames, args.width, args.height)
+    check_frames(Path(args.output), args.frames, args.width, args.height, args.fps)
     renderer = Renderer(create_context(), args.width, args.height, texture_set=texture_overrides(args.texture),
                         seed=seed_from_args(args))
     if args.mesh.endswith(".toml"):

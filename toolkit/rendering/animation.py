@@ -37,14 +37,24 @@ def frame_params(mode: str, n: int, camera: Camera, light: Light) -> Iterator[tu
 GIF_MEMORY_SHARE = 0.5  # of physical memory that a GIF's frames may hold while it is encoded
 
 
-def check_frames(path: Path, frames: int, width: int, height: int) -> None:
-    """Refuse, before any frame is drawn, a GIF whose frames cannot fit in memory: its encoder
-    takes them all at once (imageio stacks the list into one array beside it, two copies). An
-    MP4's frames are streamed to the encoder, any number of them in constant memory, but H.264's
-    4:2:0 colour halves both sides: an odd one would be resized (imageio's own warning line)."""
+GIF_MAX_FPS = 50  # a GIF's delays are whole 1/100 s, and viewers slow 1/100 s (or none) to 1/10 s
+
+
+def check_frames(path: Path, frames: int, width: int, height: int, fps: int) -> None:
+    """Refuse, before any frame is drawn, a GIF faster than GIF_MAX_FPS (60 fps was stored as
+    1/100 s a frame, which browsers play at 10 fps) or whose frames cannot fit in memory: its
+    encoder takes them all at once (imageio stacks the list into one array beside it, two
+    copies). An MP4's frames are streamed to the encoder, any number of them in constant memory,
+    but H.264's 4:2:0 colour halves both sides: an odd one would be resized (imageio's own
+    warning line)."""
     if path.suffix.lower() == ".mp4" and (width % 2 or height % 2):
         raise ToolkitError("--width/--height", f"an MP4 (H.264, 4:2:0 colour) needs even sides, got {width}x{height}")
-    if path.suffix.lower() != ".gif" or not hasattr(os, "sysconf"):
+    if path.suffix.lower() != ".gif":
+        return
+    if fps > GIF_MAX_FPS:
+        raise ToolkitError("--fps", f"a GIF plays at most {GIF_MAX_FPS} fps (its frame delays are whole 1/100 s, "
+                           f"and viewers slow shorter ones to 1/10 s), got {fps}: use .mp4 for more")
+    if not hasattr(os, "sysconf"):
         return
     per_frame = 2 * width * height * 3
     allowed = int(GIF_MEMORY_SHARE * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")) // per_frame
@@ -65,7 +75,8 @@ def write_video(path: Path, frames: Iterable[np.ndarray], fps: int) -> int:
     with atomic_path(path) as tmp:
         if suffix == ".gif":
             frames = list(frames)
-            imageio.mimsave(tmp, frames, duration=1000 / fps, loop=0)
+            # Whole 1/100 s, rounded (Pillow floors: 30 fps's 33.3 ms would be 30 ms, 33 fps)
+            imageio.mimsave(tmp, frames, duration=10 * round(100 / fps), loop=0)
             return len(frames)
         count = 0
         # Blocks of 2: an even-sided frame (check_frames) is encoded at its own size, never resized.
