@@ -92,6 +92,23 @@ def test_api_takes_the_meshes_users_hold(gl):
         toolkit.as_mesh({"vertices": []})
 
 
+def test_api_takes_a_trimesh_scene_as_its_meshes_placed(gl):
+    # trimesh.load of a glTF gives a Scene: as_mesh ended in an AttributeError ('Scene' object
+    # has no attribute 'vertices'), and a point cloud or a path in another.
+    import trimesh
+
+    import toolkit
+
+    box, ball = trimesh.creation.box(), trimesh.creation.icosphere()
+    ball.apply_translation([2.0, 0.0, 0.0])
+    mesh = toolkit.as_mesh(trimesh.Scene([box, ball]))
+    assert mesh.face_count == len(box.faces) + len(ball.faces)
+    np.testing.assert_allclose(mesh.vertices.max(0) - mesh.vertices.min(0), [1.0, 2 / 3.5, 2 / 3.5], atol=1e-6)
+    for bad in (trimesh.PointCloud(np.eye(3)), trimesh.Scene([trimesh.PointCloud(np.eye(3))])):
+        with pytest.raises(toolkit.ToolkitError, match="cannot use a PointCloud"):
+            toolkit.as_mesh(bad)
+
+
 def test_api_evaluate_and_preprocess(gl):
     import toolkit
 

@@ -47,9 +47,10 @@ def as_mesh(mesh: Any) -> Mesh:
 
     Parameters
     ----------
-    mesh : str, Path, Mesh, trimesh.Trimesh, open3d.geometry.TriangleMesh or (vertices, faces)
+    mesh : str, Path, Mesh, trimesh.Trimesh or Scene, open3d.geometry.TriangleMesh or (vertices, faces)
         A catalogue name or a mesh file; a toolkit Mesh (returned as is); a trimesh or open3d
-        mesh (its vertex normals are kept); or arrays, vertices (N, 3) float and faces (M, 3) int.
+        mesh (its vertex normals are kept), or a trimesh Scene (its meshes placed as one); or
+        arrays, vertices (N, 3) float and faces (M, 3) int.
 
     Returns
     -------
@@ -65,7 +66,9 @@ def as_mesh(mesh: Any) -> Mesh:
     if isinstance(mesh, tuple) and len(mesh) == 2:
         return normalise(make_mesh("arrays", mesh[0], mesh[1], where="(vertices, faces)"))
     module = type(mesh).__module__
-    if module.startswith("trimesh"):
+    if module.startswith("trimesh") and type(mesh).__name__ == "Scene":  # what trimesh.load gives a glTF
+        mesh = mesh.to_geometry()  # its meshes placed by the scene graph, as one
+    if module.startswith("trimesh") and hasattr(mesh, "faces"):
         return normalise(make_mesh("trimesh", np.asarray(mesh.vertices), np.asarray(mesh.faces),
                                    normals=np.asarray(mesh.vertex_normals), where="trimesh.Trimesh"))
     if module.startswith("open3d") and hasattr(mesh, "triangles"):
