@@ -156,9 +156,9 @@ def test_every_command_that_writes_a_folder_takes_o_as_the_others_do(argv):
 
 
 @pytest.mark.parametrize(("mesh", "preset", "unwanted"), [
-    ("sphere-482", "faithful", "skimage scipy cv2 toolkit.cli.run logging"),
-    ("sphere-482", "ink", "skimage scipy cv2 toolkit.cli.run logging"),
-    ("sphere-58082", "ink", "skimage scipy cv2 toolkit.cli.run logging")])
+    ("sphere-482", "faithful", "skimage scipy cv2 PIL toolkit.cli.run logging"),
+    ("sphere-482", "ink", "skimage scipy cv2 PIL toolkit.cli.run logging"),
+    ("sphere-58082", "ink", "skimage scipy cv2 PIL toolkit.cli.run logging")])
 def test_rendering_a_catalogue_mesh_with_warm_caches_imports_no_image_library(tmp_path, mesh, preset, unwanted):
     # Start-up: sphere-482 rebuilt its orange-peel texture (and imported scikit-image and SciPy
     # for one blur) at every start, 0.58 s against 0.36 s from the texture cache. The ink preset
