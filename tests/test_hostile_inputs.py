@@ -72,6 +72,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("preprocess sphere-482 {T}/x.ply --step subdivide:iterations=12", "over the limit of 20,000,000"),
     ("preprocess sphere-482 {T}/x.ply --step smooth:steps=1e8", "steps=100,000,000 exceeds 10,000"),
     ("preprocess {H}/header_lies.ply {T}/x.ply --recipe lod", "header declares"),
+    ("preprocess sphere-482 {T}/x.ply --step budget:edge_px=0", "step budget: edge_px=0: expected a number > 0"),
     ("preprocess sphere-482 {T}/x.ply -o {T}/y.ply --recipe lod", "given twice"),
     ("preprocess sphere-482 --recipe lod", "give the mesh file to write"),
     ("render {H}/beyond_float32.obj -o {T}/x.png", "1 vertex position(s) beyond float32's range"),

@@ -109,7 +109,13 @@ def test_cached_result_is_reused():
 @pytest.mark.parametrize("step, message", [
     ("nosuch", "unknown operation"), ("decimate:face=10", "unknown parameter 'face'"),
     ("decimate:faces=10", "cannot keep a shape"), ("remesh:edge=2", "outside"),
-    ("decimate:faces=abc", "bad parameter"), ("budget:mode=always", "not one of ceiling, match"),
+    ("decimate:faces=abc", r"faces='abc': expected a whole number > 0"), ("budget:mode=always", "not one of ceiling, match"),
+    # Values checked with the names, before any work: each was a traceback, a silent no-op or a misleading message.
+    ("budget:edge_px=0", r"edge_px=0: expected a number > 0"),  # ZeroDivisionError
+    ("smooth:steps=-1", r"steps=-1: expected a whole number >= 0"),  # ran, changing nothing
+    ("decimate:ratio=2", r"ratio=2: expected a ratio in \(0, 1\)"),  # "target 11608 faces is not below"
+    ("normals:crease=200", r"crease=200: expected degrees in 0..180"),  # every edge smooth, silently
+    ("subdivide:iterations=true", r"iterations=True: expected a whole number >= 0"),  # one iteration
 ])
 def test_bad_steps_name_the_problem(step, message):
     with pytest.raises(ToolkitError, match=message):

@@ -375,6 +375,37 @@ OPS: dict[str, Callable[[Mesh, dict], Mesh | tuple[Mesh, str]]] = {
     "subdivide": op_subdivide, "decimate": op_decimate, "normals": op_normals,
     "lowpoly_shading": op_lowpoly_shading, "resample": op_resample,
 }
+# What each numeric parameter may be, checked with the names before any work (a budget of
+# edge_px=0 divided by zero, smooth:steps=-1 ran as a silent no-op): (what, test).
+POSITIVE = ("a number > 0", lambda v: v > 0)
+WHOLE = ("a whole number >= 0", lambda v: v == int(v) and v >= 0)
+SIZE = ("a whole number > 0", lambda v: v == int(v) and v > 0)
+RATIO = ("a ratio in (0, 1)", lambda v: 0 < v < 1)
+ANGLE = ("degrees in 0..180", lambda v: 0 <= v <= 180)
+FOV = ("degrees in (0, 180)", lambda v: 0 < v < 180)
+ANY = ("a finite number", lambda v: True)
+VALUES: dict[str, dict[str, tuple[str, Callable[[float], bool]]]] = {
+    "repair": {"max_hausdorff_pct": POSITIVE},
+    "remesh": {"edge": POSITIVE, "edge_px": POSITIVE, "height": SIZE, "distance": POSITIVE, "fov": FOV,
+               "iterations": WHOLE, "featuredeg": ANGLE},
+    "smooth": {"lambda": ANY, "mu": ANY, "steps": WHOLE}, "smooth_normals": {"steps": WHOLE},
+    "subdivide": {"iterations": WHOLE}, "decimate": {"faces": SIZE, "ratio": RATIO}, "normals": {"crease": ANGLE},
+    "lowpoly_shading": {"crease": ANGLE, "iterations": WHOLE, "edge_px": POSITIVE},
+    "budget": {"edge_px": POSITIVE, "height": SIZE, "distance": POSITIVE, "fov": FOV}, "resample": {"faces": SIZE},
+}
+
+
+def check_values(op: str, params: dict) -> None:
+    """Each numeric parameter of a step a number of its kind (VALUES), else one error naming it."""
+    for key, value in params.items():
+        if key not in VALUES.get(op, {}):
+            continue
+        what, fits = VALUES[op][key]
+        number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if not (number and fits(value)):
+            raise ToolkitError(f"step {op}", f"{key}={value!r}: expected {what}")
+
+
 PARAMS: dict[str, set[str]] = {
     "repair": {"max_hausdorff_pct"}, "remesh": {"edge", "edge_px", "height", "distance", "fov", "iterations", "featuredeg", "drop_uvs",
                                                    "method"},

@@ -19,7 +19,7 @@ from toolkit.log import logger
 from toolkit.mesh.core import Mesh
 from toolkit.mesh.store import load_npz, save_npz
 from toolkit.preprocessing import quality
-from toolkit.preprocessing.operations import OPS, PARAMS, Step, StepReport
+from toolkit.preprocessing.operations import OPS, PARAMS, Step, StepReport, check_values
 
 log = logger("preprocess")
 
@@ -84,6 +84,7 @@ def validate_steps(steps: list[Step]) -> None:
         if unknown:
             raise ToolkitError(f"step {step.op}", f"unknown parameter {sorted(unknown)[0]!r} "
                                f"(takes: {', '.join(sorted(PARAMS[step.op])) or 'none'})")
+        check_values(step.op, step.params)
 
 
 MAX_SMOOTH_STEPS = 10_000
