@@ -80,6 +80,8 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("run {H}/tiny.toml --out {T}/r --set seed.x=1", "seed: expected an int"),
     ("run {H}/seed_negative.toml --out {T}/r --set seed.x=1", "--set seed.x=1: seed is a value, not a table"),
     ("run {H}/tiny.toml --out {T}/r --workers 0", "argument --workers: must be >= 1"),
+    ("run {H}/tiny.toml --out {T}/r --engine dask --address nonsense", "--address nonsense: not a Dask scheduler address (missing port number"),
+    ("tune sphere-482 --reference {H} --engine dask --address tcp://nohost.invalid:8786", "--address tcp://nohost.invalid:8786: not a Dask"),
     ("run {H}/tiny.toml --out {T}/r --set evaluation.tolerance_px=nan", "evaluation.tolerance_px: nan px not in 0..100"),
     ("run {H}/tiny.toml --out {T}/r --set evaluation.tolerance_px=-1", "evaluation.tolerance_px: -1.0 px not in"),
     ("run {H}/tiny.toml --out {T}/r --set evaluation.line_threshold=2", "evaluation.line_threshold: 2.0 not in (0, 1]"),

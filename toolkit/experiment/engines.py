@@ -38,11 +38,24 @@ class Engine:
             raise ToolkitError("--engine", f"unknown engine {self.kind!r} (known: {', '.join(ENGINES)})")
         if self.kind == "local" and (self.address or self.egl_devices):
             raise ToolkitError("--engine local", "--address and --egl-devices need --engine dask")
+        if self.address:
+            _check_address(self.address)
 
     @property
     def size(self) -> int:
         """Workers this engine starts (a joined cluster's own size is not known in advance)."""
         return len(self.egl_devices) or self.workers
+
+
+def _check_address(address: str) -> None:
+    """A scheduler address Dask can parse and resolve, checked before a run writes anything
+    (`--address nonsense` was a ValueError traceback after the output folder was made)."""
+    from distributed.comm import resolve_address
+
+    try:
+        resolve_address(address)
+    except (ValueError, OSError) as exc:  # a missing port or unknown scheme; a host no resolver knows
+        raise ToolkitError(f"--address {address}", f"not a Dask scheduler address ({exc})") from None
 
 
 class Session(Protocol):
