@@ -189,3 +189,16 @@ def test_a_window_start_logs_nothing_at_the_default_verbosity(display, tmp_path)
                           capture_output=True, text=True, timeout=180)
     assert done.returncode == 0 and out.is_file(), done.stderr
     assert " - INFO - " not in done.stderr + done.stdout, done.stderr  # its log lines' level field
+
+
+def test_view_on_a_display_no_server_answers_is_one_clear_error():
+    # DISPLAY set to a display with no X server (a closed Xvfb, a stale ssh -X) ended in pyglet's
+    # NoSuchDisplayException traceback.
+    pytest.importorskip("moderngl_window")
+    env = {**os.environ, "DISPLAY": ":987"}
+    env.pop("WAYLAND_DISPLAY", None)
+    proc = subprocess.run([sys.executable, "-m", "toolkit", "view", "sphere-482"], env=env, capture_output=True,
+                          text=True, timeout=120)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert "cannot connect to the display DISPLAY=':987' names" in lines[0]

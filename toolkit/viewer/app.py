@@ -254,9 +254,15 @@ def run_viewer(options: argparse.Namespace) -> None:
     """Open the window; with --after N, render N frames, write --screenshot and exit."""
     import os
 
+    from pyglet.display.xlib import NoSuchDisplayException
+
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         raise ToolkitError("sumie view", "no display (DISPLAY is unset); run under X or `xvfb-run sumie view ...`")
-    config = mglw.create_window_config_instance(configured(options), args=["--window", "pyglet"])
+    try:
+        config = mglw.create_window_config_instance(configured(options), args=["--window", "pyglet"])
+    except NoSuchDisplayException:  # DISPLAY names a display no X server answers for
+        raise ToolkitError("sumie view", f"cannot connect to the display DISPLAY={os.environ.get('DISPLAY')!r} "
+                           "names (is its X server running?); run under X or `xvfb-run sumie view ...`") from None
     window, timer, frames = config.wnd, config.timer, 0
     timer.start()
     try:
