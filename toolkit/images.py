@@ -18,6 +18,7 @@ from toolkit.files import atomic_path, check_writable
 
 WRITABLE = {".png", ".jpg", ".jpeg"}
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+JPEG_SUFFIXES = (".jpg", ".jpeg")
 
 
 def read_rgb(path: str | Path, *, what: str = "image", longest: int | None = None) -> np.ndarray:
@@ -32,9 +33,8 @@ def read_rgb(path: str | Path, *, what: str = "image", longest: int | None = Non
     path = Path(path)
     if not path.is_file():
         raise ToolkitError(str(path), f"{what} file not found")
-    jpeg = path.suffix.lower() in (".jpg", ".jpeg")
-    cut = jpeg and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9")
-    flag = cv2.IMREAD_UNCHANGED if _has_alpha(path) else _jpeg_scale(path, longest) if jpeg and longest else cv2.IMREAD_COLOR
+    cut = path.suffix.lower() in JPEG_SUFFIXES and not path.read_bytes().rstrip(b"\0").endswith(b"\xff\xd9")
+    flag = _decode_flag(path, longest)
     level = cv2.utils.logging.getLogLevel()
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # its decoders' own messages: a second line
     try:
@@ -51,6 +51,16 @@ def read_rgb(path: str | Path, *, what: str = "image", longest: int | None = Non
     return np.ascontiguousarray(image[:, :, ::-1])
 
 
+def _decode_flag(path: Path, longest: int | None) -> int:
+    """How to decode the file: a JPEG (no alpha) at a reduced scale where `longest` allows,
+    every channel of an image that may have transparency, else as 8-bit BGR."""
+    import cv2
+
+    if path.suffix.lower() in JPEG_SUFFIXES:
+        return _jpeg_scale(path, longest) if longest else cv2.IMREAD_COLOR
+    return cv2.IMREAD_UNCHANGED if _has_alpha(path) else cv2.IMREAD_COLOR
+
+
 def _jpeg_scale(path: Path, longest: int) -> int:
     """The imread flag that decodes a JPEG at the smallest of 1/8, 1/4, 1/2 and 1 of its size
     whose longest side is still at least 2 x `longest` (its header read by Pillow's JPEG
@@ -59,7 +69,8 @@ def _jpeg_scale(path: Path, longest: int) -> int:
     from PIL import JpegImagePlugin
 
     try:
-        side = max(JpegImagePlugin.JpegImageFile(path).size)
+        with JpegImagePlugin.JpegImageFile(path) as image:
+            side = max(image.size)
     except (OSError, SyntaxError, ValueError):  # no JPEG header Pillow reads: OpenCV decides, at full size
         return cv2.IMREAD_COLOR
     for factor, flag in ((8, cv2.IMREAD_REDUCED_COLOR_8), (4, cv2.IMREAD_REDUCED_COLOR_4), (2, cv2.IMREAD_REDUCED_COLOR_2)):
@@ -75,8 +86,6 @@ def _has_alpha(path: Path) -> bool:
     limit): the decode then tells by a fourth channel."""
     from PIL import Image, UnidentifiedImageError
 
-    if path.suffix.lower() in (".jpg", ".jpeg"):  # JPEG holds no alpha
-        return False
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # a header read, not a decode
