@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-import sys
 import warnings
 
 from toolkit.errors import ToolkitError

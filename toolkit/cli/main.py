@@ -10,7 +10,7 @@ import sys
 import warnings
 
 from toolkit.allocator import keep_freed_memory
-from toolkit.cli.args import Parser, add_view_args, configure_logging, count, seed_arg, timed_frames
+from toolkit.cli.args import Parser, add_view_args, configure_logging, seed_arg, timed_frames
 from toolkit.cli.render import cmd_bench, cmd_meshes, cmd_render, cmd_textures
 from toolkit.errors import ToolkitError
 
