@@ -10,7 +10,7 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.mesh.core import Mesh, corner_angles, face_normals, make_mesh, normalise, split_corners
-from toolkit.mesh.objfile import material_textures
+from toolkit.mesh.objfile import ObjData, material_textures
 
 PYMESHLAB_SUFFIXES = {".ply", ".stl", ".off"}
 
@@ -117,7 +117,7 @@ def _load_obj(path: Path) -> Mesh:
                      normals_from=normals_from, where=str(path))
 
 
-def _texture_name(path: Path, data) -> str | None:
+def _texture_name(path: Path, data: ObjData) -> str | None:
     """The one texture an OBJ is drawn with (one per mesh): the map_Kd of the materials its
     faces use (`usemtl`), the most faces' when they use several, which a warning says; the
     libraries' first map_Kd when no face names a material. A texture was once the libraries'

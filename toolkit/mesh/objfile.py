@@ -32,7 +32,7 @@ class ObjData:
     smoothing: np.ndarray                    # (M,) int64: smoothing group, 0 = off (flat)
     mtllibs: list[str] = field(default_factory=list)
     has_smoothing: bool = False
-    material: np.ndarray | None = None       # (M,) int64: index into material_names (usemtl), -1 before any
+    material: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # (M,) index into material_names (usemtl), -1 before any
     material_names: list[str] = field(default_factory=list)
 
 
