@@ -88,9 +88,9 @@ def test_garbage_gltf_is_an_error_not_an_empty_mesh(tmp_path):
 
 
 def test_huge_mesh_is_refused(monkeypatch):
-    import toolkit.mesh.core as mesh_module
+    import toolkit.limits
 
-    monkeypatch.setattr(mesh_module, "MAX_FACES", 10)
+    monkeypatch.setattr(toolkit.limits, "MAX_FACES", 10)
     v = np.random.default_rng(0).uniform(size=(30, 3))
     with pytest.raises(ToolkitError, match="mesh too large"):
         make_mesh("big", v, np.arange(30).reshape(10, 3).repeat(2, axis=0)[:11] % 30)

@@ -38,7 +38,7 @@ def timed_frames(minimum: int = 1):
     """An argparse type: how many frames to time (or warm up), minimum..MAX_TIMED_FRAMES (the
     limit imported only when the option is given: the parser is built at every start)."""
     def parse(text: str) -> int:
-        from toolkit.rendering.bench import MAX_TIMED_FRAMES
+        from toolkit.limits import MAX_TIMED_FRAMES
 
         return count(minimum, MAX_TIMED_FRAMES)(text)
     return parse

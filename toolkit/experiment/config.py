@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 import re
 import tomllib
 from collections.abc import Iterator
@@ -23,18 +22,16 @@ from toolkit.camera import UNIT_RADIUS, VIEW_KEYS, Camera, Light, framed, framed
 from toolkit.errors import ToolkitError
 from toolkit.evaluation.measure import METRIC_GROUPS
 from toolkit.files import read_toml
-from toolkit.mesh.core import max_faces
+from toolkit.limits import MAX_TIMED_FRAMES, cell_limit, max_faces
 from toolkit.mesh.textures import check_seed
 from toolkit.preprocessing.operations import Step
 from toolkit.preprocessing.recipes import RECIPES
-from toolkit.rendering.bench import MAX_TIMED_FRAMES
 from toolkit.rendering.presets import DEFAULT as DEFAULT_PRESET
 from toolkit.rendering.presets import PRESETS, preset_style
 from toolkit.rendering.style import STYLE_FIELDS, Style, check_value
 
 SWEEP_PREFIXES = ("style.", "view.", "light.", "preprocess.")
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")  # experiment and part names become folder/file names
-MAX_CELLS = 20_000  # a run larger than this is refused before it starts (SUMIE_MAX_CELLS raises it)
 LIGHT_KEYS = {"position", "azimuth"}
 
 
@@ -344,11 +341,6 @@ def _raw_points(table: dict) -> int:
     lists = [*(table.get("sweep") or {}).values(), *list((table.get("zip") or {}).values())[:1]] \
         if isinstance(table.get("sweep", {}), dict) and isinstance(table.get("zip", {}), dict) else []
     return math.prod(len(v) for v in lists if isinstance(v, list))
-
-
-def cell_limit() -> int:
-    """The most cells a run (or trials a study) may have: MAX_CELLS, or $SUMIE_MAX_CELLS."""
-    return int(os.environ.get("SUMIE_MAX_CELLS", MAX_CELLS))
 
 
 def _check_cell_count(cells: int, where: str) -> None:

@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import ToolkitError
-from toolkit.experiment.config import Cell, Experiment, cell_key, cell_limit, experiment_from_table
+from toolkit.experiment.config import Cell, Experiment, cell_key, experiment_from_table
+from toolkit.limits import cell_limit
 from toolkit.rendering.presets import preset_style
 from toolkit.rendering.style import LOOK_KEYS, STYLE_FIELDS
 from toolkit.report.tune import SCORES

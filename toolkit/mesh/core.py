@@ -10,15 +10,8 @@ import numpy as np
 
 from toolkit.cache import array_hash
 from toolkit.errors import ToolkitError
+from toolkit.limits import max_faces
 
-MAX_FACES = 20_000_000  # about 1 GB of GPU buffers: beyond it, decimate first (SUMIE_MAX_FACES raises it)
-
-
-def max_faces() -> int:
-    """The face limit in force: MAX_FACES, or the SUMIE_MAX_FACES environment variable."""
-    import os
-
-    return int(os.environ.get("SUMIE_MAX_FACES", MAX_FACES))
 
 
 @dataclass(frozen=True)

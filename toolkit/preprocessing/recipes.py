@@ -19,6 +19,7 @@ from toolkit.log import logger
 from toolkit.mesh.core import Mesh
 from toolkit.mesh.store import load_npz, save_npz
 from toolkit.preprocessing import quality
+from toolkit.limits import MAX_SMOOTH_STEPS, max_faces
 from toolkit.preprocessing.operations import OPS, PARAMS, Step, StepReport, check_values
 
 log = logger("preprocess")
@@ -87,14 +88,12 @@ def validate_steps(steps: list[Step]) -> None:
         check_values(step.op, step.params)
 
 
-MAX_SMOOTH_STEPS = 10_000
 
 
 def check_budget(mesh: Mesh, steps: list[Step]) -> None:
     """Refuse, before any work, steps whose estimated output exceeds the face limit (or a smoothing
     run longer than MAX_SMOOTH_STEPS): one error naming the step, the estimate and the way out."""
     from toolkit.camera import px_per_unit
-    from toolkit.mesh.core import max_faces
     from toolkit.preprocessing.operations import lowpoly_iterations
     from toolkit.preprocessing.quality import mean_edge_length
 

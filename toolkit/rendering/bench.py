@@ -14,9 +14,6 @@ from toolkit.rendering.renderer import GpuMesh, Renderer, SceneObject
 from toolkit.rendering.style import Style
 
 
-MAX_TIMED_FRAMES = 10_000  # a run, bench or trial asking more is refused before it starts (a typo's 1e8 ran for days)
-
-
 def time_draws(renderer: Renderer, draw: Callable[[], None], *, frames: int, warmup: int) -> list[float]:
     """Per-frame wall times in ms of `draw()` + glFinish, after `warmup` untimed frames."""
     for _ in range(warmup):
