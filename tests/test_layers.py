@@ -13,8 +13,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "toolkit"
 LAYERS = ["base", "mesh", "preprocessing", "rendering", "evaluation", "report", "experiment", "viewer", "cli", "api"]
 # Shared by every stage: errors, atomic files, caches, images, package resources, the loggers, the
 # camera model (the budget step of preprocessing measures edges in pixels at a view), the C
-# allocator's policy.
-BASE = {"errors", "files", "cache", "images", "resources", "log", "camera", "data", "_glsl", "allocator"}
+# allocator's policy, the work bounds every stage checks.
+BASE = {"errors", "files", "cache", "images", "resources", "log", "camera", "data", "_glsl", "allocator", "limits"}
 
 
 def module_name(path: Path) -> str:
