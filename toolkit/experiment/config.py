@@ -363,6 +363,7 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
     for key in table:
         if key not in allowed:
             raise _fail(f"{where}.{key}", f"unknown key (known: {', '.join(sorted(allowed))})")
+    _check_tables(table, f"{where}.")
     merged = {**defaults, **table}
     meshes = merged.get("meshes")
     if not meshes or not isinstance(meshes, list):
@@ -434,6 +435,8 @@ def _apply_override(data: dict, text: str, where: str) -> None:
     if "=" not in text:
         raise _fail(f"{where}: --set {text}", "expected dotted.key=value")
     key, value = text.split("=", 1)
+    if not key.strip():
+        raise _fail(f"{where}: --set {text}", "expected dotted.key=value (no key before '=')")
     try:
         parsed = tomllib.loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
@@ -463,12 +466,27 @@ def _check_evaluation(evaluation: EvaluationConfig) -> None:
         raise _fail("evaluation.line_threshold", f"{threshold} not in (0, 1] (the ink density that counts as a line)")
 
 
+TABLE_KEYS = ("style", "sweep", "zip", "render", "evaluation", "report")  # each holds a table of keys
+
+
+def _check_tables(table: dict, where: str) -> None:
+    """The keys that hold tables hold tables, and `part` a list of them: `render = 1` (or `--set
+    render=1`) was an AttributeError traceback."""
+    for key in TABLE_KEYS:
+        if key in table and not isinstance(table[key], dict):
+            raise _fail(f"{where}{key}", f"expected a table ([{key}] with its keys), got {table[key]!r}")
+    parts = table.get("part", [])
+    if not (isinstance(parts, list) and all(isinstance(p, dict) for p in parts)):
+        raise _fail(f"{where}part", f"expected [[part]] tables, got {parts!r}")
+
+
 def _experiment(data: dict, path: Path) -> Experiment:
     allowed = {"name", "seed", "meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light", "part",
                "render", "evaluation", "report"}
     for key in data:
         if key not in allowed:
             raise _fail(key, f"unknown key (known: {', '.join(sorted(allowed))})")
+    _check_tables(data, "")
     defaults = {k: data[k] for k in ("meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light")
                 if k in data}
     tables = data.get("part") or [{}]
