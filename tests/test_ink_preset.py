@@ -417,6 +417,18 @@ def test_a_scene_is_framed_to_its_extent_as_seen():
         assert max(ndc[:, 0].max(), ndc[:, 1].max()) == pytest.approx(0.7, abs=0.005)  # fills, never crops
 
 
+@pytest.mark.parametrize("offset, scale", [((1e30, 0.0, 0.0), 1.0), ((0.0, 0.0, 0.0), 1e30), ((200.0, 0.0, 0.0), 1.0)])
+def test_a_scene_no_view_can_hold_says_so(recwarn, offset, scale):
+    # A scene placed beyond the farthest view (or around the camera) rendered blank paper, unexplained.
+    from toolkit.camera import framed_view
+
+    points = np.random.default_rng(0).uniform(-0.5, 0.5, (50, 3)) * scale + offset
+    with pytest.warns(UserWarning, match=r"far\.toml: does not fit the frame even from the farthest view"):
+        framed_view(Camera(), points, 0.7, 4 / 3, "far.toml")
+    framed_view(Camera(), points / scale - np.asarray(offset) / scale, 0.7, 4 / 3, "near.toml")  # the same, at home
+    assert not [w for w in recwarn.list if "near.toml" in str(w.message)]
+
+
 @pytest.mark.parametrize("size", [(1.0, 1.0), (1.0, 0.6)])
 def test_a_square_or_wide_open_sheet_is_not_a_thin_part(size):
     # An open square's boundary squared over its area is 16, above the strip ratio; its spine is

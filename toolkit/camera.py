@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -99,11 +100,12 @@ def framed(camera: Camera, radius: float, fill: float) -> Camera:
     return Camera(camera.yaw, camera.pitch, distance, camera.fov, camera.near, camera.far)
 
 
-def framed_view(camera: Camera, points: np.ndarray, fill: float, aspect: float) -> Camera:
+def framed_view(camera: Camera, points: np.ndarray, fill: float, aspect: float, what: str = "the scene") -> Camera:
     """The camera moved along its orbit so world `points` (N, 3), seen from its direction, span
     `fill` of the frame height (and at most `fill` of its width): a scene framed as it is seen,
     where the sphere about the origin that holds it is far larger than its view (bisection on
-    the distance: the projected extent shrinks as the camera backs away)."""
+    the distance: the projected extent shrinks as the camera backs away). A warning naming
+    `what` where even the farthest view cannot hold them (the frame came out blank, unexplained)."""
     def extent(distance: float) -> float:
         cam = Camera(camera.yaw, camera.pitch, distance, camera.fov, camera.near, camera.far)
         clip = np.c_[points, np.ones(len(points))] @ (cam.projection(aspect) @ cam.view()).T
@@ -112,6 +114,9 @@ def framed_view(camera: Camera, points: np.ndarray, fill: float, aspect: float) 
         ndc = np.abs(clip[:, :2] / clip[:, 3:4])
         return float(max(ndc[:, 1].max(), ndc[:, 0].max()))
     lo, hi = DISTANCE_RANGE
+    if extent(hi) > fill:  # the bisection would end at the farthest view, which cannot hold them either
+        warnings.warn(f"{what}: does not fit the frame even from the farthest view ({hi:g} unit-box sizes away): "
+                      "parts of it lie outside, or it surrounds the camera (see its positions and scales)", stacklevel=2)
     for _ in range(40):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if extent(mid) > fill else (lo, mid)

@@ -187,7 +187,7 @@ def camera_from_args(args: argparse.Namespace, style=None, radius: float | None 
     except ToolkitError as exc:
         raise ToolkitError("--" + exc.where.split(".")[-1].replace("position", "light"), exc.problem) from None
     if args.distance is None and style is not None and style.frame_fill > 0:
-        camera = (framed_view(camera, points, style.frame_fill, args.width / args.height) if points is not None
+        camera = (framed_view(camera, points, style.frame_fill, args.width / args.height, args.mesh) if points is not None
                   else framed(camera, UNIT_RADIUS if radius is None else radius, style.frame_fill))
     return camera, light
 

@@ -208,7 +208,7 @@ class Cell:
         camera = Camera(**{k: float(v) for k, v in self.view.items()})
         if self.style.frame_fill > 0 and "distance" not in self.view:
             camera = (framed(camera, radius, self.style.frame_fill) if points is None
-                      else framed_view(camera, points, self.style.frame_fill, aspect))
+                      else framed_view(camera, points, self.style.frame_fill, aspect, self.mesh))
         return camera
 
     def lamp(self) -> Light:
