@@ -30,6 +30,7 @@ CASES = [  # (argv with {H} = fixtures and {T} = a scratch folder, text the erro
     ("render {H}/index.obj -o {T}/x.png", "line 4: face index out of range (1..3): 9"),
     ("render {H}/no_faces.obj -o {T}/x.png", "no faces"),
     ("render {H}/binary_data.obj -o {T}/x.png", "binary_data.obj: binary data, not an OBJ text file"),
+    ("bench {H}/scene_position.toml --frames 1", "scene_position.toml: a scene (or config) file, not a mesh: render, animate"),
     ("render {H}/no_extension -o {T}/x.png", "no_extension: no extension to tell the mesh format"),
     ("render {H}/bad_number.obj -o {T}/x.png", "line 1: expected 3 numbers"),
     ("render {H}/mtl_missing.obj -o {T}/x.png", "material library 'nothere.mtl' is missing"),

@@ -191,6 +191,9 @@ def load_mesh(path: str | Path) -> Mesh:
         mesh = _load_pymeshlab(path)
     elif suffix in OPEN3D_SUFFIXES:
         mesh = _load_open3d(path)
+    elif suffix == ".toml":  # a scene is placed meshes: only the commands that draw whole frames take one
+        raise ToolkitError(str(path), "a scene (or config) file, not a mesh: render, animate, run and tune take "
+                           "scenes; this command takes one mesh")
     elif not suffix:
         raise ToolkitError(str(path), "no extension to tell the mesh format (name it .obj .ply .stl .off .gltf or .glb)")
     else:
