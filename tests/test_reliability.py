@@ -66,6 +66,28 @@ def test_resume_reruns_cells_whose_mesh_file_changed(tmp_path):
     assert expand(load_experiment(config))[0].key != key
 
 
+@pytest.mark.parametrize("changed", ["tex.png", "lib.mtl"])
+def test_resume_reruns_cells_whose_mesh_texture_or_material_changed(tmp_path, changed):
+    # The key hashed the OBJ's bytes alone: a run after the texture (or the MTL naming it) changed
+    # reused the render made with the old one.
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "tex.png"), np.full((8, 8, 3), 40, np.uint8))
+    (tmp_path / "lib.mtl").write_text("newmtl a\nmap_Kd tex.png\n")
+    mesh = tmp_path / "tet.obj"
+    mesh.write_text("mtllib lib.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                    "f 1/1 3/3 2/2\nf 1/1 2/2 4/3\nf 1/1 4/3 3/3\nf 2/2 3/3 4/3\n")
+    config = tmp_path / "file.toml"
+    config.write_text(ONE_CELL.replace('"sphere-482"', f'"{mesh}"'))
+    key = expand(load_experiment(config))[0].key
+    assert expand(load_experiment(config))[0].key == key  # nothing changed: the same key, reused
+    if changed == "tex.png":
+        cv2.imwrite(str(tmp_path / "tex.png"), np.full((8, 8, 3), 200, np.uint8))
+    else:
+        (tmp_path / "lib.mtl").write_text("newmtl a\nKd 1 0 0\nmap_Kd tex.png\n")
+    assert expand(load_experiment(config))[0].key != key
+
+
 def test_repair_keeps_the_roof_of_a_box_house_with_an_inner_ceiling():
     # 18 faces; the ceiling shares the roof's edges (non-manifold). Removing faces there took the
     # four roof faces away (Hausdorff 10% of the diagonal); splitting keeps every face in place.

@@ -16,7 +16,7 @@ from toolkit.cache import cache_dir, cache_write, file_hash, source_hash
 from toolkit.errors import ToolkitError
 from toolkit.mesh import procedural, textures
 from toolkit.mesh.core import Mesh, make_mesh, normalise
-from toolkit.mesh.io import load_mesh
+from toolkit.mesh.io import load_mesh, source_files
 from toolkit.mesh.store import load_npz, save_npz
 
 
@@ -110,14 +110,15 @@ CATALOG_CODE = ("mesh/catalog", "mesh/procedural", "mesh/textures", "mesh/core",
 
 def mesh_fingerprint(name_or_path: str) -> str:
     """What a mesh is made from, without building it: the catalogue code and the sample file it
-    reads for a name, the file's bytes for a path (a changed file is another mesh)."""
+    reads for a name, the bytes of the file and of every file it names for a path (an OBJ's
+    material libraries and textures: a changed file is another mesh)."""
     entry = ENTRIES.get(name_or_path)
     code = source_hash(*CATALOG_CODE)
     if entry is None:
         path = Path(name_or_path)
         if not path.is_file():
             raise ToolkitError(name_or_path, "mesh file not found")
-        return code + file_hash(path)
+        return code + file_hash(*source_files(path))
     return code + (file_hash(sample_meshes_dir() / entry.sample) if entry.sample else entry.name)
 
 

@@ -21,13 +21,37 @@ OPEN3D_SUFFIXES = {".gltf", ".glb"}
 def _named_file(mesh_path: Path, name: str, what: str = "texture") -> Path:
     """Resolve a file named by a mesh (`what`: a texture or a material library), refusing any
     path that leaves the mesh's folder."""
-    folder = mesh_path.parent.resolve()
-    candidate = (folder / name).resolve()
-    if folder not in candidate.parents:
+    candidate = _inside(mesh_path, name)
+    if candidate is None:
         raise ToolkitError(str(mesh_path), f"{what} path '{name}' leaves the mesh's folder")
     if not candidate.is_file():
         raise ToolkitError(str(mesh_path), f"{what} '{name}' is missing")
     return candidate
+
+
+def _inside(mesh_path: Path, name: str) -> Path | None:
+    """The file `name` in the mesh's folder, or None where the name leads out of it."""
+    folder = mesh_path.parent.resolve()
+    candidate = (folder / name).resolve()
+    return candidate if folder in candidate.parents else None
+
+
+def source_files(path: Path) -> list[Path]:
+    """The files a mesh file's Mesh is made from, itself first: an OBJ's material libraries and
+    the textures they name, those that exist in its folder (a cell's key hashed the OBJ's bytes
+    alone, so a run reused a render made with a texture since changed)."""
+    from toolkit.mesh.objfile import mtllib_names
+
+    if path.suffix.lower() != ".obj":
+        return [path]
+    found = [path]
+    for lib in mtllib_names(path):
+        mtl = _inside(path, lib)
+        if mtl is None or not mtl.is_file():
+            continue  # loading it is the error; here there is nothing to hash
+        found.append(mtl)
+        found += [t for _, name in material_textures(mtl) if (t := _inside(path, name)) is not None and t.is_file()]
+    return found
 
 
 def _read_texture(path: Path) -> np.ndarray:

@@ -9,6 +9,7 @@ before any library opens it.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -134,6 +135,12 @@ def read_obj(path: Path) -> ObjData:
     return ObjData(np.array(positions, float).reshape(-1, 3), np.array(uvs, float).reshape(-1, 2),
                    np.array(normals, float).reshape(-1, 3), np.array(corners, np.int64).reshape(-1, 3, 3),
                    np.array(smoothing, np.int64), mtllibs, seen_s, np.array(material, np.int64), list(names))
+
+
+def mtllib_names(path: Path) -> list[str]:
+    """The material library names an OBJ's `mtllib` lines give, without parsing its geometry."""
+    return [name for match in re.finditer(r"^[ \t]*mtllib[ \t]+([^\r\n#]*)", _text(path), re.MULTILINE)
+            for name in match.group(1).split()]
 
 
 def material_textures(mtl: Path) -> list[tuple[str, str]]:
