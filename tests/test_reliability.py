@@ -88,6 +88,22 @@ def test_resume_reruns_cells_whose_mesh_texture_or_material_changed(tmp_path, ch
     assert expand(load_experiment(config))[0].key != key
 
 
+def test_a_gltf_key_covers_its_external_buffers(tmp_path):
+    # A .gltf keeps its geometry in .bin files beside it: the key hashed the JSON alone.
+    import trimesh
+
+    from toolkit.mesh.catalog import mesh_fingerprint
+
+    for name, data in trimesh.exchange.gltf.export_gltf(trimesh.creation.box()).items():
+        (tmp_path / name).write_bytes(data)
+    gltf = tmp_path / "model.gltf"
+    key = mesh_fingerprint(str(gltf))
+    assert load_mesh(gltf).face_count == 12
+    buffer = sorted(tmp_path.glob("*.bin"))[0]
+    buffer.write_bytes(buffer.read_bytes()[:-4] + b"\0\0\0\0")
+    assert mesh_fingerprint(str(gltf)) != key
+
+
 def test_repair_keeps_the_roof_of_a_box_house_with_an_inner_ceiling():
     # 18 faces; the ceiling shares the roof's edges (non-manifold). Removing faces there took the
     # four roof faces away (Hausdorff 10% of the diagonal); splitting keeps every face in place.

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from urllib.parse import unquote
 
 import numpy as np
 
@@ -38,10 +39,13 @@ def _inside(mesh_path: Path, name: str) -> Path | None:
 
 def source_files(path: Path) -> list[Path]:
     """The files a mesh file's Mesh is made from, itself first: an OBJ's material libraries and
-    the textures they name, those that exist in its folder (a cell's key hashed the OBJ's bytes
-    alone, so a run reused a render made with a texture since changed)."""
+    the textures they name, a .gltf's buffers and images, those that exist in its folder (a
+    cell's key hashed the mesh file's bytes alone, so a run reused a render made with a texture
+    since changed)."""
     from toolkit.mesh.objfile import mtllib_names
 
+    if path.suffix.lower() == ".gltf":
+        return [path, *_gltf_resources(path)]
     if path.suffix.lower() != ".obj":
         return [path]
     found = [path]
@@ -167,6 +171,19 @@ def _texture_name(path: Path, data: ObjData) -> str | None:
         warnings.warn(f"{path}: one texture per mesh: '{chosen}' ({faces[chosen]:,} faces) is drawn on every "
                       f"face, not {others}", stacklevel=4)
     return chosen
+
+
+def _gltf_resources(path: Path) -> list[Path]:
+    """The external buffers and images a .gltf names (data: URIs are inside it), in its folder."""
+    import json
+
+    try:
+        gltf = json.loads(path.read_text(encoding="utf-8"))
+        uris = [item.get("uri", "") for key in ("buffers", "images") for item in gltf.get(key, [])]
+    except (ValueError, AttributeError, TypeError):  # not glTF JSON: loading it is the error
+        return []
+    named = [_inside(path, unquote(u)) for u in uris if isinstance(u, str) and u and not u.startswith("data:")]
+    return [p for p in named if p is not None and p.is_file()]
 
 
 def smoothing_group_normals(positions: np.ndarray, faces: np.ndarray, groups: np.ndarray) -> np.ndarray:
