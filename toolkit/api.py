@@ -123,10 +123,12 @@ def _pixels(image: Any) -> np.ndarray:
 
 def _uint8(pixels: np.ndarray) -> np.ndarray:
     """uint8 pixels of any channel count from uint8, uint16 or float in [0, 1]."""
+    from toolkit.images import high_byte
+
     if pixels.dtype == np.uint8:
         return pixels
     if pixels.dtype == np.uint16:
-        return (pixels >> 8).astype(np.uint8)
+        return high_byte(pixels)
     if pixels.dtype.kind != "f":
         raise ToolkitError("image", f"expected uint8, uint16 or float pixels, got {pixels.dtype}")
     if not np.isfinite(pixels).all():

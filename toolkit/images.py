@@ -47,7 +47,7 @@ def read_rgb(path: str | Path, *, what: str = "image", longest: int | None = Non
     if cut:
         warnings.warn(f"{path}: truncated JPEG (no end marker): the missing rows decode as grey", stacklevel=2)
     if flag == cv2.IMREAD_UNCHANGED:
-        image = _over_white(image, str(path)) if image.ndim == 3 and image.shape[2] == 4 else _bgr8(image)
+        image = _as_colour(image, str(path))
     return np.ascontiguousarray(image[:, :, ::-1])
 
 
@@ -97,24 +97,24 @@ def _has_alpha(path: Path) -> bool:
         return False
 
 
-def _bgr8(image: np.ndarray) -> np.ndarray:
-    """A decoded image without alpha as IMREAD_COLOR gives it: 8-bit BGR (grey spread to three
-    channels, 16 bits cut to their high byte)."""
+def _as_colour(image: np.ndarray, where: str) -> np.ndarray:
+    """An image decoded with every channel (IMREAD_UNCHANGED) as IMREAD_COLOR gives one: 8-bit
+    BGR, grey spread to three channels, a fourth channel composited over white."""
     import cv2
 
     if image.dtype == np.uint16:
-        image = (image >> 8).astype(np.uint8)
-    return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image
+        image = high_byte(image)
+    if image.dtype != np.uint8:  # a float or 32-bit TIFF: IMREAD_COLOR reads none of them either
+        raise ToolkitError(where, f"unsupported {image.dtype} pixels (use 8 or 16 bits)")
+    if image.ndim == 2:
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    return over_white(image) if image.shape[2] == 4 else image
 
 
-def _over_white(bgra: np.ndarray, where: str) -> np.ndarray:
-    """A decoded BGRA image (8 or 16 bits) as 8-bit BGR over white; 16 bits are cut to 8 by
-    their high byte, as IMREAD_COLOR does."""
-    if bgra.dtype == np.uint16:
-        bgra = (bgra >> 8).astype(np.uint8)
-    if bgra.dtype != np.uint8:
-        raise ToolkitError(where, f"unsupported {bgra.dtype} pixels with transparency (use 8 or 16 bits)")
-    return over_white(bgra)
+def high_byte(pixels: np.ndarray) -> np.ndarray:
+    """16-bit pixels as 8, by their high byte (as IMREAD_COLOR reads a 16-bit file): files and
+    arrays (the API's) alike."""
+    return (pixels >> 8).astype(np.uint8)
 
 
 def over_white(pixels: np.ndarray) -> np.ndarray:

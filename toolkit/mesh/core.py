@@ -13,7 +13,6 @@ from toolkit.errors import ToolkitError
 from toolkit.limits import max_faces
 
 
-
 @dataclass(frozen=True)
 class Mesh:
     """Triangle mesh with per-vertex normals and optional per-vertex UVs and texture.
