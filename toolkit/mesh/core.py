@@ -175,13 +175,20 @@ def far_origin(positions: np.ndarray) -> np.ndarray | None:
     return (lo + hi) / 2 if step > FLOAT32_LOSS * extent else None
 
 
+def _positions(vertices: object) -> np.ndarray:
+    """Positions as float64, or float32 when given so (a float32 far-off mesh has lost its
+    precision already, and centring a copy in float64 cost 4% of a 1.7M-face step's build)."""
+    given = np.asarray(vertices)
+    return given if given.dtype == np.float32 else given.astype(np.float64)
+
+
 def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.ndarray | None = None,
               texture: np.ndarray | None = None, source: str = "",
               normals: np.ndarray | None = None, normals_from: str = "supplied", where: str | None = None) -> Mesh:
     """Validate raw arrays and build a Mesh; every defect is a ToolkitError naming `where` (or `name`)."""
     label = where or name
     try:
-        positions, faces = np.asarray(vertices, dtype=np.float64), np.asarray(faces)
+        positions, faces = _positions(vertices), np.asarray(faces)
     except (TypeError, ValueError) as exc:  # ragged rows or text
         raise ToolkitError(label, f"vertices and faces must be numeric arrays of equal rows ({str(exc).split('.')[0]})") from None
     if positions.size == 0:
@@ -200,10 +207,10 @@ def make_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, *, uvs: np.nda
         raise ToolkitError(label, f"mesh too large ({len(faces):,} faces, limit {max_faces():,}); decimate it "
                            "first or raise SUMIE_MAX_FACES")
     with np.errstate(over="ignore"):  # a position past float32's range: one error below, no numpy warning
-        vertices = positions.astype(np.float32)
+        vertices = positions.astype(np.float32, copy=False)
     if not np.isfinite(vertices).all():
         raise ToolkitError(label, _non_finite(positions, vertices))
-    origin = far_origin(positions)
+    origin = far_origin(positions) if positions.dtype == np.float64 else None
     if origin is not None:
         vertices = (positions - origin).astype(np.float32)
     if faces.min() < 0 or faces.max() >= len(vertices):
