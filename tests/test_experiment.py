@@ -236,3 +236,15 @@ def test_a_chart_that_cannot_be_drawn_says_why(tmp_path, pair, why):
     with pytest.warns(UserWarning, match=re.escape(f"chart {pair!r} not drawn: {why}")):
         write_charts(tmp_path, rows, (pair,))
     assert not list((tmp_path / "charts").iterdir())
+
+
+@pytest.mark.parametrize("name, problem", [("model.fbx", "unsupported format '.fbx'"),
+                                           ("model", "no extension to tell the mesh format")])
+def test_a_mesh_file_no_reader_takes_is_refused_when_the_config_is_read(tmp_path, name, problem):
+    # It passed the config's checks and failed in its cell, mid-run; `model` was an "unknown catalogue mesh".
+    mesh = tmp_path / name
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    config = tmp_path / "c.toml"
+    config.write_text(f'meshes = ["{mesh}"]\n')
+    with pytest.raises(ToolkitError, match=re.escape(f"config.meshes: '{mesh}': {problem}")):
+        load_experiment(config)

@@ -358,6 +358,8 @@ def _check_name(value: Any, where: str) -> str:
 
 def _part(table: dict, defaults: dict, where: str) -> Part:
     from toolkit.mesh.catalog import ENTRIES
+    from toolkit.mesh.io import check_format
+    from toolkit.rendering.scene import is_scene
 
     allowed = {"name", "meshes", "recipes", "preset", "style", "sweep", "zip", "views", "light"}
     for key in table:
@@ -371,11 +373,18 @@ def _part(table: dict, defaults: dict, where: str) -> Part:
     for m in meshes:
         if not isinstance(m, str):
             raise _fail(f"{where}.meshes", f"expected catalogue names or paths (strings), got {m!r}")
-        if m not in ENTRIES and not Path(m).suffix:
+        if m in ENTRIES:
+            continue
+        if not Path(m).suffix and not Path(m).exists():
             raise _fail(f"{where}.meshes", f"unknown catalogue mesh {m!r}")
-        if m not in ENTRIES and not Path(m).is_file():  # here, not when its cell's key is made mid-run
+        if not Path(m).is_file():  # here, not when its cell's key is made mid-run
             raise _fail(f"{where}.meshes", f"mesh file {m!r} not found (paths are relative to the folder the "
                         f"run starts in: {Path.cwd()})")
+        if not is_scene(m):
+            try:
+                check_format(Path(m))
+            except ToolkitError as exc:
+                raise _fail(f"{where}.meshes", f"{m!r}: {exc.problem}") from None
     recipes = merged.get("recipes", ["none"])
     for r in recipes:
         if r != "none" and r not in RECIPES:

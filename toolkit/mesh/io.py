@@ -225,18 +225,26 @@ def load_mesh(path: str | Path) -> Mesh:
         raise ToolkitError(str(path), "is a directory, not a mesh file")
     if not path.is_file() or path.stat().st_size == 0:
         raise ToolkitError(str(path), "file is empty")
+    check_format(path)
     suffix = path.suffix.lower()
     if suffix == ".obj":
         mesh = _load_obj(path)
     elif suffix in PYMESHLAB_SUFFIXES:
         mesh = _load_pymeshlab(path)
-    elif suffix in OPEN3D_SUFFIXES:
+    else:
         mesh = _load_open3d(path)
-    elif suffix == ".toml":  # a scene is placed meshes: only the commands that draw whole frames take one
+    return normalise(mesh)
+
+
+def check_format(path: Path) -> None:
+    """Refuse a file whose name gives no mesh format this module reads: before loading, and
+    when a config is read (a run found an .fbx, or a file without an extension, only at its cell)."""
+    suffix = path.suffix.lower()
+    if suffix == ".obj" or suffix in PYMESHLAB_SUFFIXES or suffix in OPEN3D_SUFFIXES:
+        return
+    if suffix == ".toml":  # a scene is placed meshes: only the commands that draw whole frames take one
         raise ToolkitError(str(path), "a scene (or config) file, not a mesh: render, animate, run and tune take "
                            "scenes; this command takes one mesh")
-    elif not suffix:
+    if not suffix:
         raise ToolkitError(str(path), "no extension to tell the mesh format (name it .obj .ply .stl .off .gltf or .glb)")
-    else:
-        raise ToolkitError(str(path), f"unsupported format '{suffix}' (use .obj .ply .stl .off .gltf .glb)")
-    return normalise(mesh)
+    raise ToolkitError(str(path), f"unsupported format '{suffix}' (use .obj .ply .stl .off .gltf .glb)")
